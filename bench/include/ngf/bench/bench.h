@@ -1,0 +1,44 @@
+// Macro benchmarks run by `ngf bench <name>`. Each prints progress lines and
+// ends with one line per headline figure (DESIGN §8):
+//   RESULT <name> <key>=<value> [<key>=<value> …]
+#ifndef NGF_BENCH_BENCH_H_
+#define NGF_BENCH_BENCH_H_
+
+#include <functional>
+#include <map>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+
+namespace ngf::bench {
+
+struct BenchOptions {
+  bool quick = false;        // reduced version, < 1 minute
+  int threads = 0;           // 0 = all hardware threads
+  std::string objects_dir;   // shared/data/objects
+  std::map<std::string, std::string> extra;  // benchmark-specific --key=value flags
+};
+
+// Prints "RESULT <name> k=v ..." to `out` with the pairs in the given order.
+void PrintResult(std::ostream& out, const std::string& name,
+                 const std::vector<std::pair<std::string, std::string>>& kv);
+// Formats a double with `digits` decimals.
+std::string Fixed(double value, int digits = 3);
+
+struct BenchInfo {
+  std::string name;
+  std::string summary;
+  std::function<absl::Status(const BenchOptions&, std::ostream&)> run;
+};
+// Every macro benchmark, in the order `ngf bench --help` lists them.
+const std::vector<BenchInfo>& AllBenchmarks();
+
+// Individual benchmarks (bench/macro/<name>_bench.cc).
+absl::Status RunRaycastBench(const BenchOptions& options, std::ostream& out);
+absl::Status RunSensorBench(const BenchOptions& options, std::ostream& out);
+
+}  // namespace ngf::bench
+
+#endif  // NGF_BENCH_BENCH_H_

@@ -1,0 +1,31 @@
+#include <cstdio>
+#include <sstream>
+
+#include "ngf/bench/bench.h"
+
+namespace ngf::bench {
+
+void PrintResult(std::ostream& out, const std::string& name,
+                 const std::vector<std::pair<std::string, std::string>>& kv) {
+  out << "RESULT " << name;
+  for (const auto& [k, v] : kv) out << " " << k << "=" << v;
+  out << std::endl;
+}
+
+std::string Fixed(double value, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", digits, value);
+  return buf;
+}
+
+const std::vector<BenchInfo>& AllBenchmarks() {
+  static const std::vector<BenchInfo> kAll = {
+      {"raycast", "primary rays at 1280x720 on a >= 1M-triangle mesh: fast vs per-ray reference",
+       RunRaycastBench},
+      {"sensor", "one 1280x720 RGB-D frame of a 10-object scene, and scene generation",
+       RunSensorBench},
+  };
+  return kAll;
+}
+
+}  // namespace ngf::bench

@@ -1,0 +1,26 @@
+// The `ngf` command-line tool: subcommand dispatch. Each subcommand returns a
+// process exit code (0 ok, 1 runtime error, 2 usage error) and prints errors
+// to stderr as "ngf <command>: <message>".
+#ifndef NGF_CLI_COMMANDS_H_
+#define NGF_CLI_COMMANDS_H_
+
+#include <string>
+
+#include "ngf/cli/args.h"
+
+namespace ngf::cli {
+
+int Main(int argc, char** argv);
+
+// The shared/data/objects folder: --objects flag, else $NGF_OBJECTS_DIR, else
+// $NGF_SHARED_DIR/data/objects, else the path configured at build time.
+std::string ResolveObjectsDir(const Args& args);
+
+// Subcommands (one file each under clients/cpp/src/).
+int RunSimCommand(int argc, char** argv);    // ngf sim scene|render|export-graspnet
+int RunBenchCommand(int argc, char** argv);  // ngf bench <name>
+int RunDemoCommand(int argc, char** argv);   // ngf demo
+
+}  // namespace ngf::cli
+
+#endif  // NGF_CLI_COMMANDS_H_

@@ -1,0 +1,43 @@
+#include <iostream>
+
+#include "ngf/bench/bench.h"
+#include "ngf/cli/commands.h"
+
+namespace ngf::cli {
+
+int RunBenchCommand(int argc, char** argv) {
+  const Args args = Args::Parse(argc, argv, 2, {"quick", "help"});
+  const auto& all = bench::AllBenchmarks();
+  if (args.positional().empty() || args.GetBool("help")) {
+    std::cout << "usage: ngf bench <name> [--quick] [--threads N] [--objects DIR] [--key=value]\n"
+                 "benchmarks:\n";
+    for (const auto& b : all) std::cout << "  " << b.name << "  " << b.summary << "\n";
+    return args.GetBool("help") ? 0 : 2;
+  }
+  const std::string name = args.positional()[0];
+  for (const auto& b : all) {
+    if (b.name != name) continue;
+    bench::BenchOptions opt;
+    opt.quick = args.GetBool("quick");
+    auto threads = args.GetInt("threads", 0);
+    if (!threads.ok()) {
+      std::cerr << "ngf bench: " << threads.status().message() << "\n";
+      return 2;
+    }
+    opt.threads = static_cast<int>(*threads);
+    opt.objects_dir = ResolveObjectsDir(args);
+    for (const auto& [k, v] : args.flags()) {
+      if (k != "quick" && k != "threads" && k != "objects") opt.extra[k] = v;
+    }
+    const absl::Status st = b.run(opt, std::cout);
+    if (!st.ok()) {
+      std::cerr << "ngf bench " << name << ": " << st.message() << "\n";
+      return 1;
+    }
+    return 0;
+  }
+  std::cerr << "ngf bench: unknown benchmark '" << name << "' (ngf bench --help lists them)\n";
+  return 2;
+}
+
+}  // namespace ngf::cli

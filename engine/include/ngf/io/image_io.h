@@ -1,0 +1,36 @@
+// PNG images through OpenCV imgcodecs.
+// - Depth: 16-bit single-channel PNG in millimetres (0 = invalid), the
+//   GraspNet-1Billion and RealSense convention; in memory float metres.
+//   Writing rounds to the nearest mm; depths ≥ 65.535 m or non-finite are
+//   stored as 0 (invalid).
+// - Colour: 8-bit 3-channel PNG; RGB in memory (ColorImage), BGR on disk as
+//   OpenCV writes it, so files open correctly in any viewer.
+// - Label: 8-bit single-channel PNG (GraspNet: 0 background, id+1 objects).
+// - Float images (graspness, weights) as 16-bit PNG of value·scale for viewing.
+#ifndef NGF_IO_IMAGE_IO_H_
+#define NGF_IO_IMAGE_IO_H_
+
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "ngf/core/image.h"
+
+namespace ngf::io {
+
+absl::Status WriteDepthPng(const std::string& path, const DepthImage& depth_m);
+absl::StatusOr<DepthImage> ReadDepthPng(const std::string& path);
+
+absl::Status WriteColorPng(const std::string& path, const ColorImage& rgb);
+absl::StatusOr<ColorImage> ReadColorPng(const std::string& path);
+
+absl::Status WriteLabelPng(const std::string& path, const LabelImage& labels);
+absl::StatusOr<LabelImage> ReadLabelPng(const std::string& path);
+
+// Writes a float image in [lo, hi] as an 8-bit colour-mapped PNG (turbo-like
+// map; values outside are clamped; non-finite pixels black). For viewing.
+absl::Status WriteFloatColormapPng(const std::string& path, const FloatImage& image, float lo,
+                                   float hi);
+
+}  // namespace ngf::io
+
+#endif  // NGF_IO_IMAGE_IO_H_

@@ -1,0 +1,53 @@
+// NumPy .npy files (format versions 1.0–3.0 read, 1.0 written), C order only.
+// Supported dtypes: float32 '<f4', float64 '<f8', int32 '<i4', int64 '<i8'
+// (read only), uint8 '|u1', bool '|b1'. Fortran-order or big-endian files are
+// rejected with an error naming the file and the header field.
+#ifndef NGF_IO_NPY_H_
+#define NGF_IO_NPY_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/types/span.h"
+
+namespace ngf::io {
+
+enum class NpyDtype { kFloat32, kFloat64, kInt32, kInt64, kUint8, kBool };
+const char* NpyDtypeName(NpyDtype dtype);  // "float32", ...
+
+struct NpyArray {
+  NpyDtype dtype = NpyDtype::kFloat64;
+  std::vector<size_t> shape;  // empty = scalar
+  std::vector<uint8_t> bytes;  // little-endian, C order
+
+  size_t num_elements() const;
+  // Converts every element to double (any dtype).
+  std::vector<double> ToDouble() const;
+  // Checks dtype and shape: a -1 in `expected_shape` matches any extent.
+  // The error names `what` (usually the file), the expected and the found value.
+  absl::Status Expect(NpyDtype expected_dtype, const std::vector<int64_t>& expected_shape,
+                      const std::string& what) const;
+  // Checks only the shape (any dtype), same error style.
+  absl::Status ExpectShape(const std::vector<int64_t>& expected_shape,
+                           const std::string& what) const;
+};
+
+absl::StatusOr<NpyArray> ReadNpy(const std::string& path);
+absl::Status WriteNpy(const std::string& path, const NpyArray& array);
+
+// Typed writers: `data` holds the elements in C order; its size must equal the
+// product of `shape`.
+absl::Status WriteNpy(const std::string& path, absl::Span<const float> data,
+                      const std::vector<size_t>& shape);
+absl::Status WriteNpy(const std::string& path, absl::Span<const double> data,
+                      const std::vector<size_t>& shape);
+absl::Status WriteNpy(const std::string& path, absl::Span<const int32_t> data,
+                      const std::vector<size_t>& shape);
+absl::Status WriteNpy(const std::string& path, absl::Span<const uint8_t> data,
+                      const std::vector<size_t>& shape, bool as_bool = false);
+
+}  // namespace ngf::io
+
+#endif  // NGF_IO_NPY_H_

@@ -1,0 +1,31 @@
+// PLY mesh and point-cloud files (Stanford format), read and written.
+//
+// Reading accepts `format ascii 1.0` and `format binary_little_endian 1.0`
+// with a `vertex` element (x, y, z as float or double; optional nx, ny, nz;
+// optional red, green, blue [alpha] as uchar; any other scalar vertex property
+// is kept as a float in TriangleMesh::vertex_scalars) and an optional `face`
+// element whose `vertex_indices` (or `vertex_index`) list is triangulated as a
+// fan. Unknown elements are skipped. Errors name the file, the element and
+// the index where reading stopped (e.g. truncated data).
+//
+// Writing emits x y z [nx ny nz] [red green blue] [extra float properties] and
+// triangle faces (uchar count, uint indices). A mesh without faces is a point cloud.
+#ifndef NGF_IO_PLY_H_
+#define NGF_IO_PLY_H_
+
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "ngf/core/triangle_mesh.h"
+
+namespace ngf::io {
+
+enum class PlyFormat { kBinaryLittleEndian, kAscii };
+
+absl::StatusOr<TriangleMesh> ReadPly(const std::string& path);
+absl::Status WritePly(const std::string& path, const TriangleMesh& mesh,
+                      PlyFormat format = PlyFormat::kBinaryLittleEndian);
+
+}  // namespace ngf::io
+
+#endif  // NGF_IO_PLY_H_

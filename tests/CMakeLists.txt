@@ -1,0 +1,28 @@
+# One GoogleTest executable per folder under tests/ that holds *_test.cc files;
+# ctest runs every test case (gtest_discover_tests).
+include(GoogleTest)
+
+add_library(ngf_testing STATIC testing/test_paths.cc)
+target_include_directories(ngf_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ngf_testing PUBLIC ngf_engine GTest::gtest)
+target_compile_definitions(ngf_testing PRIVATE NGF_DEFAULT_SHARED_DIR="${NGF_SHARED_DIR}")
+
+file(GLOB_RECURSE NGF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
+set(NGF_TEST_DIRS "")
+foreach(src ${NGF_TEST_SOURCES})
+  get_filename_component(dir ${src} DIRECTORY)
+  list(APPEND NGF_TEST_DIRS ${dir})
+endforeach()
+list(REMOVE_DUPLICATES NGF_TEST_DIRS)
+
+foreach(dir ${NGF_TEST_DIRS})
+  file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${dir})
+  string(REPLACE "/" "_" name ${rel})
+  file(GLOB srcs CONFIGURE_DEPENDS ${dir}/*_test.cc)
+  add_executable(${name}_test ${srcs})
+  target_link_libraries(${name}_test PRIVATE ngf_testing ngf_engine GTest::gtest_main TBB::tbb)
+  if(TARGET ngf_cli_lib)
+    target_link_libraries(${name}_test PRIVATE ngf_cli_lib)
+  endif()
+  gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()
