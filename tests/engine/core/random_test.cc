@@ -64,3 +64,22 @@ TEST(RngTest, DeriveSeedSeparatesStreams) {
 
 }  // namespace
 }  // namespace ngf
+
+namespace ngf {
+namespace {
+
+TEST(RngTest, NormalApproxHasUnitVariance) {
+  Rng rng(5);
+  const int n = 200000;
+  double s = 0, s2 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double g = rng.NormalApprox();
+    s += g;
+    s2 += g * g;
+  }
+  EXPECT_NEAR(s / n, 0.0, 0.01);
+  EXPECT_NEAR(s2 / n, 1.0, 0.02);
+}
+
+}  // namespace
+}  // namespace ngf

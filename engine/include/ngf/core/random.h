@@ -28,6 +28,16 @@ class Rng {
   // Standard normal (Box–Muller; caches the second value).
   double Normal();
   double Normal(double mean, double stddev) { return mean + stddev * Normal(); }
+  // Cheap approximately-normal draw (mean 0, variance 1): Irwin–Hall sum of four
+  // 16-bit uniforms from one 64-bit draw, rescaled; support ±3.46. For pixel
+  // noise where the exact tail does not matter.
+  float NormalApprox() {
+    const uint64_t x = NextU64();
+    const float s = static_cast<float>((x & 0xFFFF) + ((x >> 16) & 0xFFFF) +
+                                       ((x >> 32) & 0xFFFF) + (x >> 48));
+    // Sum of 4 U[0,1) has mean 2, variance 1/3.
+    return (s * (1.0f / 65536.0f) - 2.0f) * 1.7320508f;
+  }
   bool Bernoulli(double p) { return Uniform() < p; }
 
   // Full generator state, for save/load.

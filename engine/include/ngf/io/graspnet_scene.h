@@ -15,8 +15,18 @@
 //
 // Annotation XML follows graspnetAPI's xmlhandler: <scene><obj> with obj_id,
 // obj_name, obj_path, pos_in_world "x y z" (m), ori_in_world "w x y z"
-// (quaternion). The writer prints 9 significant digits (the dataset uses 4),
-// so write → read round-trips poses to 1e-9.
+// (quaternion). The writer prints 12 significant digits (the dataset uses 4),
+// so write → read round-trips poses to 1e-9. The parser is a small hand-written
+// one for this fixed format: it tolerates whitespace, an XML declaration,
+// comments, child elements in any order and the standard entities; obj_id,
+// pos_in_world and ori_in_world are required (the error names the field, the
+// object index and the source), obj_name and obj_path may be missing.
+//
+// Reading validates what it reads: camK.npy must be (3,3) float64 or float32
+// with K = [[fx,0,cx],[0,fy,cy],[0,0,1]]; camera_poses.npy (N,4,4) and
+// cam0_wrt_table.npy (4,4) must be rigid (SE3::FromMatrix, tolerance 1e-5;
+// rotations are then re-orthonormalised), errors name the file and the view;
+// the image size is read from the first existing depth PNG (1280x720 if none).
 #ifndef NGF_IO_GRASPNET_SCENE_H_
 #define NGF_IO_GRASPNET_SCENE_H_
 
@@ -31,19 +41,19 @@
 namespace ngf::io {
 
 struct GraspNetObjectPose {
-  int object_id = -1;    // 0-based GraspNet / library object id
-  std::string name;      // obj_name
-  std::string path;      // obj_path (informational)
-  SE3 T_C_O;             // object → this view's camera
+  int object_id = -1;  // 0-based GraspNet / library object id
+  std::string name;    // obj_name
+  std::string path;    // obj_path (informational)
+  SE3 T_C_O;           // object → this view's camera
 };
 
 struct GraspNetSceneMeta {
-  int scene_id = 0;                   // 0..9999 (folder scene_XXXX)
-  std::string camera = "realsense";   // sub-folder name
-  CameraIntrinsics intrinsics;        // from camK.npy; size from the images (1280×720 default)
-  std::vector<SE3> camera_poses;      // T_C0_Ci, one per view (256 in the dataset)
-  SE3 cam0_wrt_table;                 // T_W_C0
-  std::vector<int> object_ids;        // object_id_list.txt order
+  int scene_id = 0;                  // 0..9999 (folder scene_XXXX)
+  std::string camera = "realsense";  // sub-folder name
+  CameraIntrinsics intrinsics;       // from camK.npy; size from the images (1280×720 default)
+  std::vector<SE3> camera_poses;     // T_C0_Ci, one per view (256 in the dataset)
+  SE3 cam0_wrt_table;                // T_W_C0
+  std::vector<int> object_ids;       // object_id_list.txt order
 
   int num_views() const { return static_cast<int>(camera_poses.size()); }
   SE3 T_W_C(int view) const { return cam0_wrt_table * camera_poses.at(view); }

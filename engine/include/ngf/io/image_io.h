@@ -6,7 +6,11 @@
 // - Colour: 8-bit 3-channel PNG; RGB in memory (ColorImage), BGR on disk as
 //   OpenCV writes it, so files open correctly in any viewer.
 // - Label: 8-bit single-channel PNG (GraspNet: 0 background, id+1 objects).
-// - Float images (graspness, weights) as 16-bit PNG of value·scale for viewing.
+// - Float images (graspness, weights): 8-bit colour-mapped PNG, for viewing only.
+// Readers accept only their own kind (a 3- or 4-channel 8-bit PNG for colour,
+// alpha dropped); errors name the path and what was found (missing file,
+// undecodable data, wrong bit depth or channel count). Writers fail when the
+// image is empty, has the wrong channel count or the directory is missing.
 #ifndef NGF_IO_IMAGE_IO_H_
 #define NGF_IO_IMAGE_IO_H_
 

@@ -1,7 +1,12 @@
 // NumPy .npy files (format versions 1.0–3.0 read, 1.0 written), C order only.
 // Supported dtypes: float32 '<f4', float64 '<f8', int32 '<i4', int64 '<i8'
-// (read only), uint8 '|u1', bool '|b1'. Fortran-order or big-endian files are
-// rejected with an error naming the file and the header field.
+// (no typed writer), uint8 '|u1', bool '|b1'. Fortran-order or big-endian files are
+// rejected with an error naming the file and the header field (fortran_order
+// True is accepted only when at most one extent is > 1, where both orders
+// coincide). Truncated data is an error (bytes expected vs found); bytes after
+// the data are ignored. Writing produces exactly numpy's version-1.0 bytes
+// (numpy ≥ 1.24 header text, padded with spaces to a multiple of 64 bytes
+// including the final newline); WriteNpy(NpyArray) writes any dtype, int64 too.
 #ifndef NGF_IO_NPY_H_
 #define NGF_IO_NPY_H_
 
@@ -19,7 +24,7 @@ const char* NpyDtypeName(NpyDtype dtype);  // "float32", ...
 
 struct NpyArray {
   NpyDtype dtype = NpyDtype::kFloat64;
-  std::vector<size_t> shape;  // empty = scalar
+  std::vector<size_t> shape;   // empty = scalar
   std::vector<uint8_t> bytes;  // little-endian, C order
 
   size_t num_elements() const;

@@ -8,6 +8,14 @@
 // fan. Unknown elements are skipped. Errors name the file, the element and
 // the index where reading stopped (e.g. truncated data).
 //
+// Details: every PLY scalar type (char/uchar/short/ushort/int/uint/float/double
+// and the int8/uint8/.../float64 aliases) is accepted for any vertex property;
+// list count and index types may be any integer type. Colours may also be
+// named diffuse_red/green/blue; integer colours are clamped to 0..255, float
+// colours are taken as 0..1; alpha is read and dropped. Faces with fewer than 3
+// indices are dropped; an index outside the vertex range is an error. List
+// properties of the vertex element are skipped. binary_big_endian is rejected.
+//
 // Writing emits x y z [nx ny nz] [red green blue] [extra float properties] and
 // triangle faces (uchar count, uint indices). A mesh without faces is a point cloud.
 #ifndef NGF_IO_PLY_H_

@@ -1,0 +1,26 @@
+// One RGB-D observation: what a camera (real or simulated) hands the engine.
+#ifndef NGF_CORE_RGBD_FRAME_H_
+#define NGF_CORE_RGBD_FRAME_H_
+
+#include "absl/status/status.h"
+#include "ngf/core/image.h"
+#include "ngf/core/intrinsics.h"
+#include "ngf/core/se3.h"
+
+namespace ngf {
+
+struct RgbdFrame {
+  CameraIntrinsics intrinsics;  // of depth and colour (registered to each other)
+  SE3 T_W_C;                    // camera pose in the world (table) frame
+  DepthImage depth_m;           // z-depth in metres, 0 = invalid
+  ColorImage rgb;               // may be empty when the source has no colour
+  LabelImage label;             // simulation / dataset only; may be empty
+
+  // OK when intrinsics are valid, depth matches their size, colour and labels
+  // are empty or match, and the pose is rigid. Errors name the field.
+  absl::Status Validate() const;
+};
+
+}  // namespace ngf
+
+#endif  // NGF_CORE_RGBD_FRAME_H_

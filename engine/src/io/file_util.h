@@ -1,0 +1,29 @@
+// Whole-file read and write helpers shared by the io module (internal).
+#ifndef NGF_SRC_IO_FILE_UTIL_H_
+#define NGF_SRC_IO_FILE_UTIL_H_
+
+#include <string>
+#include <string_view>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+
+namespace ngf::io::internal {
+
+// Reads the whole file. NotFound when it does not exist; other errors name
+// the path and the OS reason.
+absl::StatusOr<std::string> ReadFileToString(const std::string& path);
+
+// Writes `data` to `path` (truncating). Errors name the path and the OS reason.
+absl::Status WriteStringToFile(const std::string& path, std::string_view data);
+
+// Debian's abseil has its own string_view type; StrCat needs this conversion.
+inline absl::string_view Av(std::string_view s) { return absl::string_view(s.data(), s.size()); }
+
+// Formats a size list as "(256,4,4)", "(5,)" or "()".
+std::string ShapeString(const size_t* dims, size_t n);
+
+}  // namespace ngf::io::internal
+
+#endif  // NGF_SRC_IO_FILE_UTIL_H_

@@ -1,0 +1,197 @@
+#include "ngf/io/image_io.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "ngf/core/status.h"
+
+namespace ngf::io {
+namespace {
+
+std::string DescribeMat(const cv::Mat& m) {
+  int bits = 0;
+  switch (m.depth()) {
+    case CV_8U:
+    case CV_8S:
+      bits = 8;
+      break;
+    case CV_16U:
+    case CV_16S:
+    case CV_16F:
+      bits = 16;
+      break;
+    case CV_32S:
+    case CV_32F:
+      bits = 32;
+      break;
+    case CV_64F:
+      bits = 64;
+      break;
+  }
+  return absl::StrCat(bits, "-bit ", m.channels(), "-channel");
+}
+
+// Decodes `path` unchanged; errors name the path.
+absl::StatusOr<cv::Mat> ReadUnchanged(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    if (std::filesystem::exists(path, ec)) return InvalidArgument(path, ": not a regular file");
+    return NotFound(path, ": file not found");
+  }
+  cv::Mat m;
+  try {
+    m = cv::imread(path, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    return DataLoss(path, ": cannot decode image: ", e.what());
+  }
+  if (m.empty()) return DataLoss(path, ": cannot decode image (corrupt or not a PNG)");
+  return m;
+}
+
+absl::Status WritePng(const std::string& path, const cv::Mat& m) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  std::error_code ec;
+  if (!parent.empty() && !std::filesystem::is_directory(parent, ec)) {
+    return NotFound(path, ": cannot write PNG, directory ", parent.string(), " does not exist");
+  }
+  bool ok = false;
+  try {
+    ok = cv::imwrite(path, m, {cv::IMWRITE_PNG_COMPRESSION, 1});
+  } catch (const cv::Exception& e) {
+    return Internal(path, ": cannot write PNG: ", e.what());
+  }
+  if (!ok) return Internal(path, ": cannot write PNG (OpenCV imwrite failed)");
+  return absl::OkStatus();
+}
+
+template <typename T>
+absl::Status CheckImage(const Image<T>& image, int channels, const std::string& path,
+                        const char* what) {
+  if (image.empty()) return InvalidArgument(path, ": ", what, " image is empty");
+  if (image.channels() != channels) {
+    return InvalidArgument(path, ": ", what, " image must have ", channels, " channel(s), has ",
+                           image.channels());
+  }
+  return absl::OkStatus();
+}
+
+uint16_t DepthToMillimetres(float d) {
+  if (!std::isfinite(d) || !(d > 0.0f) || d >= 65.535f) return 0;
+  const long mm = std::lround(static_cast<double>(d) * 1000.0);
+  return static_cast<uint16_t>(std::min<long>(mm, 65535));
+}
+
+// A turbo-like rainbow: dark blue → blue → cyan → green → yellow → red → dark red.
+// Piecewise-linear through 9 anchors chosen by eye (not the published table).
+void Colormap(float t, uint8_t* rgb) {
+  static constexpr uint8_t kAnchors[9][3] = {
+      {48, 18, 59},   {67, 85, 202},  {62, 155, 254}, {27, 217, 210}, {98, 252, 108},
+      {183, 243, 51}, {250, 186, 57}, {236, 96, 22},  {122, 4, 3},
+  };
+  t = std::clamp(t, 0.0f, 1.0f) * 8.0f;
+  const int i = std::min(static_cast<int>(t), 7);
+  const float f = t - static_cast<float>(i);
+  for (int c = 0; c < 3; ++c) {
+    const float v = kAnchors[i][c] + f * (kAnchors[i + 1][c] - kAnchors[i][c]);
+    rgb[c] = static_cast<uint8_t>(std::lround(v));
+  }
+}
+
+}  // namespace
+
+absl::Status WriteDepthPng(const std::string& path, const DepthImage& depth_m) {
+  NGF_RETURN_IF_ERROR(CheckImage(depth_m, 1, path, "depth"));
+  cv::Mat m(depth_m.height(), depth_m.width(), CV_16UC1);
+  for (int v = 0; v < depth_m.height(); ++v) {
+    const float* src = depth_m.row(v);
+    uint16_t* dst = m.ptr<uint16_t>(v);
+    for (int u = 0; u < depth_m.width(); ++u) dst[u] = DepthToMillimetres(src[u]);
+  }
+  return WritePng(path, m);
+}
+
+absl::StatusOr<DepthImage> ReadDepthPng(const std::string& path) {
+  NGF_ASSIGN_OR_RETURN(const cv::Mat m, ReadUnchanged(path));
+  if (m.depth() != CV_16U || m.channels() != 1) {
+    return InvalidArgument(path,
+                           ": expected a 16-bit single-channel depth PNG (millimetres), "
+                           "found ",
+                           DescribeMat(m));
+  }
+  DepthImage depth(m.cols, m.rows, 1);
+  for (int v = 0; v < m.rows; ++v) {
+    const uint16_t* src = m.ptr<uint16_t>(v);
+    float* dst = depth.row(v);
+    for (int u = 0; u < m.cols; ++u) dst[u] = static_cast<float>(src[u]) / 1000.0f;
+  }
+  return depth;
+}
+
+absl::Status WriteColorPng(const std::string& path, const ColorImage& rgb) {
+  NGF_RETURN_IF_ERROR(CheckImage(rgb, 3, path, "colour"));
+  const cv::Mat src(rgb.height(), rgb.width(), CV_8UC3, const_cast<uint8_t*>(rgb.data()));
+  cv::Mat bgr;
+  cv::cvtColor(src, bgr, cv::COLOR_RGB2BGR);
+  return WritePng(path, bgr);
+}
+
+absl::StatusOr<ColorImage> ReadColorPng(const std::string& path) {
+  NGF_ASSIGN_OR_RETURN(const cv::Mat m, ReadUnchanged(path));
+  if (m.depth() != CV_8U || (m.channels() != 3 && m.channels() != 4)) {
+    return InvalidArgument(path, ": expected an 8-bit 3-channel colour PNG, found ",
+                           DescribeMat(m));
+  }
+  ColorImage rgb(m.cols, m.rows, 3);
+  cv::Mat dst(m.rows, m.cols, CV_8UC3, rgb.data());
+  cv::cvtColor(m, dst, m.channels() == 4 ? cv::COLOR_BGRA2RGB : cv::COLOR_BGR2RGB);
+  return rgb;
+}
+
+absl::Status WriteLabelPng(const std::string& path, const LabelImage& labels) {
+  NGF_RETURN_IF_ERROR(CheckImage(labels, 1, path, "label"));
+  const cv::Mat m(labels.height(), labels.width(), CV_8UC1, const_cast<uint8_t*>(labels.data()));
+  return WritePng(path, m);
+}
+
+absl::StatusOr<LabelImage> ReadLabelPng(const std::string& path) {
+  NGF_ASSIGN_OR_RETURN(const cv::Mat m, ReadUnchanged(path));
+  if (m.depth() != CV_8U || m.channels() != 1) {
+    return InvalidArgument(path, ": expected an 8-bit single-channel label PNG, found ",
+                           DescribeMat(m));
+  }
+  LabelImage labels(m.cols, m.rows, 1);
+  for (int v = 0; v < m.rows; ++v) std::memcpy(labels.row(v), m.ptr<uint8_t>(v), m.cols);
+  return labels;
+}
+
+absl::Status WriteFloatColormapPng(const std::string& path, const FloatImage& image, float lo,
+                                   float hi) {
+  NGF_RETURN_IF_ERROR(CheckImage(image, 1, path, "float"));
+  if (!(std::isfinite(lo) && std::isfinite(hi) && lo < hi)) {
+    return InvalidArgument(path, ": colour map range must be finite with lo < hi, got [", lo, ", ",
+                           hi, "]");
+  }
+  cv::Mat bgr(image.height(), image.width(), CV_8UC3);
+  const float scale = 1.0f / (hi - lo);
+  for (int v = 0; v < image.height(); ++v) {
+    const float* src = image.row(v);
+    uint8_t* dst = bgr.ptr<uint8_t>(v);
+    for (int u = 0; u < image.width(); ++u) {
+      uint8_t rgb[3] = {0, 0, 0};
+      if (std::isfinite(src[u])) Colormap((src[u] - lo) * scale, rgb);
+      dst[3 * u + 0] = rgb[2];
+      dst[3 * u + 1] = rgb[1];
+      dst[3 * u + 2] = rgb[0];
+    }
+  }
+  return WritePng(path, bgr);
+}
+
+}  // namespace ngf::io
