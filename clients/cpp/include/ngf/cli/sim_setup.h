@@ -1,0 +1,35 @@
+// Shared set-up of the simulation commands: flags → library, scene, world,
+// sensor. Used by `ngf sim …` and `ngf demo`.
+#ifndef NGF_CLI_SIM_SETUP_H_
+#define NGF_CLI_SIM_SETUP_H_
+
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "ngf/cli/args.h"
+#include "ngf/io/json.h"
+#include "ngf/sim/rgbd_sensor.h"
+#include "ngf/sim/scene_generator.h"
+#include "ngf/sim/sim_world.h"
+
+namespace ngf::cli {
+
+// Flags: --objects DIR, --scene ID (default 100), --split NAME (default: from
+// the id), --seed N (default 0).
+struct SimSetup {
+  std::shared_ptr<sim::ObjectLibrary> library;
+  sim::SimScene scene;
+  std::shared_ptr<const sim::SimWorld> world;
+  double generate_s = 0;
+};
+absl::StatusOr<SimSetup> SetUpScene(const Args& args);
+
+// Flags: --downsample F (default 1), --no-noise, --sensor-seed N.
+absl::StatusOr<sim::SensorConfig> SensorConfigFromArgs(const Args& args);
+
+io::Json SceneToJson(const sim::SimScene& scene, const sim::ObjectLibrary& library);
+
+}  // namespace ngf::cli
+
+#endif  // NGF_CLI_SIM_SETUP_H_

@@ -1,0 +1,205 @@
+// ngf sim scene | render | export-graspnet
+#include <algorithm>
+#include <filesystem>
+#include <iostream>
+
+#include "absl/strings/str_format.h"
+#include "ngf/cli/commands.h"
+#include "ngf/cli/progress.h"
+#include "ngf/cli/sim_setup.h"
+#include "ngf/core/status.h"
+#include "ngf/core/timer.h"
+#include "ngf/io/image_io.h"
+#include "ngf/io/ply.h"
+#include "ngf/sim/graspnet_export.h"
+#include "ngf/sim/perception_space.h"
+
+namespace ngf::cli {
+namespace {
+
+constexpr const char* kUsage =
+    "usage:\n"
+    "  ngf sim scene  [--scene ID] [--split seen|similar|novel] [--seed N] [--ply FILE] [--json]\n"
+    "      Generate a scene and print its objects and poses (T_W_O, row-major 4x4).\n"
+    "  ngf sim views  [--json]\n"
+    "      Print the 256 perception-space camera poses (T_W_C) and their 9-11 cm ring neighbours.\n"
+    "  ngf sim render [scene flags] [--views 0,10,20-22] [--out DIR] [--downsample F]\n"
+    "                 [--no-noise] [--sensor-seed N]\n"
+    "      Render depth (uint16 mm), colour and label PNGs of perception-space views.\n"
+    "  ngf sim export-graspnet [scene flags] --root DIR [--views LIST] [--downsample F]\n"
+    "                 [--no-noise]\n"
+    "      Write the scene as a GraspNet-1Billion folder DIR/scenes/scene_XXXX/realsense\n"
+    "      (all 256 views unless --views) plus DIR/scenes/scene_XXXX/scene.ply.\n"
+    "scene flags: --scene ID (default 100; 0-99 train, 100-129 test-seen, 130-159\n"
+    "  test-similar, 160-189 test-novel), --split, --seed, --objects DIR\n";
+
+const std::set<std::string> kSceneFlags = {"scene", "split", "seed", "objects", "help", "json",
+                                           "ply"};
+const std::set<std::string> kRenderFlags = {"scene",      "split", "seed",        "objects",
+                                            "help",       "views", "out",         "downsample",
+                                            "no-noise",   "sensor-seed", "root",  "json"};
+
+int Fail(const std::string& sub, const absl::Status& st) {
+  std::cerr << "ngf sim " << sub << ": " << st.message() << "\n";
+  return st.code() == absl::StatusCode::kInvalidArgument ||
+                 st.code() == absl::StatusCode::kOutOfRange
+             ? 2
+             : 1;
+}
+
+int SceneCommand(const Args& args) {
+  if (auto st = args.CheckKnown(kSceneFlags); !st.ok()) return Fail("scene", st);
+  auto setup = SetUpScene(args);
+  if (!setup.ok()) return Fail("scene", setup.status());
+  if (args.Has("ply")) {
+    const std::string path = args.GetString("ply", "scene.ply");
+    if (auto st = io::WritePly(path, setup->world->SceneMesh(true)); !st.ok()) {
+      return Fail("scene", st);
+    }
+  }
+  if (args.GetBool("json")) {
+    io::Json j = SceneToJson(setup->scene, *setup->library);
+    j["generate_s"] = setup->generate_s;
+    std::cout << j.Dump(2) << "\n";
+    return 0;
+  }
+  const auto& sc = setup->scene;
+  std::cout << absl::StrFormat("scene %d (%s objects, seed %d): %d objects, generated in %.3f s\n",
+                               sc.scene_id, sim::SplitName(sc.split), sc.seed, sc.objects.size(),
+                               setup->generate_s);
+  for (const auto& o : sc.objects) {
+    auto info = setup->library->Info(o.object_id);
+    const Vec3d t = o.T_W_O.t();
+    std::cout << absl::StrFormat("  %2d %-22s t=[%+.4f %+.4f %+.4f]\n", o.object_id,
+                                 info.ok() ? (*info)->name : "?", t.x(), t.y(), t.z());
+  }
+  return 0;
+}
+
+int ViewsCommand(const Args& args) {
+  if (auto st = args.CheckKnown({"json", "help"}); !st.ok()) return Fail("views", st);
+  auto space = sim::PerceptionSpace::Create();
+  if (!space.ok()) return Fail("views", space.status());
+  size_t min_n = 1000, max_n = 0, sum_n = 0, five = 0;
+  io::Json::Array views;
+  for (int i = 0; i < space->size(); ++i) {
+    const auto n = space->Neighbors(i);
+    min_n = std::min(min_n, n.size());
+    max_n = std::max(max_n, n.size());
+    sum_n += n.size();
+    five += n.size() >= 5;
+    if (args.GetBool("json")) {
+      io::Json v;
+      v["index"] = i;
+      v["ring"] = space->ring_of(i);
+      io::Json::Array m;
+      const Mat4d T = space->pose(i).matrix();
+      for (int r = 0; r < 4; ++r) {
+        for (int c = 0; c < 4; ++c) m.push_back(T(r, c));
+      }
+      v["T_W_C"] = io::Json(std::move(m));
+      io::Json::Array nb;
+      for (int j : n) nb.push_back(j);
+      v["ring_neighbors"] = io::Json(std::move(nb));
+      views.push_back(std::move(v));
+    }
+  }
+  if (args.GetBool("json")) {
+    io::Json j;
+    j["views"] = io::Json(std::move(views));
+    std::cout << j.Dump(1) << "\n";
+    return 0;
+  }
+  std::cout << absl::StrFormat(
+      "%d views on %d rings, radius %.2f m around [%.2f %.2f %.2f]\n"
+      "ring neighbours (camera centres 9-11 cm apart): min %d, mean %.2f, max %d; "
+      "%d views have >= 5\n",
+      space->size(), space->config().num_rings, space->config().radius_m,
+      space->config().target_W.x(), space->config().target_W.y(), space->config().target_W.z(),
+      min_n, static_cast<double>(sum_n) / space->size(), max_n, five);
+  return 0;
+}
+
+int RenderCommand(const Args& args) {
+  if (auto st = args.CheckKnown(kRenderFlags); !st.ok()) return Fail("render", st);
+  auto setup = SetUpScene(args);
+  if (!setup.ok()) return Fail("render", setup.status());
+  auto cfg = SensorConfigFromArgs(args);
+  if (!cfg.ok()) return Fail("render", cfg.status());
+  auto views = args.GetIntList("views", {0});
+  if (!views.ok()) return Fail("render", views.status());
+  auto space = sim::PerceptionSpace::Create();
+  if (!space.ok()) return Fail("render", space.status());
+  const std::string out = args.GetString("out", "ngf_render");
+  std::filesystem::create_directories(out);
+  const sim::RgbdSensor sensor(*cfg);
+  Progress progress("render", static_cast<int>(views->size()));
+  int done = 0;
+  for (int v : *views) {
+    auto pose = space->Pose(v);
+    if (!pose.ok()) return Fail("render", pose.status());
+    Timer t;
+    auto frame = sensor.Render(*setup->world, *pose, v);
+    if (!frame.ok()) return Fail("render", frame.status());
+    const double ms = t.ElapsedMs();
+    const std::string stem = absl::StrFormat("%s/%04d", out, v);
+    for (auto st : {io::WriteDepthPng(stem + "_depth.png", frame->depth_m),
+                    io::WriteColorPng(stem + "_rgb.png", frame->rgb),
+                    io::WriteLabelPng(stem + "_label.png", frame->label)}) {
+      if (!st.ok()) return Fail("render", st);
+    }
+    progress.Update(++done);
+    std::cout << absl::StrFormat("view %d: %dx%d rendered in %.1f ms -> %s_{depth,rgb,label}.png\n",
+                                 v, cfg->intrinsics.width, cfg->intrinsics.height, ms, stem);
+  }
+  return 0;
+}
+
+int ExportCommand(const Args& args) {
+  if (auto st = args.CheckKnown(kRenderFlags); !st.ok()) return Fail("export-graspnet", st);
+  if (!args.Has("root")) {
+    return Fail("export-graspnet", InvalidArgument("--root DIR is required"));
+  }
+  auto setup = SetUpScene(args);
+  if (!setup.ok()) return Fail("export-graspnet", setup.status());
+  auto cfg = SensorConfigFromArgs(args);
+  if (!cfg.ok()) return Fail("export-graspnet", cfg.status());
+  auto views = args.GetIntList("views", {});
+  if (!views.ok()) return Fail("export-graspnet", views.status());
+  auto space = sim::PerceptionSpace::Create();
+  if (!space.ok()) return Fail("export-graspnet", space.status());
+  const std::string root = args.GetString("root", "");
+  const sim::RgbdSensor sensor(*cfg);
+  Progress progress("export", views->empty() ? space->size() : static_cast<int>(views->size()));
+  Timer t;
+  auto st = sim::ExportGraspNetScene(*setup->world, *space, sensor, root, *views,
+                                     [&](int done, int) { progress.Update(done); });
+  if (!st.ok()) return Fail("export-graspnet", st);
+  const std::string scene_dir =
+      absl::StrFormat("%s/scenes/scene_%04d", root, setup->scene.scene_id);
+  if (auto s = io::WritePly(scene_dir + "/scene.ply", setup->world->SceneMesh(true)); !s.ok()) {
+    return Fail("export-graspnet", s);
+  }
+  std::cout << absl::StrFormat("exported scene %d to %s/realsense in %.2f s\n",
+                               setup->scene.scene_id, scene_dir, t.ElapsedSeconds());
+  return 0;
+}
+
+}  // namespace
+
+int RunSimCommand(int argc, char** argv) {
+  const Args args = Args::Parse(argc, argv, 2, {"help", "json", "no-noise"});
+  if (args.positional().empty() || args.GetBool("help")) {
+    std::cout << kUsage;
+    return args.GetBool("help") ? 0 : 2;
+  }
+  const std::string sub = args.positional()[0];
+  if (sub == "scene") return SceneCommand(args);
+  if (sub == "views") return ViewsCommand(args);
+  if (sub == "render") return RenderCommand(args);
+  if (sub == "export-graspnet") return ExportCommand(args);
+  std::cerr << "ngf sim: unknown subcommand '" << sub << "'\n" << kUsage;
+  return 2;
+}
+
+}  // namespace ngf::cli
