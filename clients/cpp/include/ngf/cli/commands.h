@@ -20,6 +20,8 @@ std::string ResolveObjectsDir(const Args& args);
 int RunSimCommand(int argc, char** argv);    // ngf sim scene|render|export-graspnet
 int RunBenchCommand(int argc, char** argv);  // ngf bench <name>
 int RunDemoCommand(int argc, char** argv);   // ngf demo
+int RunLabelsCommand(int argc, char** argv); // ngf labels
+int RunEvalCommand(int argc, char** argv);   // ngf eval
 
 }  // namespace ngf::cli
 
