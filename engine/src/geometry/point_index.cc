@@ -54,32 +54,38 @@ int64_t PointIndex::Nearest(const Vec3f& q, float* distance, float max_distance)
   const int cx = static_cast<int>(std::floor(c.x()));
   const int cy = static_cast<int>(std::floor(c.y()));
   const int cz = static_cast<int>(std::floor(c.z()));
-  // Distance from q to the grid box, to know when rings can no longer help.
-  const int max_ring = std::max({nx_, ny_, nz_}) + std::max({std::abs(cx), std::abs(cy), std::abs(cz)}) + 1;
-  for (int r = 0; r <= max_ring; ++r) {
+  // Rings of cells at Chebyshev distance r from q's cell; the first ring that
+  // touches the grid is where the search starts.
+  auto gap = [](int c, int n) { return c < 0 ? -c : (c >= n ? c - n + 1 : 0); };
+  const int r0 = std::max({gap(cx, nx_), gap(cy, ny_), gap(cz, nz_)});
+  const int r_max = r0 + std::max({nx_, ny_, nz_});
+  auto scan_cell = [&](int x, int y, int z) {
+    const int64_t k = CellKey(x, y, z);
+    for (uint32_t s = cell_start_[k]; s < cell_start_[k + 1]; ++s) {
+      const uint32_t i = sorted_[s];
+      const float d2 = (points_[i] - q).squaredNorm();
+      const bool better =
+          best < 0 ? d2 <= best_d2 : (d2 < best_d2 || (d2 == best_d2 && i < best));
+      if (better) {
+        best_d2 = d2;
+        best = i;
+      }
+    }
+  };
+  for (int r = r0; r <= r_max; ++r) {
     // Any point in ring r is at least (r − 1)·cell away from q.
     const float ring_min = std::max(0, r - 1) * cell_;
-    if (best >= 0 && ring_min * ring_min > best_d2) break;
-    if (best < 0 && std::isfinite(max_distance) && ring_min > max_distance) break;
-    for (int z = cz - r; z <= cz + r; ++z) {
-      if (z < 0 || z >= nz_) continue;
-      for (int y = cy - r; y <= cy + r; ++y) {
-        if (y < 0 || y >= ny_) continue;
-        const bool yz_shell = (std::abs(z - cz) == r) || (std::abs(y - cy) == r);
-        for (int x = cx - r; x <= cx + r; ++x) {
-          if (x < 0 || x >= nx_) continue;
-          if (!yz_shell && std::abs(x - cx) != r) continue;  // only the shell of the ring
-          const int64_t k = CellKey(x, y, z);
-          for (uint32_t s = cell_start_[k]; s < cell_start_[k + 1]; ++s) {
-            const uint32_t i = sorted_[s];
-            const float d2 = (points_[i] - q).squaredNorm();
-            const bool better = best < 0 ? d2 <= best_d2
-                                         : (d2 < best_d2 || (d2 == best_d2 && i < best));
-            if (better) {
-              best_d2 = d2;
-              best = i;
-            }
-          }
+    if (ring_min * ring_min > best_d2) break;
+    const int z0 = std::max(0, cz - r), z1 = std::min(nz_ - 1, cz + r);
+    const int y0 = std::max(0, cy - r), y1 = std::min(ny_ - 1, cy + r);
+    const int x0 = std::max(0, cx - r), x1 = std::min(nx_ - 1, cx + r);
+    for (int z = z0; z <= z1; ++z) {
+      for (int y = y0; y <= y1; ++y) {
+        if (std::abs(z - cz) == r || std::abs(y - cy) == r) {
+          for (int x = x0; x <= x1; ++x) scan_cell(x, y, z);
+        } else {
+          if (cx - r >= 0 && cx - r < nx_) scan_cell(cx - r, y, z);
+          if (r > 0 && cx + r >= 0 && cx + r < nx_) scan_cell(cx + r, y, z);
         }
       }
     }
