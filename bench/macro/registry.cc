@@ -24,6 +24,8 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        RunRaycastBench},
       {"sensor", "one 1280x720 RGB-D frame of a 10-object scene, and scene generation",
        RunSensorBench},
+      {"eval", "GraspNet AP evaluator on a 10-object scene: 50, 200 and 500 grasps",
+       RunEvalBench},
       {"labels", "object grasp labels and scene collision labels of a test-seen scene",
        RunLabelsBench},
   };

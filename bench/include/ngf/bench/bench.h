@@ -38,6 +38,7 @@ const std::vector<BenchInfo>& AllBenchmarks();
 // Individual benchmarks (bench/macro/<name>_bench.cc).
 absl::Status RunRaycastBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunSensorBench(const BenchOptions& options, std::ostream& out);
+absl::Status RunEvalBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunLabelsBench(const BenchOptions& options, std::ostream& out);
 
 }  // namespace ngf::bench

@@ -1,0 +1,220 @@
+// ngf eval: GraspNet-1Billion AP of a grasp dump on a simulated scene or on
+// one view of a GraspNet-layout folder (graspnetAPI protocol, engine eval/).
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <set>
+#include <string>
+
+#include "absl/strings/str_format.h"
+#include "ngf/cli/args.h"
+#include "ngf/cli/commands.h"
+#include "ngf/cli/sim_setup.h"
+#include "ngf/core/status.h"
+#include "ngf/core/timer.h"
+#include "ngf/eval/eval_scene.h"
+#include "ngf/eval/evaluator.h"
+#include "ngf/grasp/grasp.h"
+#include "ngf/io/graspnet_scene.h"
+#include "ngf/sim/perception_space.h"
+
+namespace ngf::cli {
+namespace {
+
+constexpr const char* kUsage =
+    "usage:\n"
+    "  ngf eval --grasps FILE.npy --scene ID [--split seen|similar|novel] [--seed N]\n"
+    "           [--objects DIR] [--frame world|camera --view N] [common flags]\n"
+    "      Evaluate grasps on simulated scene ID (grasps in the world/table frame by\n"
+    "      default; --frame camera: in the camera frame of perception-space view N).\n"
+    "  ngf eval --grasps FILE.npy --graspnet-root DIR --scene ID --view N\n"
+    "           [--camera realsense|kinect] [--models auto|dataset|library] [--objects DIR]\n"
+    "           [--frame camera|world] [common flags]\n"
+    "      Evaluate grasps on view N of a GraspNet-1Billion folder (real dataset or an\n"
+    "      `ngf sim export-graspnet` export). Grasps are in that view's camera frame by\n"
+    "      default, as graspnetAPI dumps are. Object meshes: DIR/models/NNN/nontextured.ply\n"
+    "      when DIR/models exists (--models auto), else the ngf object library.\n"
+    "common flags:\n"
+    "  --per-object N   grasps kept per object (10 = graspnetAPI, 5 = active protocol)\n"
+    "  --top-k N        precision@k for k = 1..N (default 50)\n"
+    "  --show N         top grasps listed in the text summary (default 10)\n"
+    "  --json           print the evaluation as JSON (AP, counts, precision table, grasps)\n"
+    "FILE.npy is an (N,17) GraspNet grasp array (score, width, height, depth, R, t, object id).\n"
+    "Widths above 0.1 m are clipped; non-finite or non-orthonormal rows are rejected.\n";
+
+const std::set<std::string> kFlags = {"grasps",     "scene", "split",         "seed",   "objects",
+                                      "view",       "frame", "graspnet-root", "camera", "models",
+                                      "per-object", "top-k", "show",          "json",   "help"};
+
+int Fail(const absl::Status& st) {
+  std::cerr << "ngf eval: " << st.message() << "\n";
+  return st.code() == absl::StatusCode::kInvalidArgument ||
+                 st.code() == absl::StatusCode::kOutOfRange
+             ? 2
+             : 1;
+}
+
+struct Prepared {
+  eval::EvalScene scene;
+  grasp::GraspGroup grasps_W;
+  int scene_id = 0;
+  int view = -1;  // -1: no view (sim scene in W)
+  std::string source;
+  std::string frame;
+};
+
+absl::StatusOr<int> GetNonNegativeInt(const Args& args, const std::string& key) {
+  if (!args.Has(key)) return InvalidArgument("--", key, " is required");
+  NGF_ASSIGN_OR_RETURN(const int64_t v, args.GetInt(key, 0));
+  if (v < 0 || v > 1000000) return InvalidArgument("--", key, " must be >= 0, got ", v);
+  return static_cast<int>(v);
+}
+
+absl::StatusOr<Prepared> Prepare(const Args& args) {
+  if (!args.Has("grasps")) return InvalidArgument("--grasps FILE.npy is required");
+  if (!args.Has("scene")) return InvalidArgument("--scene ID is required");
+  const std::string path = args.GetString("grasps", "");
+  if (!std::filesystem::exists(path)) return NotFound("--grasps: no such file: ", path);
+  NGF_ASSIGN_OR_RETURN(grasp::GraspGroup grasps, grasp::ReadGraspNpy(path));
+
+  Prepared p;
+  const bool folder = args.Has("graspnet-root");
+  p.frame = args.GetString("frame", folder ? "camera" : "world");
+  if (p.frame != "world" && p.frame != "camera") {
+    return InvalidArgument("--frame must be world or camera, got '", p.frame, "'");
+  }
+  NGF_ASSIGN_OR_RETURN(p.scene_id, GetNonNegativeInt(args, "scene"));
+
+  if (folder) {
+    for (const char* f : {"split", "seed"}) {
+      if (args.Has(f))
+        return InvalidArgument("--", f, " applies to simulated scenes, not --graspnet-root");
+    }
+    const std::string root = args.GetString("graspnet-root", "");
+    const std::string camera = args.GetString("camera", "realsense");
+    NGF_ASSIGN_OR_RETURN(p.view, GetNonNegativeInt(args, "view"));
+    auto reader = io::GraspNetSceneReader::Open(root, p.scene_id, camera);
+    if (!reader.ok()) return Annotate(reader.status(), "--graspnet-root");
+    const std::string models = args.GetString("models", "auto");
+    bool use_dataset = false;
+    if (models == "auto") {
+      use_dataset = std::filesystem::is_directory(root + "/models");
+    } else if (models == "dataset") {
+      use_dataset = true;
+    } else if (models != "library") {
+      return InvalidArgument("--models must be auto, dataset or library, got '", models, "'");
+    }
+    eval::MeshLoader loader;
+    if (use_dataset) {
+      loader = eval::DatasetMeshLoader(root);
+      p.source = absl::StrFormat("%s (models from %s/models)",
+                                 io::GraspNetCameraDir(root, p.scene_id, camera), root);
+    } else {
+      NGF_ASSIGN_OR_RETURN(std::shared_ptr<sim::ObjectLibrary> library,
+                           sim::ObjectLibrary::Load(ResolveObjectsDir(args)));
+      loader = eval::LibraryMeshLoader(library);
+      p.source = absl::StrFormat("%s (models from the ngf library %s)",
+                                 io::GraspNetCameraDir(root, p.scene_id, camera), library->dir());
+    }
+    NGF_ASSIGN_OR_RETURN(p.scene, eval::EvalScene::FromGraspNetView(*reader, p.view, loader));
+    p.grasps_W = p.frame == "camera" ? grasps.Transformed(*p.scene.camera_pose()) : grasps;
+    return p;
+  }
+
+  for (const char* f : {"camera", "models"}) {
+    if (args.Has(f)) return InvalidArgument("--", f, " applies only with --graspnet-root");
+  }
+  NGF_ASSIGN_OR_RETURN(SimSetup setup, SetUpScene(args));
+  p.source = absl::StrFormat("simulated scene %d (%s objects, seed %d)", setup.scene.scene_id,
+                             sim::SplitName(setup.scene.split), setup.scene.seed);
+  eval::EvalSceneOptions options;
+  SE3 T_W_C;
+  if (p.frame == "camera") {
+    NGF_ASSIGN_OR_RETURN(p.view, GetNonNegativeInt(args, "view"));
+    NGF_ASSIGN_OR_RETURN(const sim::PerceptionSpace space, sim::PerceptionSpace::Create());
+    auto pose = space.Pose(p.view);
+    if (!pose.ok()) return Annotate(pose.status(), "--view");
+    T_W_C = *pose;
+    options.crop_frame_W = T_W_C;  // crop in camera axes, as graspnetAPI does
+  } else if (args.Has("view")) {
+    return InvalidArgument("--view applies to simulated scenes only with --frame camera");
+  }
+  NGF_ASSIGN_OR_RETURN(p.scene, eval::EvalScene::FromSimWorld(*setup.world, options));
+  p.grasps_W = p.frame == "camera" ? grasps.Transformed(T_W_C) : grasps;
+  return p;
+}
+
+}  // namespace
+
+int RunEvalCommand(int argc, char** argv) {
+  const Args args = Args::Parse(argc, argv, 2, {"help", "json"});
+  if (args.GetBool("help")) {
+    std::cout << kUsage;
+    return 0;
+  }
+  if (argc <= 2) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  if (!args.positional().empty()) {
+    return Fail(InvalidArgument("unexpected argument '", args.positional()[0], "'"));
+  }
+  if (auto st = args.CheckKnown(kFlags); !st.ok()) return Fail(st);
+
+  eval::EvalConfig config;
+  auto per_object = args.GetInt("per-object", config.max_grasps_per_object);
+  if (!per_object.ok()) return Fail(per_object.status());
+  if (*per_object < 1 || *per_object > 100000) {
+    return Fail(InvalidArgument("--per-object must be >= 1 (10 = graspnetAPI, 5 = active), got ",
+                                *per_object));
+  }
+  config.max_grasps_per_object = static_cast<int>(*per_object);
+  auto top_k = args.GetInt("top-k", config.top_k);
+  if (!top_k.ok()) return Fail(top_k.status());
+  if (*top_k < 1 || *top_k > 100000) {
+    return Fail(InvalidArgument("--top-k must be >= 1, got ", *top_k));
+  }
+  config.top_k = static_cast<int>(*top_k);
+  auto show = args.GetInt("show", 10);
+  if (!show.ok()) return Fail(show.status());
+  if (*show < 0) return Fail(InvalidArgument("--show must be >= 0, got ", *show));
+
+  Timer setup_timer;
+  auto prepared = Prepare(args);
+  if (!prepared.ok()) return Fail(prepared.status());
+  const double setup_s = setup_timer.ElapsedSeconds();
+  Timer eval_timer;
+  auto result = eval::EvaluateGrasps(prepared->scene, prepared->grasps_W, config);
+  if (!result.ok()) {
+    return Fail(Annotate(result.status(), "--grasps " + args.GetString("grasps", "")));
+  }
+  const double eval_s = eval_timer.ElapsedSeconds();
+
+  if (args.GetBool("json")) {
+    eval::EvalJsonOptions json_options;
+    io::Json j = eval::FrameEvaluationToJson(*result, json_options);
+    j["scene_id"] = prepared->scene_id;
+    j["view"] = prepared->view;
+    j["source"] = prepared->source;
+    j["frame"] = prepared->frame;
+    j["grasps_file"] = args.GetString("grasps", "");
+    j["max_grasps_per_object"] = config.max_grasps_per_object;
+    io::Json::Array ids;
+    for (const eval::EvalObject& o : prepared->scene.objects()) ids.push_back(o.object_id);
+    j["object_ids"] = io::Json(std::move(ids));
+    j["setup_s"] = setup_s;
+    j["eval_s"] = eval_s;
+    std::cout << j.Dump(1) << "\n";
+    return 0;
+  }
+  std::cout << absl::StrFormat(
+      "%s%s: %d objects; grasps %s (%s frame); %d per object, top %d\n", prepared->source,
+      prepared->view >= 0 ? absl::StrFormat(", view %d", prepared->view) : std::string(),
+      prepared->scene.num_objects(), args.GetString("grasps", ""), prepared->frame,
+      config.max_grasps_per_object, config.top_k);
+  std::cout << eval::FormatEvaluationSummary(*result, static_cast<size_t>(*show));
+  std::cout << absl::StrFormat("evaluated in %.3f s (scene set-up %.2f s)\n", eval_s, setup_s);
+  return 0;
+}
+
+}  // namespace ngf::cli
