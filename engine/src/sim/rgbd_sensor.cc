@@ -22,7 +22,11 @@ absl::Status RgbdSensor::RenderHits(const SimWorld& world, const SE3& T_W_C,
 
 absl::StatusOr<RgbdFrame> RgbdSensor::Render(const SimWorld& world, const SE3& T_W_C,
                                              uint64_t frame_seed) const {
-  geometry::RayHits hits;
+  // Reused across calls on this thread: a 1280x720 hit buffer is ~30 MB, and
+  // fresh pages would cost more than the shading.
+  // (A reference, so the TBB workers below see this thread's buffer.)
+  thread_local geometry::RayHits thread_hits;
+  geometry::RayHits& hits = thread_hits;
   NGF_RETURN_IF_ERROR(RenderHits(world, T_W_C, &hits));
   const CameraIntrinsics& K = config_.intrinsics;
   const int W = K.width, H = K.height;
@@ -34,6 +38,8 @@ absl::StatusOr<RgbdFrame> RgbdSensor::Render(const SimWorld& world, const SE3& T
   const float cos_grazing = static_cast<float>(std::cos(nm.grazing_angle_deg * M_PI / 180.0));
   const Eigen::Matrix3f R = T_W_C.R().cast<float>();
   const Vec3f origin = T_W_C.t().cast<float>();
+  const float fcx = static_cast<float>(K.cx), fcy = static_cast<float>(K.cy);
+  const float inv_fx = static_cast<float>(1.0 / K.fx), inv_fy = static_cast<float>(1.0 / K.fy);
 
   RgbdFrame frame;
   frame.intrinsics = K;
@@ -52,17 +58,18 @@ absl::StatusOr<RgbdFrame> RgbdSensor::Render(const SimWorld& world, const SE3& T
         const float z = hits.t[i];
         clean.at(u, v) = z;
         frame.label.at(u, v) = static_cast<uint8_t>(std::min<uint32_t>(hits.geometry_id[i], 255));
-        const Vec3f dir = (R * Vec3f((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0f)).normalized();
+        const Vec3f ray = R * Vec3f((u - fcx) * inv_fx, (v - fcy) * inv_fy, 1.0f);
+        const Vec3f dir = ray.normalized();
         Vec3f n = hits.normal[i];
         if (n.dot(dir) > 0) n = -n;  // shade the side facing the camera
-        const Vec3f p = origin + z * (R * Vec3f((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0f));
+        const Vec3f p = origin + z * ray;
         const Vec3f albedo =
             world.Albedo(hits.geometry_id[i], hits.primitive_id[i], hits.uv[i], p);
         const float shade = ambient + (1.0f - ambient) * std::max(0.0f, n.dot(light));
         for (int c = 0; c < 3; ++c) {
           float value = albedo[c] * shade * 255.0f;
           if (noisy) value += rng.NormalApprox() * static_cast<float>(nm.color_noise_stddev);
-          frame.rgb.at(u, v, c) = static_cast<uint8_t>(std::clamp(std::round(value), 0.0f, 255.0f));
+          frame.rgb.at(u, v, c) = static_cast<uint8_t>(std::clamp(value + 0.5f, 0.0f, 255.0f));
         }
         if (noisy && -n.dot(dir) < cos_grazing) clean.at(u, v) = -z;  // mark grazing dropout
       }
@@ -82,7 +89,7 @@ absl::StatusOr<RgbdFrame> RgbdSensor::Render(const SimWorld& world, const SE3& T
         // Draw every random number unconditionally so realisations stay aligned.
         const double edge_draw = rng.Uniform();
         const double speckle_draw = rng.Uniform();
-        const double gauss = rng.Normal();
+        const double gauss = rng.NormalApprox();
         if (raw < 0.0f) continue;  // grazing
         if (z < nm.min_range_m || z > nm.max_range_m) continue;
         bool edge = false;

@@ -11,7 +11,8 @@
 //     stereo shadow band) and is dropped with probability edge_dropout_probability;
 //  4. speckle dropout with probability random_dropout_probability;
 //  5. axial Gaussian noise σ(z) = axial_base_m + axial_quadratic_per_m·z²
-//     (z in m), as stereo depth error grows with z².
+//     (z in m), as stereo depth error grows with z² (drawn with
+//     Rng::NormalApprox: unit variance, tails cut at ±3.46σ).
 // Colour: albedo (vertex colours, table texture) × (ambient + (1 − ambient)·
 // max(0, n·l)) with a fixed light direction, plus Gaussian pixel noise when
 // noise is on. Labels: 0 table/background, object id + 1.
