@@ -1,0 +1,49 @@
+// Volume rendering of one ray from decoded samples (ESLAM, DESIGN §4):
+//   σ_i = β·sigmoid(−β·s_i)   (s = TSDF in units of τ, positive in free space)
+//   α_i = 1 − exp(−σ_i)       (sample spacing not used, as the reference)
+//   T_i = Π_{j<i} (1 − α_j + 1e−10),  w_i = α_i·T_i
+//   depth = Σ w_i t_i,  colour = Σ w_i c_i,  graspness = Σ w_i g_i
+// No weight normalisation and no background term. The backward pass takes
+// dL/d(depth, colour, graspness) and returns dL/ds_i, dL/dc_i, dL/dg_i, dL/dβ
+// (analytic; checked against finite differences in tests).
+#ifndef NGF_RENDER_VOLUME_H_
+#define NGF_RENDER_VOLUME_H_
+
+#include "absl/types/span.h"
+
+namespace ngf::render {
+
+// Most samples a ray may have.
+inline constexpr int kMaxRaySamples = 256;
+
+struct RayRender {
+  float depth = 0;
+  float rgb[3] = {0, 0, 0};
+  float graspness = 0;
+  float weight_sum = 0;
+};
+
+// Computes weights w (size n) and the composite. `rgb` (3n, may be empty) and
+// `grasp` (n, may be empty) are optional per-sample values.
+RayRender RenderRay(absl::Span<const float> t, absl::Span<const float> sdf,
+                    absl::Span<const float> rgb, absl::Span<const float> grasp, float beta,
+                    absl::Span<float> weights);
+
+struct RayRenderGrad {
+  float depth = 0;
+  float rgb[3] = {0, 0, 0};
+  float graspness = 0;
+};
+
+// Gradients of a loss through RenderRay. Outputs: d_sdf (n), d_rgb (3n, if
+// rgb given), d_grasp (n, if grasp given); returns dL/dβ. `weights` are the
+// values RenderRay wrote.
+float RenderRayBackward(absl::Span<const float> t, absl::Span<const float> sdf,
+                        absl::Span<const float> rgb, absl::Span<const float> grasp, float beta,
+                        absl::Span<const float> weights, const RayRenderGrad& grad,
+                        absl::Span<float> d_sdf, absl::Span<float> d_rgb,
+                        absl::Span<float> d_grasp);
+
+}  // namespace ngf::render
+
+#endif  // NGF_RENDER_VOLUME_H_

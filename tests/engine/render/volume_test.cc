@@ -1,0 +1,127 @@
+#include "ngf/render/volume.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "ngf/core/random.h"
+#include "ngf/render/losses.h"
+
+namespace ngf::render {
+namespace {
+
+struct RayCase {
+  std::vector<float> t, s, rgb, g;
+  float beta = 10;
+};
+
+RayCase MakeRay(uint64_t seed, int n = 40) {
+  Rng rng(seed);
+  RayCase r;
+  for (int i = 0; i < n; ++i) {
+    r.t.push_back(0.3f + 0.01f * i);
+    // A surface crossing near the middle of the ray.
+    r.s.push_back(std::tanh((0.5f - r.t.back()) / 0.04f) + 0.05f * static_cast<float>(rng.Normal()));
+    for (int c = 0; c < 3; ++c) r.rgb.push_back(rng.UniformF());
+    r.g.push_back(rng.UniformF());
+  }
+  r.beta = 8.0f + 4.0f * rng.UniformF();
+  return r;
+}
+
+// A scalar loss of the rendered values with fixed random coefficients.
+double Loss(const RayCase& r, const RayRenderGrad& k) {
+  std::vector<float> w(r.t.size());
+  const RayRender out = RenderRay(r.t, r.s, r.rgb, r.g, r.beta, absl::MakeSpan(w));
+  double l = k.depth * out.depth + k.graspness * out.graspness;
+  for (int c = 0; c < 3; ++c) l += k.rgb[c] * out.rgb[c];
+  return l;
+}
+
+TEST(VolumeRenderTest, WeightsAreATerminationDistribution) {
+  const RayCase r = MakeRay(1);
+  std::vector<float> w(r.t.size());
+  const RayRender out = RenderRay(r.t, r.s, {}, {}, r.beta, absl::MakeSpan(w));
+  EXPECT_GT(out.weight_sum, 0.9f);
+  EXPECT_LE(out.weight_sum, 1.0f + 1e-5f);
+  // The surface at t = 0.5 dominates the depth.
+  EXPECT_NEAR(out.depth / out.weight_sum, 0.5f, 0.03f);
+}
+
+TEST(VolumeRenderTest, BackwardMatchesFiniteDifferences) {
+  for (uint64_t seed : {2, 3, 4}) {
+    RayCase r = MakeRay(seed);
+    RayRenderGrad k;
+    k.depth = 0.7f;
+    k.rgb[0] = -0.3f;
+    k.rgb[1] = 0.5f;
+    k.rgb[2] = 0.2f;
+    k.graspness = -1.1f;
+    std::vector<float> w(r.t.size()), ds(r.t.size()), drgb(3 * r.t.size()), dg(r.t.size());
+    RenderRay(r.t, r.s, r.rgb, r.g, r.beta, absl::MakeSpan(w));
+    const float dbeta = RenderRayBackward(r.t, r.s, r.rgb, r.g, r.beta, w, k, absl::MakeSpan(ds),
+                                          absl::MakeSpan(drgb), absl::MakeSpan(dg));
+    const float h = 1e-3f;
+    auto fd = [&](float* x) {
+      const float x0 = *x;
+      *x = x0 + h;
+      const double lp = Loss(r, k);
+      *x = x0 - h;
+      const double lm = Loss(r, k);
+      *x = x0;
+      return (lp - lm) / (2 * h);
+    };
+    for (size_t i = 0; i < r.t.size(); ++i) {
+      EXPECT_NEAR(ds[i], fd(&r.s[i]), 2e-3 + 2e-2 * std::abs(ds[i])) << "sdf " << i;
+      EXPECT_NEAR(dg[i], fd(&r.g[i]), 1e-3) << "grasp " << i;
+      EXPECT_NEAR(drgb[3 * i + 1], fd(&r.rgb[3 * i + 1]), 1e-3) << "rgb " << i;
+    }
+    EXPECT_NEAR(dbeta, fd(&r.beta), 2e-3 + 2e-2 * std::abs(dbeta));
+  }
+}
+
+TEST(LossTest, SdfLossGradientsMatchFiniteDifferences) {
+  RayCase r = MakeRay(5);
+  const float D = 0.5f, tau = 0.04f;
+  LossCounts counts;
+  counts.AddSamples(r.t, D, tau);
+  ASSERT_GT(counts.free_space, 0u);
+  ASSERT_GT(counts.center, 0u);
+  ASSERT_GT(counts.tail, 0u);
+  const LossWeights w;
+  auto total = [&]() {
+    LossTerms terms;
+    std::vector<float> d(r.t.size(), 0.0f);
+    AccumulateSdfLoss(r.t, r.s, D, tau, counts, w, &terms, absl::MakeSpan(d));
+    return terms.Total(w);
+  };
+  std::vector<float> d(r.t.size(), 0.0f);
+  LossTerms terms;
+  AccumulateSdfLoss(r.t, r.s, D, tau, counts, w, &terms, absl::MakeSpan(d));
+  for (size_t i = 0; i < r.t.size(); ++i) {
+    const float s0 = r.s[i], h = 1e-3f;
+    r.s[i] = s0 + h;
+    const double lp = total();
+    r.s[i] = s0 - h;
+    const double lm = total();
+    r.s[i] = s0;
+    EXPECT_NEAR(d[i], (lp - lm) / (2 * h), 1e-3 + 1e-2 * std::abs(d[i])) << "sample " << i;
+  }
+  // Behind the surface band nothing is penalised; a ray without depth adds nothing.
+  EXPECT_EQ(ClassifySample(D + 2 * tau, D, tau), SampleKind::kNone);
+  LossTerms none;
+  std::vector<float> dn(r.t.size(), 0.0f);
+  AccumulateSdfLoss(r.t, r.s, 0.0f, tau, counts, w, &none, absl::MakeSpan(dn));
+  EXPECT_EQ(none.Total(w), 0.0);
+}
+
+TEST(LossTest, SquaredErrorGradient) {
+  double term = 0;
+  const float g = SquaredErrorGrad(0.7f, 0.5f, 4, 0.1f, &term);
+  EXPECT_NEAR(term, 0.04 / 4, 1e-7);
+  EXPECT_NEAR(g, 2 * 0.1 * 0.2 / 4, 1e-7);
+}
+
+}  // namespace
+}  // namespace ngf::render
