@@ -1,5 +1,8 @@
 #include "ngf/sim/ground_truth.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -124,19 +127,24 @@ absl::StatusOr<PixelGraspness> SceneGroundTruth::RenderPixelGraspness(
   out.mask = LabelImage(W, H, 1, 0);
   if (box.IsEmpty() || label_index_->size() == 0) return out;
   box = box.Padded(static_cast<float>(config_.workspace_margin_m));
-  float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
-  for (int v = 0; v < H; ++v) {
-    for (int u = 0; u < W; ++u) {
-      const size_t i = static_cast<size_t>(v) * W + u;
-      if (!(frame.depth_m.at(u, v) > 0) || !box.Contains(pts_W[i])) continue;
-      const int64_t nn = label_index_->Nearest(pts_W[i]);
-      if (nn < 0) continue;
-      const float g = all_graspness_[nn];
-      out.raw.at(u, v) = g;
-      out.mask.at(u, v) = 1;
-      lo = std::min(lo, g);
-      hi = std::max(hi, g);
+  // Nearest label point per masked pixel (TBB over rows), then the frame's range.
+  tbb::parallel_for(tbb::blocked_range<int>(0, H), [&](const tbb::blocked_range<int>& rows) {
+    for (int v = rows.begin(); v != rows.end(); ++v) {
+      for (int u = 0; u < W; ++u) {
+        const size_t i = static_cast<size_t>(v) * W + u;
+        if (!(frame.depth_m.at(u, v) > 0) || !box.Contains(pts_W[i])) continue;
+        const int64_t nn = label_index_->Nearest(pts_W[i]);
+        if (nn < 0) continue;
+        out.raw.at(u, v) = all_graspness_[nn];
+        out.mask.at(u, v) = 1;
+      }
     }
+  });
+  float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
+  for (size_t i = 0; i < out.raw.num_pixels(); ++i) {
+    if (!out.mask.data()[i]) continue;
+    lo = std::min(lo, out.raw.data()[i]);
+    hi = std::max(hi, out.raw.data()[i]);
   }
   if (hi > lo) {
     for (size_t i = 0; i < out.raw.num_pixels(); ++i) {
