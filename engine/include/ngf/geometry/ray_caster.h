@@ -16,6 +16,10 @@
 // streams with the COHERENT flag) over TBB; arbitrary ray batches as 64-ray
 // streams. The *Reference functions trace each ray with rtcIntersect1 in a
 // plain loop and exist to test the fast paths.
+//
+// Input handling (all queries): t_near < 0 is treated as 0, and when
+// !(t_near <= t_far) every ray misses. A ray whose origin or direction is not
+// finite, or whose direction is zero, misses (is never handed to Embree).
 #ifndef NGF_GEOMETRY_RAY_CASTER_H_
 #define NGF_GEOMETRY_RAY_CASTER_H_
 
@@ -42,18 +46,21 @@ struct RayHits {
   std::vector<uint32_t> primitive_id;  // triangle index in its mesh; kInvalidId on a miss
   std::vector<uint32_t> geometry_id;   // user id of the instance; kInvalidId on a miss
   std::vector<Vec3f> normal;           // unit, world frame; zero on a miss
-  std::vector<Vec2f> uv;               // barycentric (u, v) of the hit: p = (1−u−v)v0 + u·v1 + v·v2
+  std::vector<Vec2f> uv;  // barycentric (u, v) of the hit: p = (1−u−v)v0 + u·v1 + v·v2
 
+  // Sets every array to n entries. Contents are unspecified until a query
+  // writes them (every query writes every entry it reports).
   void Resize(size_t n);
   size_t size() const { return t.size(); }
   bool hit(size_t i) const { return geometry_id[i] != kInvalidId; }
 };
 
 struct ClosestPoints {
-  std::vector<Vec3f> point;            // closest surface point (world)
-  std::vector<float> distance;         // +inf when nothing within max_distance
+  std::vector<Vec3f> point;     // closest surface point (world)
+  std::vector<float> distance;  // +inf when nothing within max_distance
   std::vector<uint32_t> primitive_id;
   std::vector<uint32_t> geometry_id;
+  // Sets every array to n entries (contents unspecified until written).
   void Resize(size_t n);
 };
 
@@ -82,10 +89,13 @@ class RayScene {
  public:
   struct Instance {
     std::shared_ptr<const MeshShape> shape;
-    SE3 T_W_O;                  // mesh frame → world
-    uint32_t geometry_id = 0;   // reported in hits; need not be unique or dense
+    SE3 T_W_O;                 // mesh frame → world
+    uint32_t geometry_id = 0;  // reported in hits; need not be unique or dense
   };
 
+  // Fails, naming the instance index, on a null shape or a pose that is not
+  // finite or not rigid. An empty instance list gives a scene where every
+  // query misses.
   static absl::StatusOr<std::shared_ptr<const RayScene>> Build(std::vector<Instance> instances);
   // Convenience: one mesh in the world frame, geometry id 0.
   static absl::StatusOr<std::shared_ptr<const RayScene>> FromMesh(
@@ -98,11 +108,13 @@ class RayScene {
   size_t num_triangles() const { return num_triangles_; }
   const Bounds3f& bounds() const { return bounds_; }
 
-  // Intersects rays (origins[i], directions[i]) over [t_near, t_far]. Sizes must
-  // match; `hits` is resized. Fast path: 64-ray streams over TBB.
-  void CastRays(absl::Span<const Vec3f> origins, absl::Span<const Vec3f> directions,
-                RayHits* hits, float t_near = 0.0f,
-                float t_far = std::numeric_limits<float>::infinity()) const;
+  // Intersects rays (origins[i], directions[i]) over [t_near, t_far]. Sizes
+  // should match; a size mismatch is a caller bug that is handled, not
+  // trapped: `hits` is resized to max(origins.size(), directions.size()) and
+  // the entries past the shorter span are misses. Fast path: 64-ray streams
+  // over TBB (INCOHERENT flag).
+  void CastRays(absl::Span<const Vec3f> origins, absl::Span<const Vec3f> directions, RayHits* hits,
+                float t_near = 0.0f, float t_far = std::numeric_limits<float>::infinity()) const;
   void CastRaysReference(absl::Span<const Vec3f> origins, absl::Span<const Vec3f> directions,
                          RayHits* hits, float t_near = 0.0f,
                          float t_far = std::numeric_limits<float>::infinity()) const;
@@ -110,19 +122,30 @@ class RayScene {
   // Primary rays of a pinhole camera at pose T_W_C, one per pixel centre
   // (integer u, v), row-major: ray index v·width + u. Directions are
   // R_W_C·((u−cx)/fx, (v−cy)/fy, 1), so hits->t is z-depth in metres.
+  // Invalid intrinsics (CameraIntrinsics::Validate fails) give an empty
+  // `hits`; a non-finite pose gives all misses. The fast path and both per-ray
+  // versions generate bit-identical rays.
   void CastCamera(const CameraIntrinsics& intrinsics, const SE3& T_W_C, RayHits* hits,
-                  float t_near = 0.0f,
-                  float t_far = std::numeric_limits<float>::infinity()) const;
+                  float t_near = 0.0f, float t_far = std::numeric_limits<float>::infinity()) const;
   void CastCameraReference(const CameraIntrinsics& intrinsics, const SE3& T_W_C, RayHits* hits,
                            float t_near = 0.0f,
                            float t_far = std::numeric_limits<float>::infinity()) const;
+  // The per-ray baseline for benchmarks: the same 8×8 tiles over TBB as
+  // CastCamera, but each ray traced alone with rtcIntersect1 (no stream, no
+  // coherent traversal). Same results as CastCameraReference.
+  void CastCameraPerRayParallel(const CameraIntrinsics& intrinsics, const SE3& T_W_C, RayHits* hits,
+                                float t_near = 0.0f,
+                                float t_far = std::numeric_limits<float>::infinity()) const;
 
-  // occluded[i] = 1 when anything is hit on [t_near, t_far] (rtcOccluded1M streams).
+  // occluded[i] = 1 when anything is hit on [t_near, t_far] (rtcOccluded1M
+  // streams). Size mismatch as in CastRays: the extra entries are 0.
   void Occluded(absl::Span<const Vec3f> origins, absl::Span<const Vec3f> directions,
                 std::vector<uint8_t>* occluded, float t_near = 0.0f,
                 float t_far = std::numeric_limits<float>::infinity()) const;
 
   // Closest surface point to each query within max_distance (rtcPointQuery).
+  // Queries with nothing within max_distance (or a non-finite point) get
+  // distance +inf, point zero and kInvalidId ids.
   void ComputeClosestPoints(absl::Span<const Vec3f> points, ClosestPoints* out,
                             float max_distance = std::numeric_limits<float>::infinity()) const;
 
