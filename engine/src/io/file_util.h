@@ -24,6 +24,9 @@ inline absl::string_view Av(std::string_view s) { return absl::string_view(s.dat
 // Formats a size list as "(256,4,4)", "(5,)" or "()".
 std::string ShapeString(const size_t* dims, size_t n);
 
+// Appends code point `cp` (≤ 0x10FFFF) to `out` as UTF-8.
+void AppendUtf8(uint32_t cp, std::string* out);
+
 }  // namespace ngf::io::internal
 
 #endif  // NGF_SRC_IO_FILE_UTIL_H_

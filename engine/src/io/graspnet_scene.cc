@@ -22,6 +22,7 @@ namespace ngf::io {
 namespace {
 
 namespace fs = std::filesystem;
+using internal::AppendUtf8;
 using internal::Av;
 
 constexpr double kPoseTolerance = 1e-5;
@@ -236,21 +237,7 @@ class XmlParser {
         if (r.ec != std::errc() || r.ptr != e || cp == 0 || cp > 0x10ffff) {
           return Error("bad character reference '&", Av(ent), ";'");
         }
-        if (cp < 0x80) {
-          out->push_back(static_cast<char>(cp));
-        } else if (cp < 0x800) {
-          out->push_back(static_cast<char>(0xc0 | (cp >> 6)));
-          out->push_back(static_cast<char>(0x80 | (cp & 0x3f)));
-        } else if (cp < 0x10000) {
-          out->push_back(static_cast<char>(0xe0 | (cp >> 12)));
-          out->push_back(static_cast<char>(0x80 | ((cp >> 6) & 0x3f)));
-          out->push_back(static_cast<char>(0x80 | (cp & 0x3f)));
-        } else {
-          out->push_back(static_cast<char>(0xf0 | (cp >> 18)));
-          out->push_back(static_cast<char>(0x80 | ((cp >> 12) & 0x3f)));
-          out->push_back(static_cast<char>(0x80 | ((cp >> 6) & 0x3f)));
-          out->push_back(static_cast<char>(0x80 | (cp & 0x3f)));
-        }
+        AppendUtf8(cp, out);
       } else {
         return Error("unknown entity '&", Av(ent), ";'");
       }
