@@ -4,6 +4,7 @@
 #define NGF_CORE_IMAGE_H_
 
 #include <cassert>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
