@@ -1,0 +1,255 @@
+#include "ngf/field/field_io.h"
+
+#include <bit>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "ngf/core/status.h"
+
+namespace ngf::field {
+namespace {
+
+static_assert(std::endian::native == std::endian::little,
+              "the field state format is little-endian; add byte swapping for this host");
+
+constexpr char kMagic[8] = {'N', 'G', 'F', 'F', 'I', 'E', 'L', 'D'};
+constexpr char kEnd[8] = {'N', 'G', 'F', 'F', 'E', 'N', 'D', '!'};
+
+class Writer {
+ public:
+  explicit Writer(std::ostream& out) : out_(out) {}
+  void Bytes(const void* p, size_t n) { out_.write(static_cast<const char*>(p), n); }
+  template <typename T>
+  void Pod(const T& v) {
+    Bytes(&v, sizeof(T));
+  }
+  void Floats(absl::Span<const float> v) { Bytes(v.data(), v.size() * sizeof(float)); }
+  bool ok() const { return static_cast<bool>(out_); }
+
+ private:
+  std::ostream& out_;
+};
+
+class Reader {
+ public:
+  explicit Reader(std::istream& in) : in_(in) {}
+  absl::Status Bytes(void* p, size_t n, const std::string& what) {
+    in_.read(static_cast<char*>(p), n);
+    if (static_cast<size_t>(in_.gcount()) != n) {
+      return DataLoss("field state: stream ended while reading ", what);
+    }
+    return absl::OkStatus();
+  }
+  template <typename T>
+  absl::Status Pod(T* v, const std::string& what) {
+    return Bytes(v, sizeof(T), what);
+  }
+  absl::Status Floats(std::vector<float>* v, size_t n, const std::string& what) {
+    v->resize(n);
+    return Bytes(v->data(), n * sizeof(float), what);
+  }
+
+ private:
+  std::istream& in_;
+};
+
+// The config values that define shapes, in file order.
+struct ConfigValue {
+  const char* name;
+  float value;
+};
+std::vector<ConfigValue> ShapeValues(const FieldConfig& c) {
+  return {{"bounds_W.min.x", c.bounds_W.min.x()},
+          {"bounds_W.min.y", c.bounds_W.min.y()},
+          {"bounds_W.min.z", c.bounds_W.min.z()},
+          {"bounds_W.max.x", c.bounds_W.max.x()},
+          {"bounds_W.max.y", c.bounds_W.max.y()},
+          {"bounds_W.max.z", c.bounds_W.max.z()},
+          {"bound_dividable_m", c.bound_dividable_m},
+          {"coarse_res_m", c.coarse_res_m},
+          {"fine_res_m", c.fine_res_m},
+          {"color_coarse_res_m", c.color_coarse_res_m},
+          {"color_fine_res_m", c.color_fine_res_m}};
+}
+
+const char* kLevelName[kLevels] = {"coarse", "fine"};
+const char* kAxesName[kPlanesPerLevel] = {"xy", "xz", "yz"};
+
+std::string PlaneName(int b, int p) {
+  return absl::StrCat(BranchName(b), " ", kLevelName[p / kPlanesPerLevel], " ",
+                      kAxesName[p % kPlanesPerLevel], " plane");
+}
+
+}  // namespace
+
+absl::Status SaveFieldState(const NeuralGraspnessField& field, const SparseAdam* adam,
+                            std::ostream& out) {
+  Writer w(out);
+  w.Bytes(kMagic, sizeof(kMagic));
+  w.Pod(kFieldStateVersion);
+  const FieldConfig& c = field.config();
+  for (const ConfigValue& v : ShapeValues(c)) w.Pod(v.value);
+  w.Pod(static_cast<int32_t>(c.channels));
+  w.Pod(c.init_std);
+  w.Pod(c.beta_init);
+  w.Pod(c.seed);
+  for (int b = 0; b < kNumBranches; ++b) {
+    const FeaturePlanes& planes = field.planes(b);
+    for (int p = 0; p < kPlanesPerSet; ++p) {
+      w.Pod(static_cast<int32_t>(planes.shape(p).width));
+      w.Pod(static_cast<int32_t>(planes.shape(p).height));
+    }
+    w.Floats(planes.data());
+  }
+  for (int b = 0; b < kNumBranches; ++b) {
+    w.Pod(static_cast<int32_t>(field.decoder(b).out_dim()));
+    w.Floats(field.decoder(b).params());
+  }
+  w.Pod(field.beta());
+  w.Pod(static_cast<uint8_t>(adam != nullptr));
+  if (adam != nullptr) {
+    const AdamOptions& o = adam->options();
+    for (float lr : o.lr) w.Pod(lr);
+    w.Pod(o.beta1);
+    w.Pod(o.beta2);
+    w.Pod(o.eps);
+    const AdamState& s = adam->state();
+    for (int g = 0; g < kNumParamGroups; ++g) w.Pod(s.step(g));
+    for (int b = 0; b < kNumBranches; ++b) {
+      w.Floats(s.plane_m(b));
+      w.Floats(s.plane_v(b));
+      w.Floats(s.decoder_m(b));
+      w.Floats(s.decoder_v(b));
+    }
+    w.Pod(s.beta_m());
+    w.Pod(s.beta_v());
+  }
+  w.Bytes(kEnd, sizeof(kEnd));
+  out.flush();
+  if (!w.ok()) return DataLoss("field state: writing to the output stream failed");
+  return absl::OkStatus();
+}
+
+absl::Status LoadFieldState(std::istream& in, NeuralGraspnessField* field, SparseAdam* adam) {
+  Reader r(in);
+  char magic[8];
+  NGF_RETURN_IF_ERROR(r.Bytes(magic, sizeof(magic), "the magic"));
+  if (std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) {
+    return DataLoss("field state: bad magic (not an ngf field state)");
+  }
+  uint32_t version = 0;
+  NGF_RETURN_IF_ERROR(r.Pod(&version, "the version"));
+  if (version != kFieldStateVersion) {
+    return DataLoss("field state: version ", version, " is not supported (this build reads ",
+                    kFieldStateVersion, ")");
+  }
+  const FieldConfig& c = field->config();
+  for (const ConfigValue& v : ShapeValues(c)) {
+    float stored;
+    NGF_RETURN_IF_ERROR(r.Pod(&stored, absl::StrCat("config ", v.name)));
+    if (std::memcmp(&stored, &v.value, sizeof(float)) != 0) {
+      return InvalidArgument("field state: ", v.name, " stored ", stored, ", field has ", v.value);
+    }
+  }
+  int32_t channels;
+  NGF_RETURN_IF_ERROR(r.Pod(&channels, "config channels"));
+  if (channels != c.channels) {
+    return InvalidArgument("field state: channels stored ", channels, ", field has ", c.channels);
+  }
+  float init_std, beta_init;
+  uint64_t seed;
+  NGF_RETURN_IF_ERROR(r.Pod(&init_std, "config init_std"));
+  NGF_RETURN_IF_ERROR(r.Pod(&beta_init, "config beta_init"));
+  NGF_RETURN_IF_ERROR(r.Pod(&seed, "config seed"));
+
+  std::array<std::vector<float>, kNumBranches> planes, decoders;
+  for (int b = 0; b < kNumBranches; ++b) {
+    const FeaturePlanes& fp = field->planes(b);
+    for (int p = 0; p < kPlanesPerSet; ++p) {
+      int32_t wh[2];
+      NGF_RETURN_IF_ERROR(r.Bytes(wh, sizeof(wh), PlaneName(b, p) + " shape"));
+      if (wh[0] != fp.shape(p).width || wh[1] != fp.shape(p).height) {
+        return InvalidArgument("field state: ", PlaneName(b, p), " stored ", wh[0], "x", wh[1],
+                               ", field has ", fp.shape(p).width, "x", fp.shape(p).height);
+      }
+    }
+    NGF_RETURN_IF_ERROR(
+        r.Floats(&planes[b], fp.num_values(), absl::StrCat(BranchName(b), " planes")));
+  }
+  for (int b = 0; b < kNumBranches; ++b) {
+    int32_t out_dim;
+    const std::string name = absl::StrCat(BranchName(b), " decoder");
+    NGF_RETURN_IF_ERROR(r.Pod(&out_dim, name + " output size"));
+    if (out_dim != field->decoder(b).out_dim()) {
+      return InvalidArgument("field state: ", name, " output size stored ", out_dim, ", field has ",
+                             field->decoder(b).out_dim());
+    }
+    NGF_RETURN_IF_ERROR(r.Floats(&decoders[b], field->decoder(b).num_params(), name));
+  }
+  float beta;
+  NGF_RETURN_IF_ERROR(r.Pod(&beta, "beta"));
+  uint8_t has_adam;
+  NGF_RETURN_IF_ERROR(r.Pod(&has_adam, "the optimiser flag"));
+  if (has_adam > 1) return DataLoss("field state: optimiser flag ", int{has_adam}, " invalid");
+
+  AdamOptions options;
+  std::array<int64_t, kNumParamGroups> steps{};
+  std::array<std::vector<float>, kNumBranches> pm, pv, dm, dv;
+  float beta_m = 0, beta_v = 0;
+  if (has_adam) {
+    for (float& lr : options.lr) NGF_RETURN_IF_ERROR(r.Pod(&lr, "optimiser learning rates"));
+    NGF_RETURN_IF_ERROR(r.Pod(&options.beta1, "optimiser beta1"));
+    NGF_RETURN_IF_ERROR(r.Pod(&options.beta2, "optimiser beta2"));
+    NGF_RETURN_IF_ERROR(r.Pod(&options.eps, "optimiser eps"));
+    NGF_RETURN_IF_ERROR(options.Validate());
+    for (int64_t& s : steps) NGF_RETURN_IF_ERROR(r.Pod(&s, "optimiser steps"));
+    for (int b = 0; b < kNumBranches; ++b) {
+      const size_t np = field->planes(b).num_values();
+      const size_t nd = field->decoder(b).num_params();
+      const std::string name = absl::StrCat(BranchName(b), " optimiser moments");
+      NGF_RETURN_IF_ERROR(r.Floats(&pm[b], np, name));
+      NGF_RETURN_IF_ERROR(r.Floats(&pv[b], np, name));
+      NGF_RETURN_IF_ERROR(r.Floats(&dm[b], nd, name));
+      NGF_RETURN_IF_ERROR(r.Floats(&dv[b], nd, name));
+    }
+    NGF_RETURN_IF_ERROR(r.Pod(&beta_m, "optimiser beta moments"));
+    NGF_RETURN_IF_ERROR(r.Pod(&beta_v, "optimiser beta moments"));
+  }
+  char end[8];
+  NGF_RETURN_IF_ERROR(r.Bytes(end, sizeof(end), "the end marker"));
+  if (std::memcmp(end, kEnd, sizeof(kEnd)) != 0) {
+    return DataLoss("field state: bad end marker (corrupt or mismatched data)");
+  }
+
+  // Commit.
+  auto copy = [](const std::vector<float>& src, absl::Span<float> dst) {
+    std::memcpy(dst.data(), src.data(), src.size() * sizeof(float));
+  };
+  for (int b = 0; b < kNumBranches; ++b) {
+    copy(planes[b], field->planes(b).data());
+    copy(decoders[b], field->decoder(b).params());
+  }
+  field->beta() = beta;
+  if (adam != nullptr) {
+    if (!has_adam) {
+      adam->Reset();
+    } else {
+      NGF_RETURN_IF_ERROR(adam->set_options(options));
+      AdamState& s = adam->state();
+      for (int g = 0; g < kNumParamGroups; ++g) s.step(g) = steps[g];
+      for (int b = 0; b < kNumBranches; ++b) {
+        copy(pm[b], s.plane_m(b));
+        copy(pv[b], s.plane_v(b));
+        copy(dm[b], s.decoder_m(b));
+        copy(dv[b], s.decoder_v(b));
+      }
+      s.beta_m() = beta_m;
+      s.beta_v() = beta_v;
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace ngf::field

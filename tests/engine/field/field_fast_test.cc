@@ -1,0 +1,385 @@
+// The fast path (tiles, Eigen GEMMs, TBB) against the scalar double-precision reference, its own
+// finite differences, thread/slot invariance and determinism.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <set>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "field_test_util.h"
+#include "ngf/field/field.h"
+#include "ngf/field/reference_field.h"
+#include "ngf/field/sparse_adam.h"
+
+namespace ngf::field {
+namespace {
+
+using testing::AllClose;
+using testing::BitEqual;
+using testing::DensePlaneGrad;
+using testing::MakeField;
+using testing::RandomPoints;
+using testing::RandomVector;
+using testing::SmallConfig;
+
+// Outputs and dL/doutputs of n samples.
+struct Batch {
+  std::vector<Vec3f> points;
+  std::vector<float> sdf, rgb, grasp;     // outputs
+  std::vector<float> gsdf, grgb, ggrasp;  // gradients
+  explicit Batch(Rng& rng, int n, const Bounds3f& box, double outside = 0.25)
+      : points(RandomPoints(rng, n, box, outside)),
+        sdf(n),
+        rgb(3 * n),
+        grasp(n),
+        gsdf(RandomVector(rng, n)),
+        grgb(RandomVector(rng, 3 * n)),
+        ggrasp(RandomVector(rng, n)) {}
+  FieldOutputs outputs() {
+    return {absl::MakeSpan(sdf), absl::MakeSpan(rgb), absl::MakeSpan(grasp)};
+  }
+  FieldOutputGrads grads() const { return {gsdf, grgb, ggrasp}; }
+};
+
+struct RefResult {
+  std::vector<double> sdf, rgb, grasp;
+  ReferenceField::Gradients grads;
+};
+
+RefResult RunReference(const ReferenceField& ref, const Batch& batch, HeadMask heads) {
+  RefResult r{{}, {}, {}, ReferenceField::Gradients(ref)};
+  for (size_t i = 0; i < batch.points.size(); ++i) {
+    const Vec3d p = batch.points[i].cast<double>();
+    const ReferenceField::Output o = ref.Forward(p, heads);
+    r.sdf.push_back(o.sdf);
+    r.rgb.insert(r.rgb.end(), o.rgb.begin(), o.rgb.end());
+    r.grasp.push_back(o.grasp);
+    ReferenceField::OutputGrad g;
+    g.sdf = batch.gsdf[i];
+    for (int k = 0; k < 3; ++k) g.rgb[k] = batch.grgb[3 * i + k];
+    g.grasp = batch.ggrasp[i];
+    ref.Backward(p, heads, g, &r.grads);
+  }
+  return r;
+}
+
+// Relative tolerance of fast (float) vs reference (double): float rounding through 24-term
+// bilinear sums, three small GEMMs and accumulation over ≤ 1000 samples stays near 1e-6.
+constexpr double kRtol = 1e-5;
+
+void ExpectMatchesReference(const NeuralGraspnessField& field, Batch& batch, HeadMask heads,
+                            const FieldGradients& grads) {
+  const ReferenceField ref(field);
+  const RefResult r = RunReference(ref, batch, heads);
+  if (heads & kGeometry) {
+    EXPECT_TRUE(AllClose(batch.sdf, r.sdf, kRtol, "sdf"));
+  }
+  if (heads & kColor) {
+    EXPECT_TRUE(AllClose(batch.rgb, r.rgb, kRtol, "rgb"));
+  }
+  if (heads & kGraspness) {
+    EXPECT_TRUE(AllClose(batch.grasp, r.grasp, kRtol, "grasp"));
+  }
+  for (int b = 0; b < kNumBranches; ++b) {
+    EXPECT_TRUE(AllClose(DensePlaneGrad(grads, b), r.grads.planes[b], kRtol,
+                         std::string(BranchName(b)) + " plane grads"));
+    EXPECT_TRUE(AllClose(grads.decoder_grad(b), r.grads.decoders[b], kRtol,
+                         std::string(BranchName(b)) + " decoder grads"));
+  }
+}
+
+class FastVsReferenceTest : public ::testing::TestWithParam<int> {};
+
+// Batches whose sizes are not multiples of the tile, through ForwardBatch / BackwardBatch.
+TEST_P(FastVsReferenceTest, BatchOutputsAndGradientsMatch) {
+  const int n = GetParam();
+  for (float init_std : {0.01f, 0.5f}) {
+    const NeuralGraspnessField field = MakeField(SmallConfig(init_std));
+    Rng rng(100 + n);
+    Batch batch(rng, n, field.bounds_W());
+    BatchContext ctx(field, 3);
+    ASSERT_TRUE(ForwardBatch(field, batch.points, kAllHeads, batch.outputs(), &ctx).ok());
+    FieldGradients grads(field);
+    ASSERT_TRUE(BackwardBatch(field, batch.points, kAllHeads, batch.grads(), &ctx, &grads).ok());
+    SCOPED_TRACE(::testing::Message() << "n=" << n << " init_std=" << init_std);
+    ExpectMatchesReference(field, batch, kAllHeads, grads);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Sizes, FastVsReferenceTest,
+                         ::testing::Values(1, 5, 127, 128, 129, 301, 1000));
+
+// The tile interface directly, on default (GraspNet) shapes, one head at a time.
+TEST(FastVsReferenceTest, TilesOnGraspNetShapesPerHead) {
+  const NeuralGraspnessField field = MakeField(FieldConfig());
+  FieldWorkspace ws;
+  for (int b = 0; b < kNumBranches; ++b) {
+    const HeadMask head = 1u << b;
+    Rng rng(7 + b);
+    Batch batch(rng, 77, field.bounds_W());
+    FieldGradients grads(field);
+    field.Forward(batch.points, head, ws, batch.outputs());
+    EXPECT_EQ(ws.size(), 77);
+    EXPECT_EQ(ws.heads(), head);
+    field.Backward(ws, batch.grads(), &grads);
+    SCOPED_TRACE(BranchName(b));
+    ExpectMatchesReference(field, batch, head, grads);
+    for (int o = 0; o < kNumBranches; ++o) {
+      if (o != b) {
+        EXPECT_TRUE(grads.touched_texels(o).empty());
+      }
+    }
+  }
+}
+
+TEST(FieldForwardTest, OnlyRequestedHeadsAndSpansAreWritten) {
+  const NeuralGraspnessField field = MakeField(SmallConfig());
+  FieldWorkspace ws;
+  Rng rng(5);
+  Batch batch(rng, 40, field.bounds_W());
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::fill(batch.sdf.begin(), batch.sdf.end(), nan);
+  std::fill(batch.rgb.begin(), batch.rgb.end(), nan);
+  std::fill(batch.grasp.begin(), batch.grasp.end(), nan);
+  field.Forward(batch.points, kColor | kGraspness, ws,
+                {{}, absl::MakeSpan(batch.rgb), absl::MakeSpan(batch.grasp)});
+  for (float v : batch.sdf) EXPECT_TRUE(std::isnan(v));
+  for (float v : batch.rgb) EXPECT_TRUE(v > 0 && v < 1);
+  for (float v : batch.grasp) EXPECT_TRUE(std::isfinite(v));
+  // Backward with no rgb gradient leaves the appearance branch alone.
+  FieldGradients grads(field);
+  field.Backward(ws, {{}, {}, batch.ggrasp}, &grads);
+  EXPECT_TRUE(grads.touched_texels(kAppearanceBranch).empty());
+  EXPECT_FALSE(grads.touched_texels(kGraspnessBranch).empty());
+  for (float v : grads.decoder_grad(kAppearanceBranch)) EXPECT_EQ(v, 0.0f);
+  // Empty tile.
+  field.Forward({}, kAllHeads, ws, {});
+  field.Backward(ws, batch.grads(), &grads);
+  EXPECT_EQ(ws.size(), 0);
+}
+
+TEST(FieldForwardTest, BatchSizeErrorsNameTheSpan) {
+  const NeuralGraspnessField field = MakeField(SmallConfig());
+  BatchContext ctx(field, 1);
+  std::vector<Vec3f> pts(10, Vec3f::Zero());
+  std::vector<float> rgb(20);
+  const absl::Status s = ForwardBatch(field, pts, kColor, {{}, absl::MakeSpan(rgb), {}}, &ctx);
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("rgb span has 20 floats for 10 points"), absl::string_view::npos)
+      << s.message();
+}
+
+// Points outside the box: clamped features, gradients only on border texels (fast path).
+TEST(FieldClampTest, OutsidePointsReadAndWriteBorderTexels) {
+  const NeuralGraspnessField field = MakeField(SmallConfig(0.5f));
+  const Bounds3f& box = field.bounds_W();
+  FieldWorkspace ws;
+  std::vector<Vec3f> out = {{box.max.x() + 0.3f, 0.01f, 0.02f},
+                            {-0.1f, box.min.y() - 1.0f, 0.1f},
+                            {0.1f, 0.05f, box.max.z() + 0.05f}};
+  std::vector<Vec3f> clamped = out;
+  for (Vec3f& p : clamped) p = p.cwiseMax(box.min).cwiseMin(box.max);
+  std::vector<float> a(3), b(3);
+  field.Forward(out, kGeometry, ws, {absl::MakeSpan(a), {}, {}});
+  field.Forward(clamped, kGeometry, ws, {absl::MakeSpan(b), {}, {}});
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(a[i], b[i], 1e-6f);
+  // The first point (x beyond max): on xy and xz planes only the last column gets non-zero
+  // gradients.
+  FieldGradients grads(field);
+  field.Forward(absl::MakeSpan(out).subspan(0, 1), kGeometry, ws, {});
+  const std::vector<float> one = {1.0f};
+  field.Backward(ws, {one, {}, {}}, &grads);
+  const FeaturePlanes& planes = field.planes(kGeometryBranch);
+  const std::vector<float> g = DensePlaneGrad(grads, kGeometryBranch);
+  int nonzero_texels = 0;
+  for (int pl = 0; pl < kPlanesPerSet; ++pl) {
+    const PlaneShape s = planes.shape(pl);
+    for (uint32_t t = planes.plane_offset(pl); t < planes.plane_offset(pl) + s.num_texels(); ++t) {
+      bool any = false;
+      for (int c = 0; c < kChannels; ++c) any |= g[size_t{t} * kChannels + c] != 0;
+      if (!any) continue;
+      ++nonzero_texels;
+      EXPECT_TRUE(grads.touched(kGeometryBranch, t));
+      const int col = (t - planes.plane_offset(pl)) % s.width;
+      if (PlaneAxisU(pl % kPlanesPerLevel) == 0) {
+        EXPECT_EQ(col, s.width - 1) << "plane " << pl;
+      }
+    }
+  }
+  EXPECT_EQ(nonzero_texels, 2 * (2 + 2 + 4));  // per level: xy, xz 2 texels (1-D), yz 4
+}
+
+// Finite differences on the float fast path itself (coarse: float rounding of the outputs,
+// ≈ 1e-7 relative, divided by the step h = 1e-3 gives ≈ 1e-4 absolute on the derivative).
+TEST(FastGradientTest, FloatFiniteDifferences) {
+  NeuralGraspnessField field = MakeField(SmallConfig(0.2f));
+  Rng rng(42);
+  Batch batch(rng, 20, field.bounds_W());
+  FieldWorkspace ws;
+  auto loss = [&]() {
+    field.Forward(batch.points, kAllHeads, ws, batch.outputs());
+    double l = 0;
+    for (size_t i = 0; i < batch.sdf.size(); ++i) {
+      l += double(batch.gsdf[i]) * batch.sdf[i] + double(batch.ggrasp[i]) * batch.grasp[i];
+    }
+    for (size_t i = 0; i < batch.rgb.size(); ++i) l += double(batch.grgb[i]) * batch.rgb[i];
+    return l;
+  };
+  loss();
+  FieldGradients grads(field);
+  field.Backward(ws, batch.grads(), &grads);
+  // Central differences in float with steps h = 1e-3 and h/4. A ReLU kink within the step
+  // makes the loss non-smooth there, which shows as disagreement between the two steps (by more
+  // than a quarter of the tolerance): such parameters are skipped and counted (they must stay
+  // rare). Float rounding of the loss (≈ 1e-7 relative) over h/4 stays near 1e-4 absolute.
+  int checked = 0, kinks = 0;
+  auto fd_at = [&](float* param, float h) {
+    const float saved = *param;
+    *param = saved + h;
+    const float up = *param;
+    const double lp = loss();
+    *param = saved - h;
+    const float down = *param;
+    const double lm = loss();
+    *param = saved;
+    return (lp - lm) / (double(up) - down);
+  };
+  auto check = [&](float* param, double analytic, const std::string& what) {
+    const double tol = 2e-3 + 1e-2 * std::abs(analytic);
+    const double fd = fd_at(param, 1e-3f), fd4 = fd_at(param, 2.5e-4f);
+    if (std::abs(fd - fd4) > tol / 4) {
+      ++kinks;
+      return;
+    }
+    ++checked;
+    EXPECT_NEAR(fd4, analytic, tol) << what << " fd(h)=" << fd;
+  };
+  for (int b = 0; b < kNumBranches; ++b) {
+    const auto touched = grads.touched_texels(b);
+    ASSERT_FALSE(touched.empty());
+    for (size_t k = 0; k < touched.size(); k += touched.size() / 10 + 1) {
+      const size_t i = size_t{touched[k]} * kChannels + k % kChannels;
+      check(&field.planes(b).data()[i], grads.plane_grad(b)[i],
+            absl::StrCat(BranchName(b), " plane value ", i));
+    }
+    for (int i = 0; i < field.decoder(b).num_params(); i += 37) {
+      check(&field.decoder(b).params()[i], grads.decoder_grad(b)[i],
+            absl::StrCat(BranchName(b), " decoder param ", i));
+    }
+  }
+  EXPECT_GT(checked, 100);
+  EXPECT_LE(kinks, checked / 10);
+  std::printf("float FD: %d parameters checked, %d skipped at ReLU kinks\n", checked, kinks);
+}
+
+std::vector<uint32_t> SortedTouched(const FieldGradients& g, int b) {
+  std::vector<uint32_t> t(g.touched_texels(b).begin(), g.touched_texels(b).end());
+  std::sort(t.begin(), t.end());
+  return t;
+}
+
+// Several slots (run on several threads) give the single-slot result up to float summation
+// order; a fixed slot count gives bit-identical results whatever the scheduling.
+TEST(FieldThreadsTest, PerSlotAccumulationEqualsSingleSlot) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 4);
+  const NeuralGraspnessField field = MakeField(SmallConfig(0.3f));
+  Rng rng(9);
+  Batch batch(rng, 5000, field.bounds_W());
+  BatchContext one(field, 1), many(field, 5);
+  FieldGradients g1(field), g5(field), g5b(field);
+  ASSERT_TRUE(BackwardBatch(field, batch.points, kAllHeads, batch.grads(), &one, &g1).ok());
+  ASSERT_TRUE(BackwardBatch(field, batch.points, kAllHeads, batch.grads(), &many, &g5).ok());
+  ASSERT_TRUE(BackwardBatch(field, batch.points, kAllHeads, batch.grads(), &many, &g5b).ok());
+  for (int b = 0; b < kNumBranches; ++b) {
+    EXPECT_EQ(SortedTouched(g1, b), SortedTouched(g5, b));
+    EXPECT_TRUE(AllClose(DensePlaneGrad(g5, b), DensePlaneGrad(g1, b), 1e-5, "planes"));
+    EXPECT_TRUE(AllClose(g5.decoder_grad(b), g1.decoder_grad(b), 1e-5, "decoders"));
+    EXPECT_TRUE(BitEqual(g5.plane_grad(b), g5b.plane_grad(b)));
+    EXPECT_TRUE(BitEqual(g5.decoder_grad(b), g5b.decoder_grad(b)));
+  }
+  // Forward outputs do not depend on the slots at all.
+  Batch o1 = batch, o5 = batch;
+  ASSERT_TRUE(ForwardBatch(field, batch.points, kAllHeads, o1.outputs(), &one).ok());
+  ASSERT_TRUE(ForwardBatch(field, batch.points, kAllHeads, o5.outputs(), &many).ok());
+  EXPECT_TRUE(BitEqual(o1.sdf, o5.sdf));
+  EXPECT_TRUE(BitEqual(o1.rgb, o5.rgb));
+  EXPECT_TRUE(BitEqual(o1.grasp, o5.grasp));
+}
+
+// Hand-made per-thread accumulators + Reduce equal one accumulator; Clear really clears.
+TEST(FieldThreadsTest, ReduceAndClear) {
+  const NeuralGraspnessField field = MakeField(SmallConfig(0.3f));
+  Rng rng(19);
+  Batch batch(rng, 3 * kMaxTile, field.bounds_W());
+  FieldWorkspace ws;
+  FieldGradients all(field), total(field);
+  std::vector<FieldGradients> parts;
+  for (int t = 0; t < 3; ++t) parts.emplace_back(field);
+  for (int t = 0; t < 3; ++t) {
+    const auto pts = absl::MakeConstSpan(batch.points).subspan(t * kMaxTile, kMaxTile);
+    const FieldOutputGrads g = {
+        absl::MakeConstSpan(batch.gsdf).subspan(t * kMaxTile, kMaxTile),
+        absl::MakeConstSpan(batch.grgb).subspan(3 * t * kMaxTile, 3 * kMaxTile),
+        absl::MakeConstSpan(batch.ggrasp).subspan(t * kMaxTile, kMaxTile)};
+    field.Forward(pts, kAllHeads, ws, {});
+    field.Backward(ws, g, &parts[t]);
+    field.Backward(ws, g, &all);  // a second Backward on the same Forward is allowed
+    parts[t].beta_grad() = 0.5f * (t + 1);
+  }
+  std::vector<FieldGradients*> ptrs = {&parts[0], &parts[1], &parts[2]};
+  Reduce(absl::MakeSpan(ptrs), &total);
+  EXPECT_EQ(total.beta_grad(), 3.0f);
+  for (int b = 0; b < kNumBranches; ++b) {
+    EXPECT_EQ(SortedTouched(total, b), SortedTouched(all, b));
+    EXPECT_TRUE(AllClose(DensePlaneGrad(total, b), DensePlaneGrad(all, b), 1e-6, "planes"));
+    EXPECT_TRUE(AllClose(total.decoder_grad(b), all.decoder_grad(b), 1e-6, "decoders"));
+    for (const FieldGradients& p : parts) {
+      EXPECT_TRUE(p.touched_texels(b).empty());
+      for (float v : DensePlaneGrad(p, b)) ASSERT_EQ(v, 0.0f);
+      for (float v : p.decoder_grad(b)) ASSERT_EQ(v, 0.0f);
+    }
+  }
+  all.Clear();
+  for (int b = 0; b < kNumBranches; ++b) {
+    for (float v : DensePlaneGrad(all, b)) ASSERT_EQ(v, 0.0f);
+    EXPECT_FALSE(all.touched(b, 0));
+  }
+}
+
+// Fixed seed + one slot: a short training run is bit-identical run to run.
+TEST(FieldDeterminismTest, TrainingRunsAreReproducible) {
+  auto run = [](uint64_t seed) {
+    NeuralGraspnessField field = MakeField(SmallConfig(0.01f, seed));
+    SparseAdam adam = *SparseAdam::Create(field);
+    BatchContext ctx(field, 1);
+    FieldGradients grads(field);
+    Rng rng(DeriveSeed(seed, 1));
+    for (int it = 0; it < 4; ++it) {
+      Batch batch(rng, 1000, field.bounds_W());
+      EXPECT_TRUE(ForwardBatch(field, batch.points, kAllHeads, batch.outputs(), &ctx).ok());
+      for (size_t i = 0; i < batch.sdf.size(); ++i) batch.gsdf[i] = batch.sdf[i] - 0.3f;
+      EXPECT_TRUE(BackwardBatch(field, batch.points, kAllHeads, batch.grads(), &ctx, &grads).ok());
+      grads.beta_grad() = 0.1f;
+      adam.Step(grads, &field);
+      grads.Clear();
+    }
+    return field;
+  };
+  const NeuralGraspnessField a = run(3), b = run(3), c = run(4);
+  for (int k = 0; k < kNumBranches; ++k) {
+    EXPECT_TRUE(BitEqual(a.planes(k).data(), b.planes(k).data()));
+    EXPECT_TRUE(BitEqual(a.decoder(k).params(), b.decoder(k).params()));
+    EXPECT_FALSE(BitEqual(a.planes(k).data(), c.planes(k).data()));
+  }
+  EXPECT_EQ(a.beta(), b.beta());
+  EXPECT_NE(a.beta(), 10.0f);
+}
+
+}  // namespace
+}  // namespace ngf::field
