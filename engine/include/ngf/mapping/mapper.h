@@ -1,0 +1,126 @@
+// The online mapper: trains the Neural Graspness Field from every observed
+// RGB-D view (paper §3.2, DESIGN §3–§4, activengf_eslam.md §2).
+//
+// Observe(frame, graspness target):
+//  1. validates the frame (size vs intrinsics, finite rigid pose, some valid
+//     depth, some depth inside the field bounds) — on error nothing changes;
+//  2. appends it as a keyframe and selects the window (keyframes.h);
+//  3. phase A (geometry + colour): iterations × rays_per_iteration rays drawn
+//     evenly from the window's frames (pixels uniform with replacement; rays
+//     whose measured depth lies beyond the box are dropped). A ray with depth D
+//     gets n_stratified samples on [box entry, min(1.2·D, box exit)] plus
+//     n_surface samples on D ± 1.5τ, merged and perturbed; a ray without
+//     depth gets n_stratified + n_surface stratified samples over the box.
+//     Loss: ESLAM free-space / SDF-centre / SDF-tail + depth + colour
+//     (render/losses.h). Learning rates ×first_view_lr_factor on the first view;
+//  4. phase B (graspness, geometry frozen): the same rays and sampling, loss
+//     w_graspness·mean((ĝ − g)²) with g the target at the ray's pixel (0 where
+//     the frame has no depth); only the graspness planes and decoder update.
+// Iterations: first view first_view_iterations per phase, later views
+// iterations_per_phase per phase. One SparseAdam carries its moments across
+// views (DESIGN §4; the released code recreates Adam per step).
+// Deterministic for a fixed seed and thread count (static tile partition,
+// ordered gradient reduction).
+#ifndef NGF_MAPPING_MAPPER_H_
+#define NGF_MAPPING_MAPPER_H_
+
+#include <memory>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "ngf/core/image.h"
+#include "ngf/core/random.h"
+#include "ngf/core/rgbd_frame.h"
+#include "ngf/field/field.h"
+#include "ngf/field/sparse_adam.h"
+#include "ngf/mapping/keyframes.h"
+#include "ngf/render/losses.h"
+
+namespace ngf::mapping {
+
+struct MapperConfig {
+  field::FieldConfig field;
+  float truncation_m = 0.04f;
+  int n_stratified = 32;
+  int n_surface = 8;
+  int rays_per_iteration = 1000;
+  int first_view_iterations = 100;
+  int iterations_per_phase = 50;
+  float first_view_lr_factor = 5.0f;
+  float plane_lr = 0.005f;
+  float decoder_lr = 0.001f;
+  render::LossWeights weights;
+  int max_window_random = 9;
+  bool train_graspness = true;
+  uint64_t seed = 0;
+  int num_slots = 0;  // parallel task slots; 0 = TBB's concurrency
+  absl::Status Validate() const;
+};
+
+struct PhaseStats {
+  int iterations = 0;
+  double first_loss = 0, last_loss = 0;
+  render::LossTerms last_terms;
+  double seconds = 0;
+};
+
+struct ObserveStats {
+  int keyframe = 0;
+  int window_size = 0;
+  PhaseStats phase_a, phase_b;
+  double total_s = 0;
+};
+
+// Volume-rendered images of a view (row-major, intrinsics' size).
+struct RenderedView {
+  DepthImage depth_m;      // Σ w t (0 where the ray misses the box)
+  FloatImage rgb;          // 3 channels in [0, 1]
+  FloatImage graspness;    // Σ w g
+  FloatImage weight_sum;   // Σ w
+  // Depth of the field's surface: the first + → − crossing of the TSDF along
+  // the samples, linearly interpolated (0 when none). Volume-rendered depth is
+  // biased towards the camera by ≈ τ/β·O(1) (a few mm at β = 10, as in ESLAM);
+  // the zero crossing is what the mesh shows.
+  DepthImage surface_depth_m;
+};
+
+class Mapper {
+ public:
+  static absl::StatusOr<std::unique_ptr<Mapper>> Create(const MapperConfig& config);
+
+  // `graspness` may be empty (no graspness training for this view) or the
+  // depth's size. Errors name the field and value; the mapper is unchanged then.
+  absl::StatusOr<ObserveStats> Observe(const RgbdFrame& frame, const FloatImage& graspness);
+
+  // Renders every pixel of a camera. With `guide_depth` (same size), rays with
+  // a guide value use the training sampling (stratified + near-surface);
+  // others use n_stratified samples, then n_surface importance samples from
+  // the TSDF weights.
+  absl::StatusOr<RenderedView> Render(const CameraIntrinsics& K, const SE3& T_W_C,
+                                      const DepthImage* guide_depth = nullptr) const;
+
+  const field::NeuralGraspnessField& field() const { return *field_; }
+  field::NeuralGraspnessField& mutable_field() { return *field_; }
+  const field::SparseAdam& adam() const { return *adam_; }
+  field::SparseAdam& mutable_adam() { return *adam_; }
+  const std::vector<Keyframe>& keyframes() const { return keyframes_; }
+  const MapperConfig& config() const { return config_; }
+  Rng& rng() { return rng_; }
+
+  // Validation used by Observe (exposed for the server and tests).
+  absl::Status CheckFrame(const RgbdFrame& frame, const FloatImage& graspness) const;
+
+ private:
+  explicit Mapper(const MapperConfig& config) : config_(config), rng_(config.seed) {}
+  PhaseStats RunPhase(const std::vector<int>& window, int iterations, bool graspness_phase);
+
+  MapperConfig config_;
+  std::unique_ptr<field::NeuralGraspnessField> field_;
+  std::unique_ptr<field::SparseAdam> adam_;
+  std::vector<Keyframe> keyframes_;
+  Rng rng_;
+};
+
+}  // namespace ngf::mapping
+
+#endif  // NGF_MAPPING_MAPPER_H_

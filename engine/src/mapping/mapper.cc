@@ -1,0 +1,407 @@
+#include "ngf/mapping/mapper.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "ngf/core/status.h"
+#include "ngf/core/timer.h"
+#include "ngf/render/rays.h"
+#include "ngf/render/samplers.h"
+#include "ngf/render/volume.h"
+
+namespace ngf::mapping {
+namespace {
+
+using field::FieldGradients;
+using field::FieldWorkspace;
+using field::kMaxTile;
+
+// One training ray: origin/direction, measured depth (0 = none), targets,
+// and its samples (offset into the batch's sample array).
+struct TrainRay {
+  Vec3f origin, direction;
+  float depth = 0;
+  float rgb[3] = {0, 0, 0};
+  bool has_rgb = false;
+  float grasp = 0;
+  bool has_grasp = false;
+  uint32_t first_sample = 0;
+};
+
+struct Batch {
+  std::vector<TrainRay> rays;
+  std::vector<float> t;  // samples, samples_per_ray per ray
+  int samples_per_ray = 0;
+  render::LossCounts counts;
+};
+
+// Per task slot: workspace, gradients and a loss accumulator.
+struct Slot {
+  FieldWorkspace ws;
+  std::unique_ptr<FieldGradients> grads;
+  render::LossTerms terms;
+};
+
+}  // namespace
+
+absl::Status MapperConfig::Validate() const {
+  NGF_RETURN_IF_ERROR(field.Validate());
+  if (!(truncation_m > 0)) return InvalidArgument("mapper truncation_m must be > 0, got ", truncation_m);
+  if (n_stratified < 2 || n_surface < 0 || n_stratified + n_surface > kMaxTile) {
+    return InvalidArgument("mapper needs n_stratified >= 2, n_surface >= 0 and their sum <= ",
+                           kMaxTile, "; got ", n_stratified, " and ", n_surface);
+  }
+  if (rays_per_iteration < 1) {
+    return InvalidArgument("mapper rays_per_iteration must be >= 1, got ", rays_per_iteration);
+  }
+  if (first_view_iterations < 0 || iterations_per_phase < 0) {
+    return InvalidArgument("mapper iterations must be >= 0, got first_view_iterations=",
+                           first_view_iterations, " iterations_per_phase=", iterations_per_phase);
+  }
+  if (!(first_view_lr_factor > 0) || !(plane_lr >= 0) || !(decoder_lr >= 0)) {
+    return InvalidArgument("mapper learning rates must be >= 0 (factor > 0), got plane_lr=",
+                           plane_lr, " decoder_lr=", decoder_lr,
+                           " first_view_lr_factor=", first_view_lr_factor);
+  }
+  if (max_window_random < 0) {
+    return InvalidArgument("mapper max_window_random must be >= 0, got ", max_window_random);
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::unique_ptr<Mapper>> Mapper::Create(const MapperConfig& config) {
+  NGF_RETURN_IF_ERROR(config.Validate());
+  auto m = std::unique_ptr<Mapper>(new Mapper(config));
+  NGF_ASSIGN_OR_RETURN(auto f, field::NeuralGraspnessField::Create(config.field));
+  m->field_ = std::make_unique<field::NeuralGraspnessField>(std::move(f));
+  NGF_ASSIGN_OR_RETURN(auto adam, field::SparseAdam::Create(*m->field_));
+  m->adam_ = std::make_unique<field::SparseAdam>(std::move(adam));
+  return m;
+}
+
+absl::Status Mapper::CheckFrame(const RgbdFrame& frame, const FloatImage& graspness) const {
+  NGF_RETURN_IF_ERROR(frame.Validate());
+  if (!graspness.empty() &&
+      (graspness.width() != frame.intrinsics.width || graspness.height() != frame.intrinsics.height ||
+       graspness.channels() != 1)) {
+    return InvalidArgument("graspness target is ", graspness.width(), "x", graspness.height(), "x",
+                           graspness.channels(), ", frame is ", frame.intrinsics.width, "x",
+                           frame.intrinsics.height, "x1");
+  }
+  size_t valid = 0, inside = 0, bad = 0;
+  const Bounds3f& box = field_->bounds_W();
+  for (int v = 0; v < frame.depth_m.height(); ++v) {
+    for (int u = 0; u < frame.depth_m.width(); ++u) {
+      const float z = frame.depth_m.at(u, v);
+      if (!std::isfinite(z) || z < 0) {
+        ++bad;
+        continue;
+      }
+      if (z == 0) continue;
+      ++valid;
+      if ((v % 4) == 0 && (u % 4) == 0) {
+        const Vec3f p = (frame.T_W_C * frame.intrinsics.Backproject(u, v, z)).cast<float>();
+        inside += box.Contains(p);
+      }
+    }
+  }
+  if (bad > 0) return InvalidArgument("frame depth has ", bad, " negative or non-finite pixels");
+  if (valid == 0) return InvalidArgument("frame depth has no valid pixel (all zero)");
+  if (inside == 0) {
+    return InvalidArgument("no depth of the frame lies inside the field bounds x [", box.min.x(),
+                           ", ", box.max.x(), "] y [", box.min.y(), ", ", box.max.y(), "] z [",
+                           box.min.z(), ", ", box.max.z(), "]");
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const FloatImage& graspness) {
+  NGF_RETURN_IF_ERROR(CheckFrame(frame, graspness));
+  Timer total;
+  keyframes_.push_back({frame, graspness});
+  ObserveStats stats;
+  stats.keyframe = static_cast<int>(keyframes_.size()) - 1;
+  const std::vector<int> window = SelectWindow(keyframes_, config_.max_window_random, &rng_);
+  stats.window_size = static_cast<int>(window.size());
+  const bool first = keyframes_.size() == 1;
+  const float f = first ? config_.first_view_lr_factor : 1.0f;
+  const int iters = first ? config_.first_view_iterations : config_.iterations_per_phase;
+  using field::PlaneGroup;
+  // Phase A: geometry and appearance.
+  NGF_RETURN_IF_ERROR(adam_->set_lr(field::kGeometryPlanesGroup, config_.plane_lr * f));
+  NGF_RETURN_IF_ERROR(adam_->set_lr(field::kAppearancePlanesGroup, config_.plane_lr * f));
+  NGF_RETURN_IF_ERROR(adam_->set_lr(field::kDecodersGroup, config_.decoder_lr * f));
+  NGF_RETURN_IF_ERROR(adam_->set_lr(field::kGraspnessPlanesGroup, 0.0f));
+  NGF_RETURN_IF_ERROR(adam_->set_lr(field::kGraspDecoderGroup, 0.0f));
+  stats.phase_a = RunPhase(window, iters, false);
+  // Phase B: graspness with geometry frozen.
+  if (config_.train_graspness) {
+    bool any_target = false;
+    for (int k : window) any_target |= !keyframes_[k].graspness.empty();
+    if (any_target) {
+      NGF_RETURN_IF_ERROR(adam_->set_lr(field::kGeometryPlanesGroup, 0.0f));
+      NGF_RETURN_IF_ERROR(adam_->set_lr(field::kAppearancePlanesGroup, 0.0f));
+      NGF_RETURN_IF_ERROR(adam_->set_lr(field::kDecodersGroup, 0.0f));
+      NGF_RETURN_IF_ERROR(adam_->set_lr(field::kGraspnessPlanesGroup, config_.plane_lr * f));
+      NGF_RETURN_IF_ERROR(adam_->set_lr(field::kGraspDecoderGroup, config_.decoder_lr * f));
+      stats.phase_b = RunPhase(window, iters, true);
+    }
+  }
+  stats.total_s = total.ElapsedSeconds();
+  return stats;
+}
+
+PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool grasp_phase) {
+  PhaseStats ps;
+  Timer timer;
+  const float tau = config_.truncation_m;
+  const int spr = config_.n_stratified + config_.n_surface;
+  const int rays_per_tile = std::max(1, kMaxTile / spr);
+  const int num_slots =
+      config_.num_slots > 0 ? config_.num_slots : tbb::info::default_concurrency();
+  std::vector<Slot> slots(num_slots);
+  for (Slot& s : slots) s.grads = std::make_unique<FieldGradients>(*field_);
+  FieldGradients total(*field_);
+  const Bounds3f& box = field_->bounds_W();
+  const render::LossWeights& lw = config_.weights;
+  Batch batch;
+  batch.samples_per_ray = spr;
+
+  for (int it = 0; it < iterations; ++it) {
+    // 1. Rays and samples (serial: cheap, and keeps the RNG stream deterministic).
+    batch.rays.clear();
+    batch.t.clear();
+    batch.counts = render::LossCounts();
+    const int per_frame = std::max(1, config_.rays_per_iteration / static_cast<int>(window.size()));
+    for (int k : window) {
+      const Keyframe& kf = keyframes_[k];
+      const RgbdFrame& fr = kf.frame;
+      for (int r = 0; r < per_frame; ++r) {
+        const int u = static_cast<int>(rng_.UniformInt(fr.intrinsics.width));
+        const int v = static_cast<int>(rng_.UniformInt(fr.intrinsics.height));
+        const render::Ray ray = render::PixelRay(fr.intrinsics, fr.T_W_C, u, v);
+        float t0, t1;
+        if (!render::IntersectBox(ray.origin, ray.direction, box, &t0, &t1)) continue;
+        const float D = fr.depth_m.at(u, v);
+        if (D > 0 && t1 < D) continue;  // depth beyond the box
+        TrainRay tr;
+        tr.origin = ray.origin;
+        tr.direction = ray.direction;
+        tr.depth = D;
+        if (!fr.rgb.empty()) {
+          for (int c = 0; c < 3; ++c) tr.rgb[c] = fr.rgb.at(u, v, c) / 255.0f;
+          tr.has_rgb = true;
+        }
+        if (!kf.graspness.empty()) {
+          tr.grasp = D > 0 ? kf.graspness.at(u, v) : 0.0f;
+          tr.has_grasp = true;
+        }
+        tr.first_sample = static_cast<uint32_t>(batch.t.size());
+        batch.t.resize(batch.t.size() + spr);
+        absl::Span<float> ts = absl::MakeSpan(batch.t).subspan(tr.first_sample, spr);
+        if (D > 0) {
+          float strat[kMaxTile], near[kMaxTile];
+          render::EvenSamples(t0, std::max(t0 + 1e-4f, std::min(1.2f * D, t1)),
+                              absl::MakeSpan(strat, config_.n_stratified));
+          render::NearSurfaceSamples(D, tau, absl::MakeSpan(near, config_.n_surface));
+          render::MergeSorted(absl::MakeConstSpan(strat, config_.n_stratified),
+                              absl::MakeConstSpan(near, config_.n_surface), ts);
+          render::PerturbSamples(ts, &rng_);
+          batch.counts.AddSamples(ts, D, tau);
+          ++batch.counts.depth_rays;
+        } else {
+          render::StratifiedSamples(t0, t1, &rng_, ts);
+        }
+        batch.counts.color_rays += tr.has_rgb;
+        batch.counts.grasp_rays += tr.has_grasp;
+        batch.rays.push_back(tr);
+      }
+    }
+    const int num_rays = static_cast<int>(batch.rays.size());
+    if (num_rays == 0) continue;
+    const int num_tiles = (num_rays + rays_per_tile - 1) / rays_per_tile;
+
+    // 2. Fused forward → render → loss → backward per tile, static slot partition.
+    const field::HeadMask heads =
+        grasp_phase ? (field::kGeometry | field::kGraspness) : (field::kGeometry | field::kColor);
+    tbb::parallel_for(tbb::blocked_range<int>(0, num_slots, 1), [&](const tbb::blocked_range<int>& sr) {
+      for (int s = sr.begin(); s != sr.end(); ++s) {
+        Slot& slot = slots[s];
+        slot.terms = render::LossTerms();
+        const int tile_lo = static_cast<int>(static_cast<int64_t>(num_tiles) * s / num_slots);
+        const int tile_hi = static_cast<int>(static_cast<int64_t>(num_tiles) * (s + 1) / num_slots);
+        Vec3f pts[kMaxTile];
+        float sdf[kMaxTile], rgb[3 * kMaxTile], grasp[kMaxTile], w[kMaxTile];
+        float d_sdf[kMaxTile], d_rgb[3 * kMaxTile], d_grasp[kMaxTile];
+        for (int tile = tile_lo; tile < tile_hi; ++tile) {
+          const int r_lo = tile * rays_per_tile;
+          const int r_hi = std::min(num_rays, r_lo + rays_per_tile);
+          const int n = (r_hi - r_lo) * spr;
+          for (int r = r_lo; r < r_hi; ++r) {
+            const TrainRay& tr = batch.rays[r];
+            for (int i = 0; i < spr; ++i) {
+              pts[(r - r_lo) * spr + i] = tr.origin + batch.t[tr.first_sample + i] * tr.direction;
+            }
+          }
+          field::FieldOutputs out;
+          out.sdf = absl::MakeSpan(sdf, n);
+          if (grasp_phase) {
+            out.grasp = absl::MakeSpan(grasp, n);
+          } else {
+            out.rgb = absl::MakeSpan(rgb, 3 * n);
+          }
+          field_->Forward(absl::MakeConstSpan(pts, n), heads, slot.ws, out);
+          std::fill(d_sdf, d_sdf + n, 0.0f);
+          float d_beta = 0;
+          for (int r = r_lo; r < r_hi; ++r) {
+            const TrainRay& tr = batch.rays[r];
+            const int o = (r - r_lo) * spr;
+            absl::Span<const float> ts = absl::MakeConstSpan(batch.t).subspan(tr.first_sample, spr);
+            absl::Span<const float> s_ray(sdf + o, spr);
+            absl::Span<const float> rgb_ray =
+                grasp_phase ? absl::Span<const float>() : absl::Span<const float>(rgb + 3 * o, 3 * spr);
+            absl::Span<const float> g_ray =
+                grasp_phase ? absl::Span<const float>(grasp + o, spr) : absl::Span<const float>();
+            const render::RayRender rr =
+                render::RenderRay(ts, s_ray, rgb_ray, g_ray, field_->beta(), absl::MakeSpan(w, spr));
+            render::RayRenderGrad g;
+            if (grasp_phase) {
+              if (tr.has_grasp) {
+                g.graspness = render::SquaredErrorGrad(rr.graspness, tr.grasp, batch.counts.grasp_rays,
+                                                       lw.graspness, &slot.terms.graspness);
+              }
+            } else {
+              render::AccumulateSdfLoss(ts, s_ray, tr.depth, tau, batch.counts, lw, &slot.terms,
+                                        absl::MakeSpan(d_sdf + o, spr));
+              if (tr.depth > 0) {
+                g.depth = render::SquaredErrorGrad(rr.depth, tr.depth, batch.counts.depth_rays,
+                                                   lw.depth, &slot.terms.depth);
+              }
+              if (tr.has_rgb) {
+                for (int c = 0; c < 3; ++c) {
+                  g.rgb[c] = render::SquaredErrorGrad(rr.rgb[c], tr.rgb[c],
+                                                      3 * batch.counts.color_rays, lw.color,
+                                                      &slot.terms.color);
+                }
+              }
+            }
+            float ds_render[kMaxTile];
+            d_beta += render::RenderRayBackward(
+                ts, s_ray, rgb_ray, g_ray, field_->beta(), absl::MakeConstSpan(w, spr), g,
+                absl::MakeSpan(ds_render, spr),
+                grasp_phase ? absl::Span<float>() : absl::MakeSpan(d_rgb + 3 * o, 3 * spr),
+                grasp_phase ? absl::MakeSpan(d_grasp + o, spr) : absl::Span<float>());
+            if (!grasp_phase) {
+              for (int i = 0; i < spr; ++i) d_sdf[o + i] += ds_render[i];
+            }
+          }
+          field::FieldOutputGrads dg;
+          if (grasp_phase) {
+            dg.grasp = absl::MakeConstSpan(d_grasp, n);
+          } else {
+            dg.sdf = absl::MakeConstSpan(d_sdf, n);
+            dg.rgb = absl::MakeConstSpan(d_rgb, 3 * n);
+            slot.grads->beta_grad() += d_beta;
+          }
+          field_->Backward(slot.ws, dg, slot.grads.get());
+        }
+      }
+    }, tbb::simple_partitioner());
+
+    // 3. Ordered reduction and the Adam step.
+    std::vector<FieldGradients*> parts;
+    render::LossTerms terms;
+    for (Slot& s : slots) {
+      parts.push_back(s.grads.get());
+      terms.Add(s.terms);
+    }
+    total.Clear();
+    field::Reduce(parts, &total);
+    adam_->Step(total, field_.get());
+    const double loss = terms.Total(lw);
+    if (ps.iterations == 0) ps.first_loss = loss;
+    ps.last_loss = loss;
+    ps.last_terms = terms;
+    ++ps.iterations;
+  }
+  ps.seconds = timer.ElapsedSeconds();
+  return ps;
+}
+
+absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3& T_W_C,
+                                            const DepthImage* guide) const {
+  NGF_RETURN_IF_ERROR(K.Validate());
+  if (guide != nullptr && (guide->width() != K.width || guide->height() != K.height)) {
+    return InvalidArgument("guide depth is ", guide->width(), "x", guide->height(),
+                           ", intrinsics are ", K.width, "x", K.height);
+  }
+  RenderedView out;
+  out.depth_m = DepthImage(K.width, K.height, 1, 0.0f);
+  out.rgb = FloatImage(K.width, K.height, 3, 0.0f);
+  out.graspness = FloatImage(K.width, K.height, 1, 0.0f);
+  out.weight_sum = FloatImage(K.width, K.height, 1, 0.0f);
+  out.surface_depth_m = DepthImage(K.width, K.height, 1, 0.0f);
+  const int ns = config_.n_stratified, nf = config_.n_surface, spr = ns + nf;
+  const float tau = config_.truncation_m;
+  const Bounds3f& box = field_->bounds_W();
+  const int num_pixels = K.width * K.height;
+  tbb::parallel_for(tbb::blocked_range<int>(0, num_pixels, 64), [&](const tbb::blocked_range<int>& pr) {
+    FieldWorkspace ws;
+    float t[kMaxTile], sdf[kMaxTile], rgb[3 * kMaxTile], grasp[kMaxTile], w[kMaxTile];
+    Vec3f pts[kMaxTile];
+    for (int p = pr.begin(); p != pr.end(); ++p) {
+      const int u = p % K.width, v = p / K.width;
+      const render::Ray ray = render::PixelRay(K, T_W_C, u, v);
+      float t0, t1;
+      if (!render::IntersectBox(ray.origin, ray.direction, box, &t0, &t1)) continue;
+      const float D = guide ? guide->at(u, v) : 0.0f;
+      if (D > 0) {
+        float strat[kMaxTile], near[kMaxTile];
+        render::EvenSamples(t0, std::max(t0 + 1e-4f, std::min(1.2f * D, t1)), absl::MakeSpan(strat, ns));
+        render::NearSurfaceSamples(D, tau, absl::MakeSpan(near, nf));
+        render::MergeSorted(absl::MakeConstSpan(strat, ns), absl::MakeConstSpan(near, nf),
+                            absl::MakeSpan(t, spr));
+      } else {
+        // Coarse TSDF pass, then importance samples where the weights are.
+        float coarse[kMaxTile];
+        render::EvenSamples(t0, t1, absl::MakeSpan(coarse, ns));
+        for (int i = 0; i < ns; ++i) pts[i] = ray.origin + coarse[i] * ray.direction;
+        field_->Forward(absl::MakeConstSpan(pts, ns), field::kGeometry, ws,
+                        {absl::MakeSpan(sdf, ns), {}, {}});
+        render::RenderRay(absl::MakeConstSpan(coarse, ns), absl::MakeConstSpan(sdf, ns), {}, {},
+                          field_->beta(), absl::MakeSpan(w, ns));
+        float fine[kMaxTile];
+        render::ImportanceSamples(absl::MakeConstSpan(coarse, ns), absl::MakeConstSpan(w, ns),
+                                  nullptr, absl::MakeSpan(fine, nf));
+        render::MergeSorted(absl::MakeConstSpan(coarse, ns), absl::MakeConstSpan(fine, nf),
+                            absl::MakeSpan(t, spr));
+      }
+      for (int i = 0; i < spr; ++i) pts[i] = ray.origin + t[i] * ray.direction;
+      field_->Forward(absl::MakeConstSpan(pts, spr), field::kAllHeads, ws,
+                      {absl::MakeSpan(sdf, spr), absl::MakeSpan(rgb, 3 * spr),
+                       absl::MakeSpan(grasp, spr)});
+      const render::RayRender rr =
+          render::RenderRay(absl::MakeConstSpan(t, spr), absl::MakeConstSpan(sdf, spr),
+                            absl::MakeConstSpan(rgb, 3 * spr), absl::MakeConstSpan(grasp, spr),
+                            field_->beta(), absl::MakeSpan(w, spr));
+      out.depth_m.at(u, v) = rr.depth;
+      for (int c = 0; c < 3; ++c) out.rgb.at(u, v, c) = rr.rgb[c];
+      out.graspness.at(u, v) = rr.graspness;
+      out.weight_sum.at(u, v) = rr.weight_sum;
+      for (int i = 0; i + 1 < spr; ++i) {
+        if (sdf[i] > 0 && sdf[i + 1] <= 0) {
+          const float a = sdf[i] / (sdf[i] - sdf[i + 1]);
+          out.surface_depth_m.at(u, v) = t[i] + a * (t[i + 1] - t[i]);
+          break;
+        }
+      }
+    }
+  });
+  return out;
+}
+
+}  // namespace ngf::mapping
