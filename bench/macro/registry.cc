@@ -28,6 +28,10 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        RunEvalBench},
       {"labels", "object grasp labels and scene collision labels of a test-seen scene",
        RunLabelsBench},
+      {"mc", "mesh refresh: near-surface vs dense marching cubes of a tabletop TSDF at 5 mm",
+       RunMarchingCubesBench},
+      {"field", "NGF forward+backward per plane set on 1000 rays x 40 samples: fast vs reference",
+       RunFieldBench},
   };
   return kAll;
 }

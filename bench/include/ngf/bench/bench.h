@@ -40,6 +40,8 @@ absl::Status RunRaycastBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunSensorBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunEvalBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunLabelsBench(const BenchOptions& options, std::ostream& out);
+absl::Status RunFieldBench(const BenchOptions& options, std::ostream& out);
+absl::Status RunMarchingCubesBench(const BenchOptions& options, std::ostream& out);
 
 }  // namespace ngf::bench
 
