@@ -32,8 +32,8 @@ absl::Status RunLabelsBench(const BenchOptions& options, std::ostream& out) {
     object_s.push_back(t.ElapsedSeconds());
     out << "object " << obj->info.name << ": " << labels.num_points() << " points, "
         << Fixed(object_s.back(), 2) << " s\n";
-    posed.push_back({std::make_shared<const grasp::ObjectGraspLabels>(std::move(labels)),
-                     so.T_W_O});
+    posed.push_back(
+        {std::make_shared<const grasp::ObjectGraspLabels>(std::move(labels)), so.T_W_O});
   }
   Timer t;
   const grasp::SceneCollisionLabels collisions =

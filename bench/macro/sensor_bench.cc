@@ -57,7 +57,8 @@ absl::Status RunSensorBench(const BenchOptions& options, std::ostream& out) {
 
   sim::SceneGeneratorConfig ten;
   ten.min_objects = ten.max_objects = 10;
-  NGF_ASSIGN_OR_RETURN(auto scene10, sim::GenerateScene(*library, 100, sim::ObjectSplit::kSeen, 0, ten));
+  NGF_ASSIGN_OR_RETURN(auto scene10,
+                       sim::GenerateScene(*library, 100, sim::ObjectSplit::kSeen, 0, ten));
   NGF_ASSIGN_OR_RETURN(auto world, sim::SimWorld::Create(library, scene10));
   NGF_ASSIGN_OR_RETURN(auto space, sim::PerceptionSpace::Create());
   const sim::RgbdSensor sensor;  // 1280x720, noise on
@@ -69,8 +70,7 @@ absl::Status RunSensorBench(const BenchOptions& options, std::ostream& out) {
     NGF_ASSIGN_OR_RETURN(auto frame, sensor.Render(*world, space.pose(view), view));
     if (i >= 0) frame_ms.push_back(t.ElapsedMs());
   }
-  out << "frame: " << scene10.objects.size() << "-object scene, 1280x720, " << frames
-      << " views\n";
+  out << "frame: " << scene10.objects.size() << "-object scene, 1280x720, " << frames << " views\n";
   PrintResult(out, "sensor",
               {{"frame_ms_median", Fixed(Median(frame_ms), 1)},
                {"frame_ms_max", Fixed(*std::max_element(frame_ms.begin(), frame_ms.end()), 1)},

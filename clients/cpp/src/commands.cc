@@ -8,16 +8,17 @@ namespace ngf::cli {
 namespace {
 
 void PrintUsage() {
-  std::cout << "usage: ngf <command> [args]\n\n"
-               "commands:\n"
-               "  demo              simulated scene end to end (the README's first command)\n"
-               "  sim scene         generate a simulated tabletop scene (objects and poses)\n"
-               "  sim render        render RGB-D + labels of views of a simulated scene\n"
-               "  sim export-graspnet  export a simulated scene as a GraspNet-1Billion folder\n"
-               "  labels            build grasp-label caches (objects, scene collisions, graspness)\n"
-               "  eval              score a grasp .npy against a scene (GraspNet AP protocol)\n"
-               "  bench <name>      macro benchmarks (ngf bench --help lists them)\n\n"
-               "Every command takes --help.\n";
+  std::cout
+      << "usage: ngf <command> [args]\n\n"
+         "commands:\n"
+         "  demo              simulated scene end to end (the README's first command)\n"
+         "  sim scene         generate a simulated tabletop scene (objects and poses)\n"
+         "  sim render        render RGB-D + labels of views of a simulated scene\n"
+         "  sim export-graspnet  export a simulated scene as a GraspNet-1Billion folder\n"
+         "  labels            build grasp-label caches (objects, scene collisions, graspness)\n"
+         "  eval              score a grasp .npy against a scene (GraspNet AP protocol)\n"
+         "  bench <name>      macro benchmarks (ngf bench --help lists them)\n\n"
+         "Every command takes --help.\n";
 }
 
 }  // namespace

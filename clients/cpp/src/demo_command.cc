@@ -52,8 +52,8 @@ int RunDemoCommand(int argc, char** argv) {
   for (const auto& o : sc.objects) {
     auto info = setup->library->Info(o.object_id);
     std::cout << absl::StrFormat("  object %2d %-22s at [%+.3f %+.3f %+.3f] m\n", o.object_id,
-                                 info.ok() ? (*info)->name : "?", o.T_W_O.t().x(),
-                                 o.T_W_O.t().y(), o.T_W_O.t().z());
+                                 info.ok() ? (*info)->name : "?", o.T_W_O.t().x(), o.T_W_O.t().y(),
+                                 o.T_W_O.t().z());
   }
   const sim::RgbdSensor sensor(*cfg);
   for (int v : *views) {

@@ -39,8 +39,8 @@ int RunLabelsCommand(int argc, char** argv) {
     std::cout << kUsage;
     return 0;
   }
-  if (auto st = args.CheckKnown({"split", "ids", "scenes", "seed", "cache", "max-points",
-                                 "objects", "help"});
+  if (auto st = args.CheckKnown(
+          {"split", "ids", "scenes", "seed", "cache", "max-points", "objects", "help"});
       !st.ok()) {
     return Fail(st);
   }
@@ -103,11 +103,12 @@ int RunLabelsCommand(int argc, char** argv) {
     auto world = sim::SimWorld::Create(*library, *scene);
     if (!world.ok()) return Fail(world.status());
     Timer t;
-    auto gt = sim::SceneGroundTruth::Build(**world, cfg, [](const std::string& stage, size_t d,
-                                                            size_t n) {
-      if (stage == "scene collisions" && d == 0) std::cerr << "scene collisions...\n";
-      (void)n;
-    });
+    auto gt = sim::SceneGroundTruth::Build(**world, cfg,
+                                           [](const std::string& stage, size_t d, size_t n) {
+                                             if (stage == "scene collisions" && d == 0)
+                                               std::cerr << "scene collisions...\n";
+                                             (void)n;
+                                           });
     if (!gt.ok()) return Fail(gt.status());
     double mean = 0;
     size_t n = 0;

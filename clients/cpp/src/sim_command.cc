@@ -33,11 +33,11 @@ constexpr const char* kUsage =
     "scene flags: --scene ID (default 100; 0-99 train, 100-129 test-seen, 130-159\n"
     "  test-similar, 160-189 test-novel), --split, --seed, --objects DIR\n";
 
-const std::set<std::string> kSceneFlags = {"scene", "split", "seed", "objects", "help", "json",
-                                           "ply"};
-const std::set<std::string> kRenderFlags = {"scene",      "split", "seed",        "objects",
-                                            "help",       "views", "out",         "downsample",
-                                            "no-noise",   "sensor-seed", "root",  "json"};
+const std::set<std::string> kSceneFlags = {"scene", "split", "seed", "objects",
+                                           "help",  "json",  "ply"};
+const std::set<std::string> kRenderFlags = {"scene",    "split",       "seed", "objects",
+                                            "help",     "views",       "out",  "downsample",
+                                            "no-noise", "sensor-seed", "root", "json"};
 
 int Fail(const std::string& sub, const absl::Status& st) {
   std::cerr << "ngf sim " << sub << ": " << st.message() << "\n";

@@ -14,12 +14,13 @@ absl::StatusOr<SimSetup> SetUpScene(const Args& args) {
   if (seed < 0) return InvalidArgument("--seed must be >= 0, got ", seed);
   Timer timer;
   if (args.Has("split")) {
-    NGF_ASSIGN_OR_RETURN(const sim::ObjectSplit split, sim::ParseSplit(args.GetString("split", "")));
+    NGF_ASSIGN_OR_RETURN(const sim::ObjectSplit split,
+                         sim::ParseSplit(args.GetString("split", "")));
     NGF_ASSIGN_OR_RETURN(s.scene, sim::GenerateScene(*s.library, static_cast<int>(id), split,
                                                      static_cast<uint64_t>(seed)));
   } else {
-    NGF_ASSIGN_OR_RETURN(s.scene, sim::GenerateScene(*s.library, static_cast<int>(id),
-                                                     static_cast<uint64_t>(seed)));
+    NGF_ASSIGN_OR_RETURN(
+        s.scene, sim::GenerateScene(*s.library, static_cast<int>(id), static_cast<uint64_t>(seed)));
   }
   s.generate_s = timer.ElapsedSeconds();
   NGF_ASSIGN_OR_RETURN(s.world, sim::SimWorld::Create(s.library, s.scene));

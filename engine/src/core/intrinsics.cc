@@ -28,8 +28,8 @@ absl::StatusOr<CameraIntrinsics> CameraIntrinsics::Downsampled(int factor) const
   }
   const double s = 1.0 / factor;
   // Original pixel centre u maps to (u + 0.5)·s − 0.5 in the coarse grid.
-  return CameraIntrinsics{width / factor, height / factor, fx * s, fy * s, (cx + 0.5) * s - 0.5,
-                          (cy + 0.5) * s - 0.5};
+  return CameraIntrinsics{width / factor, height / factor,      fx * s,
+                          fy * s,         (cx + 0.5) * s - 0.5, (cy + 0.5) * s - 0.5};
 }
 
 bool CameraIntrinsics::Project(const Vec3d& p_C, Vec2d* uv) const {

@@ -14,11 +14,11 @@ absl::Status RgbdFrame::Validate() const {
   }
   if (!rgb.empty() && (rgb.width() != intrinsics.width || rgb.height() != intrinsics.height ||
                        rgb.channels() != 3)) {
-    return InvalidArgument("frame colour is ", rgb.width(), "x", rgb.height(), "x",
-                           rgb.channels(), ", intrinsics expect ", intrinsics.width, "x",
-                           intrinsics.height, "x3");
+    return InvalidArgument("frame colour is ", rgb.width(), "x", rgb.height(), "x", rgb.channels(),
+                           ", intrinsics expect ", intrinsics.width, "x", intrinsics.height, "x3");
   }
-  if (!label.empty() && (label.width() != intrinsics.width || label.height() != intrinsics.height)) {
+  if (!label.empty() &&
+      (label.width() != intrinsics.width || label.height() != intrinsics.height)) {
     return InvalidArgument("frame label image is ", label.width(), "x", label.height(),
                            ", intrinsics expect ", intrinsics.width, "x", intrinsics.height);
   }

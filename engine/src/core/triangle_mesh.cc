@@ -33,8 +33,8 @@ absl::Status TriangleMesh::Validate() const {
   for (size_t f = 0; f < faces.size(); ++f) {
     for (int k = 0; k < 3; ++k) {
       if (faces[f][k] >= n) {
-        return InvalidArgument("mesh face ", f, " index ", faces[f][k], " out of range (",
-                               n, " vertices)");
+        return InvalidArgument("mesh face ", f, " index ", faces[f][k], " out of range (", n,
+                               " vertices)");
       }
     }
   }

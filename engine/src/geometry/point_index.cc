@@ -64,8 +64,7 @@ int64_t PointIndex::Nearest(const Vec3f& q, float* distance, float max_distance)
     for (uint32_t s = cell_start_[k]; s < cell_start_[k + 1]; ++s) {
       const uint32_t i = sorted_[s];
       const float d2 = (points_[i] - q).squaredNorm();
-      const bool better =
-          best < 0 ? d2 <= best_d2 : (d2 < best_d2 || (d2 == best_d2 && i < best));
+      const bool better = best < 0 ? d2 <= best_d2 : (d2 < best_d2 || (d2 == best_d2 && i < best));
       if (better) {
         best_d2 = d2;
         best = i;

@@ -94,8 +94,7 @@ void ContactSurface::CloseJaws(absl::Span<const Vec3f> centers, absl::Span<const
   }
 }
 
-JawContacts ContactSurface::CloseJaws(const Vec3f& center, const Vec3f& axis,
-                                      float opening) const {
+JawContacts ContactSurface::CloseJaws(const Vec3f& center, const Vec3f& axis, float opening) const {
   std::vector<JawContacts> out;
   CloseJaws(absl::MakeConstSpan(&center, 1), absl::MakeConstSpan(&axis, 1),
             absl::MakeConstSpan(&opening, 1), &out);

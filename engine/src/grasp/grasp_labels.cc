@@ -197,9 +197,8 @@ absl::StatusOr<ObjectGraspLabels> ComputeObjectGraspLabels(
     const TriangleMesh& mesh, const GraspLabelParams& params,
     const std::function<void(size_t, size_t)>& progress) {
   NGF_RETURN_IF_ERROR(mesh.Validate());
-  if (!(params.point_spacing_m > 0) || !(params.collision_spacing_m > 0) ||
-      params.max_points < 1 || !(params.max_width_m > 0) || params.width_margin_m < 0 ||
-      params.approach_corridor_m < 0) {
+  if (!(params.point_spacing_m > 0) || !(params.collision_spacing_m > 0) || params.max_points < 1 ||
+      !(params.max_width_m > 0) || params.width_margin_m < 0 || params.approach_corridor_m < 0) {
     return InvalidArgument("grasp label params invalid: point_spacing_m=", params.point_spacing_m,
                            " collision_spacing_m=", params.collision_spacing_m,
                            " max_points=", params.max_points, " max_width_m=", params.max_width_m,
@@ -327,8 +326,7 @@ absl::StatusOr<ObjectGraspLabels> LoadObjectGraspLabels(const std::string& path)
     return DataLoss(path, ": not an ngf grasp label file (bad magic)");
   }
   if (!ReadPod(f, &version) || version != kFormatVersion) {
-    return DataLoss(path, ": grasp label format version ", version, ", expected ",
-                    kFormatVersion);
+    return DataLoss(path, ": grasp label format version ", version, ", expected ", kFormatVersion);
   }
   ObjectGraspLabels l;
   const uint64_t kMax = 1ull << 32;
@@ -350,8 +348,8 @@ absl::StatusOr<std::shared_ptr<const ObjectGraspLabels>> LoadOrComputeObjectGras
     const GraspLabelParams& params, const std::function<void(size_t, size_t)>& progress) {
   const uint64_t mh = MeshHash(mesh), ph = params.Hash();
   char suffix[64];
-  std::snprintf(suffix, sizeof(suffix), "_%016llx_%016llx.ngl",
-                static_cast<unsigned long long>(mh), static_cast<unsigned long long>(ph));
+  std::snprintf(suffix, sizeof(suffix), "_%016llx_%016llx.ngl", static_cast<unsigned long long>(mh),
+                static_cast<unsigned long long>(ph));
   const std::string path = cache_dir + "/" + name + suffix;
   if (std::filesystem::exists(path)) {
     auto loaded = LoadObjectGraspLabels(path);
@@ -359,7 +357,8 @@ absl::StatusOr<std::shared_ptr<const ObjectGraspLabels>> LoadOrComputeObjectGras
       return std::make_shared<const ObjectGraspLabels>(std::move(*loaded));
     }
   }
-  NGF_ASSIGN_OR_RETURN(ObjectGraspLabels computed, ComputeObjectGraspLabels(mesh, params, progress));
+  NGF_ASSIGN_OR_RETURN(ObjectGraspLabels computed,
+                       ComputeObjectGraspLabels(mesh, params, progress));
   std::error_code ec;
   std::filesystem::create_directories(cache_dir, ec);
   NGF_RETURN_IF_ERROR(SaveObjectGraspLabels(path, computed));
@@ -404,59 +403,61 @@ SceneCollisionLabels ComputeSceneCollisionLabels(const std::vector<PosedLabels>&
     const Eigen::Matrix3f R = objects[i].T_W_O.R().cast<float>();
     const Vec3f t = objects[i].T_W_O.t().cast<float>();
     std::vector<std::vector<uint8_t>> point_hits(np);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4), [&](const tbb::blocked_range<size_t>& r) {
-      std::vector<uint8_t> candidates(kNumGraspsPerPoint), width_mm(kNumGraspsPerPoint);
-      std::vector<uint32_t> near_idx;
-      std::vector<Vec3f> nearby;
-      for (size_t p = r.begin(); p != r.end(); ++p) {
-        std::vector<uint8_t>& hit = point_hits[p];
-        hit.assign(kNumGraspsPerPoint, 0);
-        const Vec3f pw = R * l.points[p] + t;
-        bool any = false;
-        for (int flat = 0; flat < kNumGraspsPerPoint; ++flat) {
-          const GraspLabel& g = l.label(p, flat);
-          candidates[flat] = g.valid() && !g.self_collision();
-          width_mm[flat] = g.width_mm;
-          any |= candidates[flat] != 0;
-          if (!candidates[flat]) hit[flat] = 1;
-        }
-        if (!any) continue;
-        // Table: the lowest corner of the gripper's bounding box below z = 0.
-        if (pw.z() < reach) {
-          for (int v = 0; v < kNumApproachViews; ++v) {
-            const Vec3f x = R * fr.x[v], y0 = R * fr.y0[v], z0 = R * fr.z0[v];
-            for (int a = 0; a < kNumInPlaneAngles; ++a) {
-              const float c = fr.cos_a[a], s = fr.sin_a[a];
-              const float yz = c * y0.z() + s * z0.z();
-              const float zz = -s * y0.z() + c * z0.z();
-              for (int d = 0; d < kNumGraspDepths; ++d) {
-                const int flat = FlatLabelIndex(v, a, d);
-                if (!candidates[flat]) continue;
-                const float depth = static_cast<float>(GraspDepth(d));
-                const float x_lo = -0.03f - corridor, x_hi = depth;
-                const float half_w = 0.5e-3f * width_mm[flat] + 0.01f;
-                const float min_z = pw.z() + std::min(x_lo * x.z(), x_hi * x.z()) -
-                                    half_w * std::abs(yz) - 0.01f * std::abs(zz);
-                if (min_z < 0.0f && std::abs(pw.x()) <= 0.5f && std::abs(pw.y()) <= 0.5f) {
-                  hit[flat] = 1;
-                  candidates[flat] = 0;
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, np, 4), [&](const tbb::blocked_range<size_t>& r) {
+          std::vector<uint8_t> candidates(kNumGraspsPerPoint), width_mm(kNumGraspsPerPoint);
+          std::vector<uint32_t> near_idx;
+          std::vector<Vec3f> nearby;
+          for (size_t p = r.begin(); p != r.end(); ++p) {
+            std::vector<uint8_t>& hit = point_hits[p];
+            hit.assign(kNumGraspsPerPoint, 0);
+            const Vec3f pw = R * l.points[p] + t;
+            bool any = false;
+            for (int flat = 0; flat < kNumGraspsPerPoint; ++flat) {
+              const GraspLabel& g = l.label(p, flat);
+              candidates[flat] = g.valid() && !g.self_collision();
+              width_mm[flat] = g.width_mm;
+              any |= candidates[flat] != 0;
+              if (!candidates[flat]) hit[flat] = 1;
+            }
+            if (!any) continue;
+            // Table: the lowest corner of the gripper's bounding box below z = 0.
+            if (pw.z() < reach) {
+              for (int v = 0; v < kNumApproachViews; ++v) {
+                const Vec3f x = R * fr.x[v], y0 = R * fr.y0[v], z0 = R * fr.z0[v];
+                for (int a = 0; a < kNumInPlaneAngles; ++a) {
+                  const float c = fr.cos_a[a], s = fr.sin_a[a];
+                  const float yz = c * y0.z() + s * z0.z();
+                  const float zz = -s * y0.z() + c * z0.z();
+                  for (int d = 0; d < kNumGraspDepths; ++d) {
+                    const int flat = FlatLabelIndex(v, a, d);
+                    if (!candidates[flat]) continue;
+                    const float depth = static_cast<float>(GraspDepth(d));
+                    const float x_lo = -0.03f - corridor, x_hi = depth;
+                    const float half_w = 0.5e-3f * width_mm[flat] + 0.01f;
+                    const float min_z = pw.z() + std::min(x_lo * x.z(), x_hi * x.z()) -
+                                        half_w * std::abs(yz) - 0.01f * std::abs(zz);
+                    if (min_z < 0.0f && std::abs(pw.x()) <= 0.5f && std::abs(pw.y()) <= 0.5f) {
+                      hit[flat] = 1;
+                      candidates[flat] = 0;
+                    }
+                  }
                 }
               }
             }
+            near_idx.clear();
+            index.WithinRadius(pw, reach, &near_idx);
+            nearby.clear();
+            for (uint32_t k : near_idx) {
+              if (owner[k] != i) nearby.push_back(all[k] - pw);
+            }
+            if (nearby.empty()) continue;
+            std::vector<uint8_t> scene_hit(kNumGraspsPerPoint, 0);
+            CheckCollisions(nearby, R, candidates.data(), width_mm.data(), corridor,
+                            scene_hit.data());
+            for (int flat = 0; flat < kNumGraspsPerPoint; ++flat) hit[flat] |= scene_hit[flat];
           }
-        }
-        near_idx.clear();
-        index.WithinRadius(pw, reach, &near_idx);
-        nearby.clear();
-        for (uint32_t k : near_idx) {
-          if (owner[k] != i) nearby.push_back(all[k] - pw);
-        }
-        if (nearby.empty()) continue;
-        std::vector<uint8_t> scene_hit(kNumGraspsPerPoint, 0);
-        CheckCollisions(nearby, R, candidates.data(), width_mm.data(), corridor, scene_hit.data());
-        for (int flat = 0; flat < kNumGraspsPerPoint; ++flat) hit[flat] |= scene_hit[flat];
-      }
-    });
+        });
     for (size_t p = 0; p < np; ++p) {
       for (int flat = 0; flat < kNumGraspsPerPoint; ++flat) {
         if (point_hits[p][flat]) {

@@ -30,7 +30,6 @@ std::string DescribeChar(std::string_view s, size_t pos) {
   return absl::StrCat("byte ", hex);
 }
 
-
 class Parser {
  public:
   explicit Parser(std::string_view text) : s_(text) {}

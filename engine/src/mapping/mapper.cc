@@ -50,7 +50,8 @@ struct Slot {
 
 absl::Status MapperConfig::Validate() const {
   NGF_RETURN_IF_ERROR(field.Validate());
-  if (!(truncation_m > 0)) return InvalidArgument("mapper truncation_m must be > 0, got ", truncation_m);
+  if (!(truncation_m > 0))
+    return InvalidArgument("mapper truncation_m must be > 0, got ", truncation_m);
   if (n_stratified < 2 || n_surface < 0 || n_stratified + n_surface > kMaxTile) {
     return InvalidArgument("mapper needs n_stratified >= 2, n_surface >= 0 and their sum <= ",
                            kMaxTile, "; got ", n_stratified, " and ", n_surface);
@@ -63,9 +64,9 @@ absl::Status MapperConfig::Validate() const {
                            first_view_iterations, " iterations_per_phase=", iterations_per_phase);
   }
   if (!(first_view_lr_factor > 0) || !(plane_lr >= 0) || !(decoder_lr >= 0)) {
-    return InvalidArgument("mapper learning rates must be >= 0 (factor > 0), got plane_lr=",
-                           plane_lr, " decoder_lr=", decoder_lr,
-                           " first_view_lr_factor=", first_view_lr_factor);
+    return InvalidArgument(
+        "mapper learning rates must be >= 0 (factor > 0), got plane_lr=", plane_lr,
+        " decoder_lr=", decoder_lr, " first_view_lr_factor=", first_view_lr_factor);
   }
   if (max_window_random < 0) {
     return InvalidArgument("mapper max_window_random must be >= 0, got ", max_window_random);
@@ -86,8 +87,8 @@ absl::StatusOr<std::unique_ptr<Mapper>> Mapper::Create(const MapperConfig& confi
 absl::Status Mapper::CheckFrame(const RgbdFrame& frame, const FloatImage& graspness) const {
   NGF_RETURN_IF_ERROR(frame.Validate());
   if (!graspness.empty() &&
-      (graspness.width() != frame.intrinsics.width || graspness.height() != frame.intrinsics.height ||
-       graspness.channels() != 1)) {
+      (graspness.width() != frame.intrinsics.width ||
+       graspness.height() != frame.intrinsics.height || graspness.channels() != 1)) {
     return InvalidArgument("graspness target is ", graspness.width(), "x", graspness.height(), "x",
                            graspness.channels(), ", frame is ", frame.intrinsics.width, "x",
                            frame.intrinsics.height, "x1");
@@ -228,89 +229,98 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
     // 2. Fused forward → render → loss → backward per tile, static slot partition.
     const field::HeadMask heads =
         grasp_phase ? (field::kGeometry | field::kGraspness) : (field::kGeometry | field::kColor);
-    tbb::parallel_for(tbb::blocked_range<int>(0, num_slots, 1), [&](const tbb::blocked_range<int>& sr) {
-      for (int s = sr.begin(); s != sr.end(); ++s) {
-        Slot& slot = slots[s];
-        slot.terms = render::LossTerms();
-        const int tile_lo = static_cast<int>(static_cast<int64_t>(num_tiles) * s / num_slots);
-        const int tile_hi = static_cast<int>(static_cast<int64_t>(num_tiles) * (s + 1) / num_slots);
-        Vec3f pts[kMaxTile];
-        float sdf[kMaxTile], rgb[3 * kMaxTile], grasp[kMaxTile], w[kMaxTile];
-        float d_sdf[kMaxTile], d_rgb[3 * kMaxTile], d_grasp[kMaxTile];
-        for (int tile = tile_lo; tile < tile_hi; ++tile) {
-          const int r_lo = tile * rays_per_tile;
-          const int r_hi = std::min(num_rays, r_lo + rays_per_tile);
-          const int n = (r_hi - r_lo) * spr;
-          for (int r = r_lo; r < r_hi; ++r) {
-            const TrainRay& tr = batch.rays[r];
-            for (int i = 0; i < spr; ++i) {
-              pts[(r - r_lo) * spr + i] = tr.origin + batch.t[tr.first_sample + i] * tr.direction;
-            }
-          }
-          field::FieldOutputs out;
-          out.sdf = absl::MakeSpan(sdf, n);
-          if (grasp_phase) {
-            out.grasp = absl::MakeSpan(grasp, n);
-          } else {
-            out.rgb = absl::MakeSpan(rgb, 3 * n);
-          }
-          field_->Forward(absl::MakeConstSpan(pts, n), heads, slot.ws, out);
-          std::fill(d_sdf, d_sdf + n, 0.0f);
-          float d_beta = 0;
-          for (int r = r_lo; r < r_hi; ++r) {
-            const TrainRay& tr = batch.rays[r];
-            const int o = (r - r_lo) * spr;
-            absl::Span<const float> ts = absl::MakeConstSpan(batch.t).subspan(tr.first_sample, spr);
-            absl::Span<const float> s_ray(sdf + o, spr);
-            absl::Span<const float> rgb_ray =
-                grasp_phase ? absl::Span<const float>() : absl::Span<const float>(rgb + 3 * o, 3 * spr);
-            absl::Span<const float> g_ray =
-                grasp_phase ? absl::Span<const float>(grasp + o, spr) : absl::Span<const float>();
-            const render::RayRender rr =
-                render::RenderRay(ts, s_ray, rgb_ray, g_ray, field_->beta(), absl::MakeSpan(w, spr));
-            render::RayRenderGrad g;
-            if (grasp_phase) {
-              if (tr.has_grasp) {
-                g.graspness = render::SquaredErrorGrad(rr.graspness, tr.grasp, batch.counts.grasp_rays,
-                                                       lw.graspness, &slot.terms.graspness);
-              }
-            } else {
-              render::AccumulateSdfLoss(ts, s_ray, tr.depth, tau, batch.counts, lw, &slot.terms,
-                                        absl::MakeSpan(d_sdf + o, spr));
-              if (tr.depth > 0) {
-                g.depth = render::SquaredErrorGrad(rr.depth, tr.depth, batch.counts.depth_rays,
-                                                   lw.depth, &slot.terms.depth);
-              }
-              if (tr.has_rgb) {
-                for (int c = 0; c < 3; ++c) {
-                  g.rgb[c] = render::SquaredErrorGrad(rr.rgb[c], tr.rgb[c],
-                                                      3 * batch.counts.color_rays, lw.color,
-                                                      &slot.terms.color);
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, num_slots, 1),
+        [&](const tbb::blocked_range<int>& sr) {
+          for (int s = sr.begin(); s != sr.end(); ++s) {
+            Slot& slot = slots[s];
+            slot.terms = render::LossTerms();
+            const int tile_lo = static_cast<int>(static_cast<int64_t>(num_tiles) * s / num_slots);
+            const int tile_hi =
+                static_cast<int>(static_cast<int64_t>(num_tiles) * (s + 1) / num_slots);
+            Vec3f pts[kMaxTile];
+            float sdf[kMaxTile], rgb[3 * kMaxTile], grasp[kMaxTile], w[kMaxTile];
+            float d_sdf[kMaxTile], d_rgb[3 * kMaxTile], d_grasp[kMaxTile];
+            for (int tile = tile_lo; tile < tile_hi; ++tile) {
+              const int r_lo = tile * rays_per_tile;
+              const int r_hi = std::min(num_rays, r_lo + rays_per_tile);
+              const int n = (r_hi - r_lo) * spr;
+              for (int r = r_lo; r < r_hi; ++r) {
+                const TrainRay& tr = batch.rays[r];
+                for (int i = 0; i < spr; ++i) {
+                  pts[(r - r_lo) * spr + i] =
+                      tr.origin + batch.t[tr.first_sample + i] * tr.direction;
                 }
               }
-            }
-            float ds_render[kMaxTile];
-            d_beta += render::RenderRayBackward(
-                ts, s_ray, rgb_ray, g_ray, field_->beta(), absl::MakeConstSpan(w, spr), g,
-                absl::MakeSpan(ds_render, spr),
-                grasp_phase ? absl::Span<float>() : absl::MakeSpan(d_rgb + 3 * o, 3 * spr),
-                grasp_phase ? absl::MakeSpan(d_grasp + o, spr) : absl::Span<float>());
-            if (!grasp_phase) {
-              for (int i = 0; i < spr; ++i) d_sdf[o + i] += ds_render[i];
+              field::FieldOutputs out;
+              out.sdf = absl::MakeSpan(sdf, n);
+              if (grasp_phase) {
+                out.grasp = absl::MakeSpan(grasp, n);
+              } else {
+                out.rgb = absl::MakeSpan(rgb, 3 * n);
+              }
+              field_->Forward(absl::MakeConstSpan(pts, n), heads, slot.ws, out);
+              std::fill(d_sdf, d_sdf + n, 0.0f);
+              float d_beta = 0;
+              for (int r = r_lo; r < r_hi; ++r) {
+                const TrainRay& tr = batch.rays[r];
+                const int o = (r - r_lo) * spr;
+                absl::Span<const float> ts =
+                    absl::MakeConstSpan(batch.t).subspan(tr.first_sample, spr);
+                absl::Span<const float> s_ray(sdf + o, spr);
+                absl::Span<const float> rgb_ray =
+                    grasp_phase ? absl::Span<const float>()
+                                : absl::Span<const float>(rgb + 3 * o, 3 * spr);
+                absl::Span<const float> g_ray = grasp_phase
+                                                    ? absl::Span<const float>(grasp + o, spr)
+                                                    : absl::Span<const float>();
+                const render::RayRender rr = render::RenderRay(
+                    ts, s_ray, rgb_ray, g_ray, field_->beta(), absl::MakeSpan(w, spr));
+                render::RayRenderGrad g;
+                if (grasp_phase) {
+                  if (tr.has_grasp) {
+                    g.graspness =
+                        render::SquaredErrorGrad(rr.graspness, tr.grasp, batch.counts.grasp_rays,
+                                                 lw.graspness, &slot.terms.graspness);
+                  }
+                } else {
+                  render::AccumulateSdfLoss(ts, s_ray, tr.depth, tau, batch.counts, lw, &slot.terms,
+                                            absl::MakeSpan(d_sdf + o, spr));
+                  if (tr.depth > 0) {
+                    g.depth = render::SquaredErrorGrad(rr.depth, tr.depth, batch.counts.depth_rays,
+                                                       lw.depth, &slot.terms.depth);
+                  }
+                  if (tr.has_rgb) {
+                    for (int c = 0; c < 3; ++c) {
+                      g.rgb[c] = render::SquaredErrorGrad(rr.rgb[c], tr.rgb[c],
+                                                          3 * batch.counts.color_rays, lw.color,
+                                                          &slot.terms.color);
+                    }
+                  }
+                }
+                float ds_render[kMaxTile];
+                d_beta += render::RenderRayBackward(
+                    ts, s_ray, rgb_ray, g_ray, field_->beta(), absl::MakeConstSpan(w, spr), g,
+                    absl::MakeSpan(ds_render, spr),
+                    grasp_phase ? absl::Span<float>() : absl::MakeSpan(d_rgb + 3 * o, 3 * spr),
+                    grasp_phase ? absl::MakeSpan(d_grasp + o, spr) : absl::Span<float>());
+                if (!grasp_phase) {
+                  for (int i = 0; i < spr; ++i) d_sdf[o + i] += ds_render[i];
+                }
+              }
+              field::FieldOutputGrads dg;
+              if (grasp_phase) {
+                dg.grasp = absl::MakeConstSpan(d_grasp, n);
+              } else {
+                dg.sdf = absl::MakeConstSpan(d_sdf, n);
+                dg.rgb = absl::MakeConstSpan(d_rgb, 3 * n);
+                slot.grads->beta_grad() += d_beta;
+              }
+              field_->Backward(slot.ws, dg, slot.grads.get());
             }
           }
-          field::FieldOutputGrads dg;
-          if (grasp_phase) {
-            dg.grasp = absl::MakeConstSpan(d_grasp, n);
-          } else {
-            dg.sdf = absl::MakeConstSpan(d_sdf, n);
-            dg.rgb = absl::MakeConstSpan(d_rgb, 3 * n);
-            slot.grads->beta_grad() += d_beta;
-          }
-          field_->Backward(slot.ws, dg, slot.grads.get());
-        }
-      }
-    }, tbb::simple_partitioner());
+        },
+        tbb::simple_partitioner());
 
     // 3. Ordered reduction and the Adam step.
     std::vector<FieldGradients*> parts;
@@ -349,58 +359,60 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
   const float tau = config_.truncation_m;
   const Bounds3f& box = field_->bounds_W();
   const int num_pixels = K.width * K.height;
-  tbb::parallel_for(tbb::blocked_range<int>(0, num_pixels, 64), [&](const tbb::blocked_range<int>& pr) {
-    FieldWorkspace ws;
-    float t[kMaxTile], sdf[kMaxTile], rgb[3 * kMaxTile], grasp[kMaxTile], w[kMaxTile];
-    Vec3f pts[kMaxTile];
-    for (int p = pr.begin(); p != pr.end(); ++p) {
-      const int u = p % K.width, v = p / K.width;
-      const render::Ray ray = render::PixelRay(K, T_W_C, u, v);
-      float t0, t1;
-      if (!render::IntersectBox(ray.origin, ray.direction, box, &t0, &t1)) continue;
-      const float D = guide ? guide->at(u, v) : 0.0f;
-      if (D > 0) {
-        float strat[kMaxTile], near[kMaxTile];
-        render::EvenSamples(t0, std::max(t0 + 1e-4f, std::min(1.2f * D, t1)), absl::MakeSpan(strat, ns));
-        render::NearSurfaceSamples(D, tau, absl::MakeSpan(near, nf));
-        render::MergeSorted(absl::MakeConstSpan(strat, ns), absl::MakeConstSpan(near, nf),
-                            absl::MakeSpan(t, spr));
-      } else {
-        // Coarse TSDF pass, then importance samples where the weights are.
-        float coarse[kMaxTile];
-        render::EvenSamples(t0, t1, absl::MakeSpan(coarse, ns));
-        for (int i = 0; i < ns; ++i) pts[i] = ray.origin + coarse[i] * ray.direction;
-        field_->Forward(absl::MakeConstSpan(pts, ns), field::kGeometry, ws,
-                        {absl::MakeSpan(sdf, ns), {}, {}});
-        render::RenderRay(absl::MakeConstSpan(coarse, ns), absl::MakeConstSpan(sdf, ns), {}, {},
-                          field_->beta(), absl::MakeSpan(w, ns));
-        float fine[kMaxTile];
-        render::ImportanceSamples(absl::MakeConstSpan(coarse, ns), absl::MakeConstSpan(w, ns),
-                                  nullptr, absl::MakeSpan(fine, nf));
-        render::MergeSorted(absl::MakeConstSpan(coarse, ns), absl::MakeConstSpan(fine, nf),
-                            absl::MakeSpan(t, spr));
-      }
-      for (int i = 0; i < spr; ++i) pts[i] = ray.origin + t[i] * ray.direction;
-      field_->Forward(absl::MakeConstSpan(pts, spr), field::kAllHeads, ws,
-                      {absl::MakeSpan(sdf, spr), absl::MakeSpan(rgb, 3 * spr),
-                       absl::MakeSpan(grasp, spr)});
-      const render::RayRender rr =
-          render::RenderRay(absl::MakeConstSpan(t, spr), absl::MakeConstSpan(sdf, spr),
-                            absl::MakeConstSpan(rgb, 3 * spr), absl::MakeConstSpan(grasp, spr),
-                            field_->beta(), absl::MakeSpan(w, spr));
-      out.depth_m.at(u, v) = rr.depth;
-      for (int c = 0; c < 3; ++c) out.rgb.at(u, v, c) = rr.rgb[c];
-      out.graspness.at(u, v) = rr.graspness;
-      out.weight_sum.at(u, v) = rr.weight_sum;
-      for (int i = 0; i + 1 < spr; ++i) {
-        if (sdf[i] > 0 && sdf[i + 1] <= 0) {
-          const float a = sdf[i] / (sdf[i] - sdf[i + 1]);
-          out.surface_depth_m.at(u, v) = t[i] + a * (t[i + 1] - t[i]);
-          break;
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, num_pixels, 64), [&](const tbb::blocked_range<int>& pr) {
+        FieldWorkspace ws;
+        float t[kMaxTile], sdf[kMaxTile], rgb[3 * kMaxTile], grasp[kMaxTile], w[kMaxTile];
+        Vec3f pts[kMaxTile];
+        for (int p = pr.begin(); p != pr.end(); ++p) {
+          const int u = p % K.width, v = p / K.width;
+          const render::Ray ray = render::PixelRay(K, T_W_C, u, v);
+          float t0, t1;
+          if (!render::IntersectBox(ray.origin, ray.direction, box, &t0, &t1)) continue;
+          const float D = guide ? guide->at(u, v) : 0.0f;
+          if (D > 0) {
+            float strat[kMaxTile], near[kMaxTile];
+            render::EvenSamples(t0, std::max(t0 + 1e-4f, std::min(1.2f * D, t1)),
+                                absl::MakeSpan(strat, ns));
+            render::NearSurfaceSamples(D, tau, absl::MakeSpan(near, nf));
+            render::MergeSorted(absl::MakeConstSpan(strat, ns), absl::MakeConstSpan(near, nf),
+                                absl::MakeSpan(t, spr));
+          } else {
+            // Coarse TSDF pass, then importance samples where the weights are.
+            float coarse[kMaxTile];
+            render::EvenSamples(t0, t1, absl::MakeSpan(coarse, ns));
+            for (int i = 0; i < ns; ++i) pts[i] = ray.origin + coarse[i] * ray.direction;
+            field_->Forward(absl::MakeConstSpan(pts, ns), field::kGeometry, ws,
+                            {absl::MakeSpan(sdf, ns), {}, {}});
+            render::RenderRay(absl::MakeConstSpan(coarse, ns), absl::MakeConstSpan(sdf, ns), {}, {},
+                              field_->beta(), absl::MakeSpan(w, ns));
+            float fine[kMaxTile];
+            render::ImportanceSamples(absl::MakeConstSpan(coarse, ns), absl::MakeConstSpan(w, ns),
+                                      nullptr, absl::MakeSpan(fine, nf));
+            render::MergeSorted(absl::MakeConstSpan(coarse, ns), absl::MakeConstSpan(fine, nf),
+                                absl::MakeSpan(t, spr));
+          }
+          for (int i = 0; i < spr; ++i) pts[i] = ray.origin + t[i] * ray.direction;
+          field_->Forward(
+              absl::MakeConstSpan(pts, spr), field::kAllHeads, ws,
+              {absl::MakeSpan(sdf, spr), absl::MakeSpan(rgb, 3 * spr), absl::MakeSpan(grasp, spr)});
+          const render::RayRender rr =
+              render::RenderRay(absl::MakeConstSpan(t, spr), absl::MakeConstSpan(sdf, spr),
+                                absl::MakeConstSpan(rgb, 3 * spr), absl::MakeConstSpan(grasp, spr),
+                                field_->beta(), absl::MakeSpan(w, spr));
+          out.depth_m.at(u, v) = rr.depth;
+          for (int c = 0; c < 3; ++c) out.rgb.at(u, v, c) = rr.rgb[c];
+          out.graspness.at(u, v) = rr.graspness;
+          out.weight_sum.at(u, v) = rr.weight_sum;
+          for (int i = 0; i + 1 < spr; ++i) {
+            if (sdf[i] > 0 && sdf[i + 1] <= 0) {
+              const float a = sdf[i] / (sdf[i] - sdf[i + 1]);
+              out.surface_depth_m.at(u, v) = t[i] + a * (t[i + 1] - t[i]);
+              break;
+            }
+          }
         }
-      }
-    }
-  });
+      });
   return out;
 }
 

@@ -62,8 +62,8 @@ absl::StatusOr<std::shared_ptr<const SceneGroundTruth>> SceneGroundTruth::Build(
   }
   if (!loaded) {
     if (progress) progress("scene collisions", 0, 1);
-    gt->collisions_ = grasp::ComputeSceneCollisionLabels(gt->objects_,
-                                                         config.label_params.approach_corridor_m);
+    gt->collisions_ =
+        grasp::ComputeSceneCollisionLabels(gt->objects_, config.label_params.approach_corridor_m);
     std::error_code ec;
     std::filesystem::create_directories(config.cache_dir + "/scenes", ec);
     NGF_RETURN_IF_ERROR(grasp::SaveSceneCollisionLabels(path, gt->collisions_));
@@ -171,8 +171,8 @@ grasp::GraspGroup SceneGroundTruth::GroundTruthGrasps(double mu_max, size_t max_
     for (size_t p = 0; p < l.num_points(); ++p) {
       for (int flat = 0; flat < grasp::kNumGraspsPerPoint; ++flat) {
         if (grasp::Feasible(l, collisions_, i, p, flat, mu_max)) {
-          cand.push_back({l.label(p, flat).mu_tenths(), rng.NextU64(),
-                          static_cast<uint32_t>(p), flat});
+          cand.push_back(
+              {l.label(p, flat).mu_tenths(), rng.NextU64(), static_cast<uint32_t>(p), flat});
         }
       }
     }

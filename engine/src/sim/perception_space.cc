@@ -12,7 +12,8 @@ absl::StatusOr<PerceptionSpace> PerceptionSpace::Create(const PerceptionSpaceCon
     return InvalidArgument("perception space needs num_views >= num_rings >= 1, got num_views=",
                            c.num_views, " num_rings=", c.num_rings);
   }
-  if (!(c.radius_m > 0)) return InvalidArgument("perception space radius_m must be > 0, got ", c.radius_m);
+  if (!(c.radius_m > 0))
+    return InvalidArgument("perception space radius_m must be > 0, got ", c.radius_m);
   const double top = c.min_elevation_rad + (c.num_rings - 1) * c.ring_step_rad;
   if (c.min_elevation_rad < 0 || top >= M_PI / 2) {
     return InvalidArgument("perception space elevations must lie in [0, 90) deg; top ring at ",
@@ -55,8 +56,7 @@ absl::StatusOr<PerceptionSpace> PerceptionSpace::Create(const PerceptionSpaceCon
       const int jj = (k % 2 == 0) ? j : count[k] - 1 - j;  // boustrophedon
       const double az = c.azimuth_min_rad + span * (jj + 0.5) / count[k];
       const Vec3d eye = c.target_W + c.radius_m * Vec3d(std::cos(el) * std::cos(az),
-                                                         std::cos(el) * std::sin(az),
-                                                         std::sin(el));
+                                                        std::cos(el) * std::sin(az), std::sin(el));
       space.poses_.push_back(LookAt(eye, c.target_W, Vec3d::UnitZ()));
       space.ring_.push_back(k);
     }

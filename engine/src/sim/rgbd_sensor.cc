@@ -63,8 +63,7 @@ absl::StatusOr<RgbdFrame> RgbdSensor::Render(const SimWorld& world, const SE3& T
         Vec3f n = hits.normal[i];
         if (n.dot(dir) > 0) n = -n;  // shade the side facing the camera
         const Vec3f p = origin + z * ray;
-        const Vec3f albedo =
-            world.Albedo(hits.geometry_id[i], hits.primitive_id[i], hits.uv[i], p);
+        const Vec3f albedo = world.Albedo(hits.geometry_id[i], hits.primitive_id[i], hits.uv[i], p);
         const float shade = ambient + (1.0f - ambient) * std::max(0.0f, n.dot(light));
         for (int c = 0; c < 3; ++c) {
           float value = albedo[c] * shade * 255.0f;

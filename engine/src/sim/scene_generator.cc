@@ -89,16 +89,14 @@ class Generator {
       Bounds3d local;
       for (const Vec3f& v : object->mesh->vertices) local.Extend(R * v.cast<double>());
       const Vec3d com_rot = R * object->center_of_mass_O;
-      const double radius =
-          0.5 * std::max(local.Size().x(), local.Size().y());
+      const double radius = 0.5 * std::max(local.Size().x(), local.Size().y());
       Vec2d p;
       // Later attempts fall back to free placement so that crowded scenes still fill up.
       const bool cluster = !placed_.empty() && attempt < config_.max_attempts_per_object / 2 &&
                            rng_.Bernoulli(config_.cluster_probability);
       if (cluster) {
         const Placed& other = placed_[rng_.UniformInt(placed_.size())];
-        const double other_radius =
-            0.5 * std::max(other.box.Size().x(), other.box.Size().y());
+        const double other_radius = 0.5 * std::max(other.box.Size().x(), other.box.Size().y());
         const double ang = rng_.Uniform(0, 2 * M_PI);
         const double dist = (radius + other_radius) * rng_.Uniform(0.3, 1.0);
         p = other.com_W.head<2>() + dist * Vec2d(std::cos(ang), std::sin(ang));
@@ -151,8 +149,7 @@ class Generator {
         }
       }
       if (!up_origins.empty()) {
-        NGF_ASSIGN_OR_RETURN(auto single, geometry::RayScene::Build(
-                                              {{object.shape, T_start, 0}}));
+        NGF_ASSIGN_OR_RETURN(auto single, geometry::RayScene::Build({{object.shape, T_start, 0}}));
         std::vector<Vec3f> dirs_up(up_origins.size(), Vec3f(0, 0, 1));
         single->CastRays(up_origins, dirs_up, &hits);
         up_t = hits.t;
@@ -176,7 +173,8 @@ class Generator {
       if (on_table || on_object) contacts.emplace_back(verts[i].x(), verts[i].y());
     }
     for (size_t j = 0; j < up_t.size(); ++j) {
-      if (up_t[j] - drop <= clearance + tol) contacts.emplace_back(up_origins[j].x(), up_origins[j].y());
+      if (up_t[j] - drop <= clearance + tol)
+        contacts.emplace_back(up_origins[j].x(), up_origins[j].y());
     }
     const Vec3d com_W = T_start * object.center_of_mass_O;
     Vec2d nearest;
@@ -239,8 +237,7 @@ class Generator {
 
 }  // namespace
 
-Mat3d SettleOnPlane(const LibraryObject& object, const Mat3d& initial,
-                    double support_tolerance_m) {
+Mat3d SettleOnPlane(const LibraryObject& object, const Mat3d& initial, double support_tolerance_m) {
   Mat3d R = initial;
   const auto& verts = object.mesh->vertices;
   std::vector<Vec2d> support;

@@ -25,9 +25,8 @@ TEST(GroundTruthApTest, OracleGraspsReachHighAp) {
     ASSERT_GT(oracle.size(), 50u);
     auto result = EvaluateGrasps(*scene, oracle, config);
     ASSERT_TRUE(result.ok()) << result.status();
-    std::cout << (active ? "active protocol" : "graspnetAPI protocol") << ": AP "
-              << result->ap << " AP0.8 " << result->ap_08() << " AP0.4 " << result->ap_04()
-              << "\n";
+    std::cout << (active ? "active protocol" : "graspnetAPI protocol") << ": AP " << result->ap
+              << " AP0.8 " << result->ap_08() << " AP0.4 " << result->ap_04() << "\n";
     EXPECT_GE(result->ap, 0.6);
   }
 }

@@ -57,8 +57,8 @@ TEST(AntipodalTest, FrictionScanIsMonotonic) {
     for (double mu : kEvalFrictionCoefficients) {
       const double one[] = {mu};
       const bool pass = ScanFriction(required, one) > 0;
-      EXPECT_TRUE(!passed || pass) << "passes below " << mu << " but not at it, required "
-                                   << required;
+      EXPECT_TRUE(!passed || pass)
+          << "passes below " << mu << " but not at it, required " << required;
       passed |= pass;
     }
     const double s = ScanFriction(required, kEvalFrictionCoefficients);
@@ -170,9 +170,9 @@ TEST(SceneCollisionTest, TableAndNeighbourBlockGrasps) {
   const SceneCollisionLabels on_table =
       ComputeSceneCollisionLabels({{shared, SE3::Translation(Vec3d(0, 0, 0.025))}});
   // With a neighbour touching it: more blocked.
-  const SceneCollisionLabels crowded = ComputeSceneCollisionLabels(
-      {{shared, SE3::Translation(Vec3d(0, 0, 0.025))},
-       {shared, SE3::Translation(Vec3d(0.0502, 0, 0.025))}});
+  const SceneCollisionLabels crowded =
+      ComputeSceneCollisionLabels({{shared, SE3::Translation(Vec3d(0, 0, 0.025))},
+                                   {shared, SE3::Translation(Vec3d(0.0502, 0, 0.025))}});
   auto count = [&](const SceneCollisionLabels& c) {
     size_t n = 0;
     for (size_t p = 0; p < shared->num_points(); ++p) {

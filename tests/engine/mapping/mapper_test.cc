@@ -107,7 +107,8 @@ TEST(MapperTest, LossDecreasesAndGraspnessIsLearned) {
   SphereScene scene;
   const RgbdFrame f = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
   FloatImage target(f.depth_m.width(), f.depth_m.height(), 1, 0.0f);
-  for (size_t i = 0; i < target.num_pixels(); ++i) target.data()[i] = f.label.data()[i] ? 0.8f : 0.0f;
+  for (size_t i = 0; i < target.num_pixels(); ++i)
+    target.data()[i] = f.label.data()[i] ? 0.8f : 0.0f;
   auto st = (*mapper)->Observe(f, target);
   ASSERT_TRUE(st.ok()) << st.status();
   EXPECT_EQ(st->phase_a.iterations, 20);
@@ -172,7 +173,9 @@ TEST(MapperTest, SingleSphereOverfitsDepth) {
   }
   ASSERT_GT(n, 100u);
   const double mean_err = err / n, mean_surf = surf_err / n;
-  std::cout << "beta " << (*mapper)->field().beta() << " sphere depth L1 " << mean_err * 1000 << " mm, surface depth L1 " << mean_surf * 1000 << " mm over " << n << " interior pixels\n";
+  std::cout << "beta " << (*mapper)->field().beta() << " sphere depth L1 " << mean_err * 1000
+            << " mm, surface depth L1 " << mean_surf * 1000 << " mm over " << n
+            << " interior pixels\n";
   EXPECT_LT(mean_surf, 0.005);
   EXPECT_LT(mean_err, 0.005);
 }

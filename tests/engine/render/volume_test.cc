@@ -22,7 +22,8 @@ RayCase MakeRay(uint64_t seed, int n = 40) {
   for (int i = 0; i < n; ++i) {
     r.t.push_back(0.3f + 0.01f * i);
     // A surface crossing near the middle of the ray.
-    r.s.push_back(std::tanh((0.5f - r.t.back()) / 0.04f) + 0.05f * static_cast<float>(rng.Normal()));
+    r.s.push_back(std::tanh((0.5f - r.t.back()) / 0.04f) +
+                  0.05f * static_cast<float>(rng.Normal()));
     for (int c = 0; c < 3; ++c) r.rgb.push_back(rng.UniformF());
     r.g.push_back(rng.UniformF());
   }

@@ -91,8 +91,7 @@ TEST_F(GroundTruthTest, PixelGraspnessFollowsNearestLabelPoint) {
       lo = std::min(lo, px->normalized.at(u, v));
       hi = std::max(hi, px->normalized.at(u, v));
       // Raw value = graspness of the nearest label point (recomputed here).
-      const Vec3f p = (frame->T_W_C *
-                       frame->intrinsics.Backproject(u, v, frame->depth_m.at(u, v)))
+      const Vec3f p = (frame->T_W_C * frame->intrinsics.Backproject(u, v, frame->depth_m.at(u, v)))
                           .cast<float>();
       const int64_t nn = gt_->label_points_W().Nearest(p);
       ASSERT_GE(nn, 0);

@@ -51,8 +51,7 @@ TEST(ObjectLibraryTest, BadInputsGiveClearErrors) {
 
   auto missing = ObjectLibrary::Load("/nonexistent/objects");
   ASSERT_FALSE(missing.ok());
-  EXPECT_NE(missing.status().message().find("objects.json"), std::string::npos)
-      << missing.status();
+  EXPECT_NE(missing.status().message().find("objects.json"), std::string::npos) << missing.status();
 
   auto split = ParseSplit("unseen");
   ASSERT_FALSE(split.ok());

@@ -144,7 +144,8 @@ TEST(SceneGeneratorTest, SettledPoseIsStable) {
   ASSERT_NE(lib, nullptr);
   auto obj = lib->Get(0);
   ASSERT_TRUE(obj.ok());
-  const Mat3d R = SettleOnPlane(**obj, Eigen::AngleAxisd(0.9, Vec3d(1, 1, 0).normalized()).toRotationMatrix());
+  const Mat3d R =
+      SettleOnPlane(**obj, Eigen::AngleAxisd(0.9, Vec3d(1, 1, 0).normalized()).toRotationMatrix());
   EXPECT_NEAR(R.determinant(), 1.0, 1e-9);
   // Settling again from the settled pose does not move it.
   const Mat3d R2 = SettleOnPlane(**obj, R);

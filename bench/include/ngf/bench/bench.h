@@ -15,9 +15,9 @@
 namespace ngf::bench {
 
 struct BenchOptions {
-  bool quick = false;        // reduced version, < 1 minute
-  int threads = 0;           // 0 = all hardware threads
-  std::string objects_dir;   // shared/data/objects
+  bool quick = false;                        // reduced version, < 1 minute
+  int threads = 0;                           // 0 = all hardware threads
+  std::string objects_dir;                   // shared/data/objects
   std::map<std::string, std::string> extra;  // benchmark-specific --key=value flags
 };
 

@@ -41,9 +41,7 @@ struct AlignedBox3 {
     return ((min.array() + margin) < o.max.array()).all() &&
            ((o.min.array() + margin) < max.array()).all();
   }
-  AlignedBox3 Padded(Scalar pad) const {
-    return AlignedBox3(min.array() - pad, max.array() + pad);
-  }
+  AlignedBox3 Padded(Scalar pad) const { return AlignedBox3(min.array() - pad, max.array() + pad); }
   // Grows the box outward so each side is an integer multiple of `step`
   // (used for the field bounds, DESIGN §4).
   AlignedBox3 SnappedOutward(Scalar step) const {
@@ -58,8 +56,8 @@ struct AlignedBox3 {
   absl::Status Validate() const {
     for (int i = 0; i < 3; ++i) {
       if (!std::isfinite(min[i]) || !std::isfinite(max[i]) || !(min[i] < max[i])) {
-        return absl::InvalidArgumentError("bounds axis " + std::to_string(i) + " invalid: min=" +
-                                          std::to_string(min[i]) +
+        return absl::InvalidArgumentError("bounds axis " + std::to_string(i) +
+                                          " invalid: min=" + std::to_string(min[i]) +
                                           " max=" + std::to_string(max[i]));
       }
     }

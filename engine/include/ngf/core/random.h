@@ -33,8 +33,8 @@ class Rng {
   // noise where the exact tail does not matter.
   float NormalApprox() {
     const uint64_t x = NextU64();
-    const float s = static_cast<float>((x & 0xFFFF) + ((x >> 16) & 0xFFFF) +
-                                       ((x >> 32) & 0xFFFF) + (x >> 48));
+    const float s =
+        static_cast<float>((x & 0xFFFF) + ((x >> 16) & 0xFFFF) + ((x >> 32) & 0xFFFF) + (x >> 48));
     // Sum of 4 U[0,1) has mean 2, variance 1/3.
     return (s * (1.0f / 65536.0f) - 2.0f) * 1.7320508f;
   }

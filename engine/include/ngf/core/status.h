@@ -10,10 +10,10 @@
 #include "absl/strings/str_cat.h"
 
 // Returns from the enclosing function if `expr` (an absl::Status) is not OK.
-#define NGF_RETURN_IF_ERROR(expr)                \
-  do {                                           \
-    ::absl::Status _ngf_status = (expr);         \
-    if (!_ngf_status.ok()) return _ngf_status;   \
+#define NGF_RETURN_IF_ERROR(expr)              \
+  do {                                         \
+    ::absl::Status _ngf_status = (expr);       \
+    if (!_ngf_status.ok()) return _ngf_status; \
   } while (0)
 
 #define NGF_STATUS_CONCAT_INNER_(a, b) a##b

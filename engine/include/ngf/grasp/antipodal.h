@@ -34,12 +34,12 @@ namespace ngf::grasp {
 inline constexpr double kEvalFrictionCoefficients[6] = {0.2, 0.4, 0.6, 0.8, 1.0, 1.2};
 // The label discretisation {0.1, 0.2, …, 1.0} (graspnetAPI issue #39).
 inline constexpr double kLabelFrictionCoefficients[10] = {0.1, 0.2, 0.3, 0.4, 0.5,
-                                                         0.6, 0.7, 0.8, 0.9, 1.0};
+                                                          0.6, 0.7, 0.8, 0.9, 1.0};
 
 struct JawContacts {
-  bool found = false;   // both jaws touched the surface
-  Vec3f point[2];       // contact of the jaw starting at c − (opening/2)y, then c + (opening/2)y
-  Vec3f normal[2];      // unit surface normals (outward)
+  bool found = false;  // both jaws touched the surface
+  Vec3f point[2];      // contact of the jaw starting at c − (opening/2)y, then c + (opening/2)y
+  Vec3f normal[2];     // unit surface normals (outward)
   float width() const { return (point[1] - point[0]).norm(); }
 };
 

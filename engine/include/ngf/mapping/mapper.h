@@ -73,10 +73,10 @@ struct ObserveStats {
 
 // Volume-rendered images of a view (row-major, intrinsics' size).
 struct RenderedView {
-  DepthImage depth_m;      // Σ w t (0 where the ray misses the box)
-  FloatImage rgb;          // 3 channels in [0, 1]
-  FloatImage graspness;    // Σ w g
-  FloatImage weight_sum;   // Σ w
+  DepthImage depth_m;     // Σ w t (0 where the ray misses the box)
+  FloatImage rgb;         // 3 channels in [0, 1]
+  FloatImage graspness;   // Σ w g
+  FloatImage weight_sum;  // Σ w
   // Depth of the field's surface: the first + → − crossing of the TSDF along
   // the samples, linearly interpolated (0 when none). Volume-rendered depth is
   // biased towards the camera by ≈ τ/β·O(1) (a few mm at β = 10, as in ESLAM);

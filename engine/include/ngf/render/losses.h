@@ -42,8 +42,8 @@ struct LossCounts {
 struct LossTerms {
   double free_space = 0, center = 0, tail = 0, depth = 0, color = 0, graspness = 0;
   double Total(const LossWeights& w) const {
-    return w.free_space * free_space + w.sdf_center * center + w.sdf_tail * tail +
-           w.depth * depth + w.color * color + w.graspness * graspness;
+    return w.free_space * free_space + w.sdf_center * center + w.sdf_tail * tail + w.depth * depth +
+           w.color * color + w.graspness * graspness;
   }
   void Add(const LossTerms& o) {
     free_space += o.free_space;
@@ -62,8 +62,7 @@ void AccumulateSdfLoss(absl::Span<const float> t, absl::Span<const float> sdf, f
                        LossTerms* terms, absl::Span<float> d_sdf);
 
 // Squared error (pred − target)² / count, weighted gradient 2·w·(pred − target)/count.
-inline float SquaredErrorGrad(float pred, float target, size_t count, float weight,
-                              double* term) {
+inline float SquaredErrorGrad(float pred, float target, size_t count, float weight, double* term) {
   const float e = pred - target;
   *term += static_cast<double>(e) * e / static_cast<double>(count);
   return 2.0f * weight * e / static_cast<float>(count);

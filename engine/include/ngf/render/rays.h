@@ -31,8 +31,8 @@ std::vector<Ray> CameraRays(const CameraIntrinsics& K, const SE3& T_W_C);
 
 // Slab test: the parameter interval [t_enter, t_exit] of o + t·d inside `box`
 // (t_enter clamped to ≥ 0). False when the ray misses the box.
-bool IntersectBox(const Vec3f& origin, const Vec3f& direction, const Bounds3f& box,
-                  float* t_enter, float* t_exit);
+bool IntersectBox(const Vec3f& origin, const Vec3f& direction, const Bounds3f& box, float* t_enter,
+                  float* t_exit);
 
 }  // namespace ngf::render
 

@@ -30,8 +30,8 @@ void NearSurfaceSamples(float depth_m, float truncation_m, absl::Span<float> t);
 // out.size() samples (sorted) from the piecewise-constant pdf over the bins
 // [mid_{i−1}, mid_i] of the interior samples (weights[1..n−2], as NeRF/ESLAM).
 // Uniform draws when rng is null (deterministic, evenly spaced in CDF).
-void ImportanceSamples(absl::Span<const float> t_coarse, absl::Span<const float> weights,
-                       Rng* rng, absl::Span<float> out);
+void ImportanceSamples(absl::Span<const float> t_coarse, absl::Span<const float> weights, Rng* rng,
+                       absl::Span<float> out);
 // Merges two ascending arrays into `out` (size a.size() + b.size()).
 void MergeSorted(absl::Span<const float> a, absl::Span<const float> b, absl::Span<float> out);
 

@@ -30,22 +30,22 @@
 namespace ngf::sim {
 
 struct SensorNoiseModel {
-  double axial_base_m = 0.0005;          // σ at z → 0
-  double axial_quadratic_per_m = 0.0015; // σ(0.45 m) ≈ 0.8 mm, σ(1 m) = 2 mm
+  double axial_base_m = 0.0005;           // σ at z → 0
+  double axial_quadratic_per_m = 0.0015;  // σ(0.45 m) ≈ 0.8 mm, σ(1 m) = 2 mm
   double grazing_angle_deg = 75.0;
   double edge_jump_m = 0.015;
   double edge_dropout_probability = 0.5;
   double random_dropout_probability = 0.002;
-  double min_range_m = 0.15;             // D435 minimum depth at 1280×720
+  double min_range_m = 0.15;  // D435 minimum depth at 1280×720
   double max_range_m = 3.0;
-  double color_noise_stddev = 2.0;       // 8-bit levels
+  double color_noise_stddev = 2.0;  // 8-bit levels
 };
 
 struct SensorConfig {
   CameraIntrinsics intrinsics = CameraIntrinsics::RealSenseD435();
   bool noise = true;
   SensorNoiseModel noise_model;
-  uint64_t seed = 0;                     // combined with the per-frame seed
+  uint64_t seed = 0;                               // combined with the per-frame seed
   Vec3d light_direction_W = Vec3d(0.3, 0.2, 1.0);  // towards the light
   double ambient = 0.35;
 };
@@ -60,8 +60,7 @@ class RgbdSensor {
   absl::StatusOr<RgbdFrame> Render(const SimWorld& world, const SE3& T_W_C,
                                    uint64_t frame_seed = 0) const;
   // The raw ray-cast hits of the same camera (row-major pixels).
-  absl::Status RenderHits(const SimWorld& world, const SE3& T_W_C,
-                          geometry::RayHits* hits) const;
+  absl::Status RenderHits(const SimWorld& world, const SE3& T_W_C, geometry::RayHits* hits) const;
 
  private:
   SensorConfig config_;

@@ -51,10 +51,10 @@ struct SimScene {
 struct SceneGeneratorConfig {
   int min_objects = 5;
   int max_objects = 10;
-  double area_size_m = 0.4;          // square, centred on the table origin
-  double cluster_probability = 0.6;  // place next to an existing object
-  double contact_clearance_m = 2e-4; // gap kept at object–object contacts
-  double support_tolerance_m = 1e-3; // vertices this close to a support count as contacts
+  double area_size_m = 0.4;           // square, centred on the table origin
+  double cluster_probability = 0.6;   // place next to an existing object
+  double contact_clearance_m = 2e-4;  // gap kept at object–object contacts
+  double support_tolerance_m = 1e-3;  // vertices this close to a support count as contacts
   int max_attempts_per_object = 40;
 };
 

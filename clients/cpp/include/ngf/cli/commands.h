@@ -17,11 +17,11 @@ int Main(int argc, char** argv);
 std::string ResolveObjectsDir(const Args& args);
 
 // Subcommands (one file each under clients/cpp/src/).
-int RunSimCommand(int argc, char** argv);    // ngf sim scene|render|export-graspnet
-int RunBenchCommand(int argc, char** argv);  // ngf bench <name>
-int RunDemoCommand(int argc, char** argv);   // ngf demo
-int RunLabelsCommand(int argc, char** argv); // ngf labels
-int RunEvalCommand(int argc, char** argv);   // ngf eval
+int RunSimCommand(int argc, char** argv);     // ngf sim scene|render|export-graspnet
+int RunBenchCommand(int argc, char** argv);   // ngf bench <name>
+int RunDemoCommand(int argc, char** argv);    // ngf demo
+int RunLabelsCommand(int argc, char** argv);  // ngf labels
+int RunEvalCommand(int argc, char** argv);    // ngf eval
 
 }  // namespace ngf::cli
 
