@@ -31,12 +31,6 @@
 namespace ngf::bench {
 namespace {
 
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 grasp::Grasp RandomGrasp(const eval::EvalScene& scene, Rng* rng) {
   const eval::EvalObject& o = scene.objects()[rng->UniformInt(scene.num_objects())];
   const Vec3d p = o.points_W[rng->UniformInt(o.points_W.size())];

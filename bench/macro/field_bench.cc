@@ -62,19 +62,6 @@ std::vector<Vec3f> RaySamples(Rng& rng) {
   return pts;
 }
 
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-// CPU seconds used by the whole process (all threads) so far.
-double ProcessCpuSeconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
 struct Timing {
   double wall_s;  // median wall-clock seconds per call
   double cpu_s;   // mean process CPU seconds per call

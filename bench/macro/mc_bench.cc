@@ -70,19 +70,6 @@ void SceneTsdf(absl::Span<const Vec3f> points, absl::Span<float> values) {
   for (size_t i = 0; i < points.size(); ++i) values[i] = std::tanh(SceneSdf(points[i]) / kTau);
 }
 
-// CPU seconds used by the whole process (all threads) so far.
-double ProcessCpuSeconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 // Triangles as position triples, rotated so the smallest position is first,
 // and sorted: equal for meshes that differ only in vertex and face order.
 std::vector<std::array<std::array<float, 3>, 3>> Canonical(const TriangleMesh& m) {

@@ -16,14 +16,7 @@
 #include "ngf/sim/sim_world.h"
 
 namespace ngf::bench {
-namespace {
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
-
-}  // namespace
+namespace {}  // namespace
 
 absl::Status RunSensorBench(const BenchOptions& options, std::ostream& out) {
   const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();

@@ -14,6 +14,9 @@ std::string SharedDir();
 std::string ObjectsDir();
 // A fresh, empty temporary directory unique to the calling test.
 std::string MakeTempDir();
+// Whole-file helpers for tests that craft or inspect raw bytes ("" if unreadable).
+std::string ReadFileBytes(const std::string& path);
+void WriteFileBytes(const std::string& path, const std::string& data);
 
 }  // namespace ngf::testing
 

@@ -21,18 +21,6 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-std::string ReadAll(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-void WriteAll(const std::string& path, const std::string& data) {
-  std::ofstream f(path, std::ios::binary);
-  f.write(data.data(), static_cast<std::streamsize>(data.size()));
-}
-
 GraspNetSceneMeta MakeMeta() {
   GraspNetSceneMeta meta;
   meta.scene_id = 42;
@@ -96,7 +84,8 @@ TEST(GraspNetSceneTest, WriteThenReadIsEqual) {
                         "/depth/0002.png", "/label/0000.png", "/annotations/0002.xml"}) {
     EXPECT_TRUE(fs::exists(dir + f)) << f;
   }
-  EXPECT_EQ(ReadAll(root + "/scenes/scene_0042/object_id_list.txt"), "3\n0\n57\n");
+  EXPECT_EQ(ngf::testing::ReadFileBytes(root + "/scenes/scene_0042/object_id_list.txt"),
+            "3\n0\n57\n");
   auto poses = ReadNpy(dir + "/camera_poses.npy");
   ASSERT_TRUE(poses.ok());
   EXPECT_TRUE(poses->Expect(NpyDtype::kFloat64, {3, 4, 4}, "camera_poses.npy").ok());
@@ -215,11 +204,12 @@ TEST_F(GraspNetSceneErrorTest, MissingObjectIdList) {
 }
 
 TEST_F(GraspNetSceneErrorTest, BadObjectIdLine) {
-  WriteAll(root_ + "/scenes/scene_0042/object_id_list.txt", "3\r\n\n  12 \nseven\n");
+  ngf::testing::WriteFileBytes(root_ + "/scenes/scene_0042/object_id_list.txt",
+                               "3\r\n\n  12 \nseven\n");
   EXPECT_EQ(OpenError(), root_ +
                              "/scenes/scene_0042/object_id_list.txt: line 4: 'seven' is not a "
                              "non-negative integer object id");
-  WriteAll(root_ + "/scenes/scene_0042/object_id_list.txt", "3\r\n\n  12 \n");
+  ngf::testing::WriteFileBytes(root_ + "/scenes/scene_0042/object_id_list.txt", "3\r\n\n  12 \n");
   auto r = GraspNetSceneReader::Open(root_, 42);
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_EQ(r->meta().object_ids, (std::vector<int>{3, 12}));

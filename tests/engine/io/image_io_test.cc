@@ -16,11 +16,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-void WriteAll(const std::string& path, const std::string& data) {
-  std::ofstream f(path, std::ios::binary);
-  f.write(data.data(), static_cast<std::streamsize>(data.size()));
-}
-
 // ---- A minimal PNG encoder (stored, uncompressed deflate) so the tests check
 // the on-disk channel and byte order independently of OpenCV.
 
@@ -115,7 +110,7 @@ TEST(ImageIoTest, DepthRoundTripAtMillimetrePrecision) {
 TEST(ImageIoTest, DepthReadsGraspNetStyle16BitBigEndianPng) {
   const std::string path = testing::MakeTempDir() + "/gn_depth.png";
   // Two pixels: 451 mm (0x01c3) and 0 (invalid); PNG samples are big-endian.
-  WriteAll(path, MakePng(2, 1, 16, 0, {std::string("\x01\xc3\x00\x00", 4)}));
+  ngf::testing::WriteFileBytes(path, MakePng(2, 1, 16, 0, {std::string("\x01\xc3\x00\x00", 4)}));
   auto d = ReadDepthPng(path);
   ASSERT_TRUE(d.ok()) << d.status();
   EXPECT_FLOAT_EQ(d->at(0, 0), 0.451f);
@@ -125,7 +120,8 @@ TEST(ImageIoTest, DepthReadsGraspNetStyle16BitBigEndianPng) {
 TEST(ImageIoTest, ColourIsRgbInMemoryAndOnDisk) {
   const std::string dir = testing::MakeTempDir();
   // A hand-made RGB PNG (red, blue) reads as RGB.
-  WriteAll(dir + "/rb.png", MakePng(2, 1, 8, 2, {std::string("\xff\x00\x00\x00\x00\xff", 6)}));
+  ngf::testing::WriteFileBytes(dir + "/rb.png",
+                               MakePng(2, 1, 8, 2, {std::string("\xff\x00\x00\x00\x00\xff", 6)}));
   auto rb = ReadColorPng(dir + "/rb.png");
   ASSERT_TRUE(rb.ok()) << rb.status();
   EXPECT_EQ(rb->at(0, 0, 0), 255);
@@ -182,7 +178,7 @@ TEST(ImageIoTest, ErrorsNameThePathAndTheProblem) {
   ASSERT_FALSE(c.ok());
   EXPECT_THAT(c.status().message(), HasSubstr("found 16-bit 1-channel"));
 
-  WriteAll(dir + "/junk.png", "this is not a png");
+  ngf::testing::WriteFileBytes(dir + "/junk.png", "this is not a png");
   auto junk = ReadColorPng(dir + "/junk.png");
   ASSERT_FALSE(junk.ok());
   EXPECT_THAT(junk.status().message(), HasSubstr(dir + "/junk.png: cannot decode"));

@@ -16,18 +16,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string ReadAll(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-void WriteAll(const std::string& path, const std::string& data) {
-  std::ofstream f(path, std::ios::binary);
-  f.write(data.data(), static_cast<std::streamsize>(data.size()));
-}
-
 template <typename T>
 std::vector<T> Elements(const NpyArray& a) {
   std::vector<T> v(a.bytes.size() / sizeof(T));
@@ -91,7 +79,7 @@ TEST(NpyTest, RoundTripAllWritableDtypes) {
   {
     const std::vector<uint8_t> v = {1, 0, 0, 1};
     ASSERT_TRUE(WriteNpy(dir + "/b1.npy", v, {4}, /*as_bool=*/true).ok());
-    EXPECT_THAT(ReadAll(dir + "/b1.npy"), HasSubstr("'descr': '|b1'"));
+    EXPECT_THAT(ngf::testing::ReadFileBytes(dir + "/b1.npy"), HasSubstr("'descr': '|b1'"));
     auto a = ReadNpy(dir + "/b1.npy");
     ASSERT_TRUE(a.ok()) << a.status();
     EXPECT_TRUE(a->Expect(NpyDtype::kBool, {4}, "b1").ok());
@@ -106,7 +94,7 @@ TEST(NpyTest, ScalarAndEmptyShapes) {
   const std::string dir = testing::MakeTempDir();
   const std::vector<double> scalar = {42.5};
   ASSERT_TRUE(WriteNpy(dir + "/s.npy", scalar, {}).ok());
-  EXPECT_THAT(ReadAll(dir + "/s.npy"), HasSubstr("'shape': (), }"));
+  EXPECT_THAT(ngf::testing::ReadFileBytes(dir + "/s.npy"), HasSubstr("'shape': (), }"));
   auto s = ReadNpy(dir + "/s.npy");
   ASSERT_TRUE(s.ok()) << s.status();
   EXPECT_TRUE(s->shape.empty());
@@ -115,7 +103,7 @@ TEST(NpyTest, ScalarAndEmptyShapes) {
   EXPECT_TRUE(s->Expect(NpyDtype::kFloat64, {}, "s").ok());
 
   ASSERT_TRUE(WriteNpy(dir + "/e.npy", absl::Span<const double>(), {0, 17}).ok());
-  EXPECT_THAT(ReadAll(dir + "/e.npy"), HasSubstr("'shape': (0, 17), }"));
+  EXPECT_THAT(ngf::testing::ReadFileBytes(dir + "/e.npy"), HasSubstr("'shape': (0, 17), }"));
   auto e = ReadNpy(dir + "/e.npy");
   ASSERT_TRUE(e.ok()) << e.status();
   EXPECT_EQ(e->shape, (std::vector<size_t>{0, 17}));
@@ -128,7 +116,7 @@ TEST(NpyTest, WritesHeaderExactlyAsNumpy) {
   const std::string dir = testing::MakeTempDir();
   const std::vector<double> eye = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   ASSERT_TRUE(WriteNpy(dir + "/k.npy", eye, {3, 3}).ok());
-  const std::string bytes = ReadAll(dir + "/k.npy");
+  const std::string bytes = ngf::testing::ReadFileBytes(dir + "/k.npy");
   // numpy.save(np.eye(3)): 128-byte prefix (header padded to a multiple of 64,
   // with 21 - len("3") spare spaces for growing the first axis), then the data.
   const std::string dict = "{'descr': '<f8', 'fortran_order': False, 'shape': (3, 3), }";
@@ -148,7 +136,7 @@ TEST(NpyTest, WritesHeaderExactlyAsNumpy) {
     for (size_t d : shape) n *= d;
     const std::vector<float> v(n, 1.0f);
     ASSERT_TRUE(WriteNpy(dir + "/p.npy", v, shape).ok());
-    const std::string b = ReadAll(dir + "/p.npy");
+    const std::string b = ngf::testing::ReadFileBytes(dir + "/p.npy");
     const size_t header_len = static_cast<uint8_t>(b[8]) | (static_cast<uint8_t>(b[9]) << 8);
     EXPECT_EQ((10 + header_len) % 64, 0u);
     EXPECT_EQ(b[10 + header_len - 1], '\n');
@@ -160,14 +148,17 @@ TEST(NpyTest, ReadsVersions2And3AndLenientHeaders) {
   const std::string dir = testing::MakeTempDir();
   std::string data;
   for (int32_t i : {1, 2, 3}) data.append(reinterpret_cast<const char*>(&i), 4);
-  WriteAll(dir + "/v2.npy",
-           MakeNpy(2, "{\"descr\": \"<i4\", \"shape\": (3,), \"fortran_order\": False}\n", data));
-  WriteAll(dir + "/v3.npy",
-           MakeNpy(3, "{'shape':(3 ,),'descr':'<i4','fortran_order':False,'extra':[1,(2,3)],}   \n",
-                   data));
+  ngf::testing::WriteFileBytes(
+      dir + "/v2.npy",
+      MakeNpy(2, "{\"descr\": \"<i4\", \"shape\": (3,), \"fortran_order\": False}\n", data));
+  ngf::testing::WriteFileBytes(
+      dir + "/v3.npy",
+      MakeNpy(3, "{'shape':(3 ,),'descr':'<i4','fortran_order':False,'extra':[1,(2,3)],}   \n",
+              data));
   int64_t big[2] = {-5, 1LL << 40};
-  WriteAll(dir + "/i8.npy", MakeNpy(1, "{'descr': '<i8', 'fortran_order': False, 'shape': (2,)}\n",
-                                    std::string(reinterpret_cast<const char*>(big), 16)));
+  ngf::testing::WriteFileBytes(
+      dir + "/i8.npy", MakeNpy(1, "{'descr': '<i8', 'fortran_order': False, 'shape': (2,)}\n",
+                               std::string(reinterpret_cast<const char*>(big), 16)));
   for (const char* name : {"/v2.npy", "/v3.npy"}) {
     auto a = ReadNpy(dir + name);
     ASSERT_TRUE(a.ok()) << a.status();
@@ -186,7 +177,7 @@ TEST(NpyTest, BadFilesAreRejectedNamingFileAndField) {
   auto expect_error = [&](const std::string& name, const std::string& content,
                           const std::vector<std::string>& parts) {
     const std::string path = dir + "/" + name;
-    WriteAll(path, content);
+    ngf::testing::WriteFileBytes(path, content);
     auto r = ReadNpy(path);
     ASSERT_FALSE(r.ok()) << name;
     EXPECT_THAT(r.status().message(), HasSubstr(path)) << r.status();
@@ -230,7 +221,7 @@ TEST(NpyTest, BadFilesAreRejectedNamingFileAndField) {
       {"truncated npy header"});
 
   // Fortran order is harmless (and accepted) for arrays with one non-unit extent.
-  WriteAll(
+  ngf::testing::WriteFileBytes(
       dir + "/f1.npy",
       MakeNpy(1, "{'descr': '<f8', 'fortran_order': True, 'shape': (8, 1), }\n", eight_doubles));
   EXPECT_TRUE(ReadNpy(dir + "/f1.npy").ok());

@@ -19,18 +19,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string ReadAll(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-void WriteAll(const std::string& path, const std::string& data) {
-  std::ofstream f(path, std::ios::binary);
-  f.write(data.data(), static_cast<std::streamsize>(data.size()));
-}
-
 template <typename T>
 void Append(std::string* s, T v) {
   char buf[sizeof(T)];
@@ -64,7 +52,7 @@ TEST(PlyTest, BinaryRoundTripKeepsEveryAttribute) {
   const std::string path = testing::MakeTempDir() + "/tetra.ply";
   const TriangleMesh m = MakeTetra();
   ASSERT_TRUE(WritePly(path, m, PlyFormat::kBinaryLittleEndian).ok());
-  const std::string bytes = ReadAll(path);
+  const std::string bytes = ngf::testing::ReadFileBytes(path);
   EXPECT_THAT(bytes, HasSubstr("format binary_little_endian 1.0\n"));
   EXPECT_THAT(bytes, HasSubstr("property float graspness\n"));
   auto read = ReadPly(path);
@@ -78,7 +66,7 @@ TEST(PlyTest, AsciiRoundTripIsExact) {
   const std::string path = testing::MakeTempDir() + "/tetra_ascii.ply";
   const TriangleMesh m = MakeTetra();
   ASSERT_TRUE(WritePly(path, m, PlyFormat::kAscii).ok());
-  EXPECT_THAT(ReadAll(path), HasSubstr("format ascii 1.0\n"));
+  EXPECT_THAT(ngf::testing::ReadFileBytes(path), HasSubstr("format ascii 1.0\n"));
   auto read = ReadPly(path);
   ASSERT_TRUE(read.ok()) << read.status();
   ExpectMeshesEqual(m, *read);
@@ -91,7 +79,7 @@ TEST(PlyTest, PointCloudHasNoFaceElement) {
   for (PlyFormat format : {PlyFormat::kBinaryLittleEndian, PlyFormat::kAscii}) {
     const std::string path = dir + "/cloud.ply";
     ASSERT_TRUE(WritePly(path, cloud, format).ok());
-    EXPECT_EQ(ReadAll(path).find("element face"), std::string::npos);
+    EXPECT_EQ(ngf::testing::ReadFileBytes(path).find("element face"), std::string::npos);
     auto read = ReadPly(path);
     ASSERT_TRUE(read.ok()) << read.status();
     ExpectMeshesEqual(cloud, *read);
@@ -172,13 +160,13 @@ TEST(PlyTest, ReadsEveryLibraryMesh) {
 
 TEST(PlyTest, TruncatedRealMeshNamesFileElementAndIndex) {
   const std::string src = testing::ObjectsDir() + "/ycb/apple.ply";
-  const std::string data = ReadAll(src);
+  const std::string data = ngf::testing::ReadFileBytes(src);
   ASSERT_GT(data.size(), 1000u);
   const std::string dir = testing::MakeTempDir();
 
   // Half the file: the vertices (15 bytes each) fit, the faces do not.
   const std::string half = dir + "/apple_half.ply";
-  WriteAll(half, data.substr(0, data.size() / 2));
+  ngf::testing::WriteFileBytes(half, data.substr(0, data.size() / 2));
   auto r = ReadPly(half);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), absl::StatusCode::kDataLoss);
@@ -189,7 +177,7 @@ TEST(PlyTest, TruncatedRealMeshNamesFileElementAndIndex) {
   // Cut inside the vertex block: header + 123.5 vertices.
   const size_t header_end = data.find("end_header\n") + std::strlen("end_header\n");
   const std::string cut = dir + "/apple_cut.ply";
-  WriteAll(cut, data.substr(0, header_end + 123 * 15 + 7));
+  ngf::testing::WriteFileBytes(cut, data.substr(0, header_end + 123 * 15 + 7));
   r = ReadPly(cut);
   ASSERT_FALSE(r.ok());
   EXPECT_THAT(r.status().message(), HasSubstr(cut));
@@ -199,9 +187,10 @@ TEST(PlyTest, TruncatedRealMeshNamesFileElementAndIndex) {
 TEST(PlyTest, TruncatedAsciiNamesIndex) {
   const std::string dir = testing::MakeTempDir();
   const std::string path = dir + "/t.ply";
-  WriteAll(path,
-           "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-           "property float z\nend_header\n0 0 0\n1 0 0\n");
+  ngf::testing::WriteFileBytes(
+      path,
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n0 0 0\n1 0 0\n");
   auto r = ReadPly(path);
   ASSERT_FALSE(r.ok());
   EXPECT_THAT(r.status().message(), HasSubstr(path + ": truncated vertex data at vertex 2 of 3"));
@@ -209,41 +198,41 @@ TEST(PlyTest, TruncatedAsciiNamesIndex) {
 
 TEST(PlyTest, AsciiPolygonsAreFanTriangulatedAndUnknownElementsSkipped) {
   const std::string path = testing::MakeTempDir() + "/poly.ply";
-  WriteAll(path,
-           "ply\r\n"
-           "format ascii 1.0\r\n"
-           "comment hand-written\r\n"
-           "obj_info anything\r\n"
-           "element material 1\r\n"
-           "property list uchar float coeffs\r\n"
-           "property int id\r\n"
-           "element vertex 5\r\n"
-           "property double x\r\n"
-           "property int8 y\r\n"
-           "property ushort z\r\n"
-           "property list uchar int junk\r\n"
-           "property float confidence\r\n"
-           "property uchar alpha\r\n"
-           "property float red\r\n"
-           "property uint8 green\r\n"
-           "property char blue\r\n"
-           "element face 3\r\n"
-           "property uchar flags\r\n"
-           "property list ushort uint32 vertex_index\r\n"
-           "element edge 2\r\n"
-           "property list int int vertices\r\n"
-           "end_header\r\n"
-           "3 0.5 1.5 2.5 42\r\n"
-           "0.25 -1 7 2 9 9 0.5 255 1.0 10 20\r\n"
-           "1 2 3 0 1.5 255 0 0 0\r\n"
-           "2 3 4 1 5 2.5 255 0.5 255 127\r\n"
-           "3 4 5 0 -2.5 255 0 0 0\r\n"
-           "4 5 6 0 3.5 255 0 0 0\r\n"
-           "7 4 0 1 2 3\r\n"
-           "0 5 0 1 2 3 4\r\n"
-           "1 2 1 2\r\n"
-           "2 0 1\r\n"
-           "3 1 2 3\r\n");
+  ngf::testing::WriteFileBytes(path,
+                               "ply\r\n"
+                               "format ascii 1.0\r\n"
+                               "comment hand-written\r\n"
+                               "obj_info anything\r\n"
+                               "element material 1\r\n"
+                               "property list uchar float coeffs\r\n"
+                               "property int id\r\n"
+                               "element vertex 5\r\n"
+                               "property double x\r\n"
+                               "property int8 y\r\n"
+                               "property ushort z\r\n"
+                               "property list uchar int junk\r\n"
+                               "property float confidence\r\n"
+                               "property uchar alpha\r\n"
+                               "property float red\r\n"
+                               "property uint8 green\r\n"
+                               "property char blue\r\n"
+                               "element face 3\r\n"
+                               "property uchar flags\r\n"
+                               "property list ushort uint32 vertex_index\r\n"
+                               "element edge 2\r\n"
+                               "property list int int vertices\r\n"
+                               "end_header\r\n"
+                               "3 0.5 1.5 2.5 42\r\n"
+                               "0.25 -1 7 2 9 9 0.5 255 1.0 10 20\r\n"
+                               "1 2 3 0 1.5 255 0 0 0\r\n"
+                               "2 3 4 1 5 2.5 255 0.5 255 127\r\n"
+                               "3 4 5 0 -2.5 255 0 0 0\r\n"
+                               "4 5 6 0 3.5 255 0 0 0\r\n"
+                               "7 4 0 1 2 3\r\n"
+                               "0 5 0 1 2 3 4\r\n"
+                               "1 2 1 2\r\n"
+                               "2 0 1\r\n"
+                               "3 1 2 3\r\n");
   auto r = ReadPly(path);
   ASSERT_TRUE(r.ok()) << r.status();
   ASSERT_EQ(r->num_vertices(), 5u);
@@ -294,7 +283,7 @@ TEST(PlyTest, BinaryAllScalarTypesAndListTypes) {
   Append<int32_t>(&s, 4);
   for (uint16_t v : {0, 1, 2, 1}) Append<uint16_t>(&s, v);
   Append<float>(&s, 2.0f);
-  WriteAll(path, s);
+  ngf::testing::WriteFileBytes(path, s);
 
   auto r = ReadPly(path);
   ASSERT_TRUE(r.ok()) << r.status();
@@ -318,7 +307,7 @@ TEST(PlyTest, ErrorsNameTheFileAndProblem) {
   auto expect_error = [&](const std::string& name, const std::string& content,
                           const std::string& what) {
     const std::string path = dir + "/" + name;
-    WriteAll(path, content);
+    ngf::testing::WriteFileBytes(path, content);
     auto r = ReadPly(path);
     ASSERT_FALSE(r.ok()) << name;
     EXPECT_THAT(r.status().message(), HasSubstr(path)) << r.status();

@@ -26,6 +26,10 @@ void PrintResult(std::ostream& out, const std::string& name,
                  const std::vector<std::pair<std::string, std::string>>& kv);
 // Formats a double with `digits` decimals.
 std::string Fixed(double value, int digits = 3);
+// Median of `values` (mean of the middle two for even sizes; 0 when empty).
+double Median(std::vector<double> values);
+// CPU seconds used by the whole process (all threads) so far.
+double ProcessCpuSeconds();
 
 struct BenchInfo {
   std::string name;
