@@ -243,45 +243,36 @@ T LoadLE(const char* p) {
   return v;
 }
 
-double LoadAsDouble(const char* p, PlyType t) {
+// Loads one little-endian value of type `t` and converts it to R.
+template <typename R>
+R LoadAs(const char* p, PlyType t) {
   switch (t) {
     case PlyType::kInt8:
-      return LoadLE<int8_t>(p);
+      return static_cast<R>(LoadLE<int8_t>(p));
     case PlyType::kUint8:
-      return LoadLE<uint8_t>(p);
+      return static_cast<R>(LoadLE<uint8_t>(p));
     case PlyType::kInt16:
-      return LoadLE<int16_t>(p);
+      return static_cast<R>(LoadLE<int16_t>(p));
     case PlyType::kUint16:
-      return LoadLE<uint16_t>(p);
+      return static_cast<R>(LoadLE<uint16_t>(p));
     case PlyType::kInt32:
-      return LoadLE<int32_t>(p);
+      return static_cast<R>(LoadLE<int32_t>(p));
     case PlyType::kUint32:
-      return LoadLE<uint32_t>(p);
+      return static_cast<R>(LoadLE<uint32_t>(p));
     case PlyType::kFloat32:
-      return LoadLE<float>(p);
+      return static_cast<R>(LoadLE<float>(p));
     case PlyType::kFloat64:
-      return LoadLE<double>(p);
+      return static_cast<R>(LoadLE<double>(p));
   }
-  return 0;
+  return R(0);
 }
 
+double LoadAsDouble(const char* p, PlyType t) { return LoadAs<double>(p, t); }
+
 int64_t LoadAsInt(const char* p, PlyType t) {
-  switch (t) {
-    case PlyType::kInt8:
-      return LoadLE<int8_t>(p);
-    case PlyType::kUint8:
-      return LoadLE<uint8_t>(p);
-    case PlyType::kInt16:
-      return LoadLE<int16_t>(p);
-    case PlyType::kUint16:
-      return LoadLE<uint16_t>(p);
-    case PlyType::kInt32:
-      return LoadLE<int32_t>(p);
-    case PlyType::kUint32:
-      return LoadLE<uint32_t>(p);
-    default:
-      return 0;  // float index types are read through ReadDouble
-  }
+  // Float index types are read through ReadDouble.
+  if (t == PlyType::kFloat32 || t == PlyType::kFloat64) return 0;
+  return LoadAs<int64_t>(p, t);
 }
 
 class BinarySource {
