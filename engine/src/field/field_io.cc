@@ -1,59 +1,20 @@
 #include "ngf/field/field_io.h"
 
-#include <bit>
 #include <cstring>
 #include <string>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "ngf/core/status.h"
+#include "ngf/io/binary_stream.h"
 
 namespace ngf::field {
 namespace {
 
-static_assert(std::endian::native == std::endian::little,
-              "the field state format is little-endian; add byte swapping for this host");
-
 constexpr char kMagic[8] = {'N', 'G', 'F', 'F', 'I', 'E', 'L', 'D'};
 constexpr char kEnd[8] = {'N', 'G', 'F', 'F', 'E', 'N', 'D', '!'};
 
-class Writer {
- public:
-  explicit Writer(std::ostream& out) : out_(out) {}
-  void Bytes(const void* p, size_t n) { out_.write(static_cast<const char*>(p), n); }
-  template <typename T>
-  void Pod(const T& v) {
-    Bytes(&v, sizeof(T));
-  }
-  void Floats(absl::Span<const float> v) { Bytes(v.data(), v.size() * sizeof(float)); }
-  bool ok() const { return static_cast<bool>(out_); }
-
- private:
-  std::ostream& out_;
-};
-
-class Reader {
- public:
-  explicit Reader(std::istream& in) : in_(in) {}
-  absl::Status Bytes(void* p, size_t n, const std::string& what) {
-    in_.read(static_cast<char*>(p), n);
-    if (static_cast<size_t>(in_.gcount()) != n) {
-      return DataLoss("field state: stream ended while reading ", what);
-    }
-    return absl::OkStatus();
-  }
-  template <typename T>
-  absl::Status Pod(T* v, const std::string& what) {
-    return Bytes(v, sizeof(T), what);
-  }
-  absl::Status Floats(std::vector<float>* v, size_t n, const std::string& what) {
-    v->resize(n);
-    return Bytes(v->data(), n * sizeof(float), what);
-  }
-
- private:
-  std::istream& in_;
-};
+using Writer = io::BinaryWriter;
 
 // The config values that define shapes, in file order.
 struct ConfigValue {
@@ -133,7 +94,7 @@ absl::Status SaveFieldState(const NeuralGraspnessField& field, const SparseAdam*
 }
 
 absl::Status LoadFieldState(std::istream& in, NeuralGraspnessField* field, SparseAdam* adam) {
-  Reader r(in);
+  io::BinaryReader r(in, "field state");
   char magic[8];
   NGF_RETURN_IF_ERROR(r.Bytes(magic, sizeof(magic), "the magic"));
   if (std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) {
