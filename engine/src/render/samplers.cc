@@ -71,4 +71,34 @@ void MergeSorted(absl::Span<const float> a, absl::Span<const float> b, absl::Spa
   std::merge(a.begin(), a.end(), b.begin(), b.end(), out.begin());
 }
 
+void GuidedRaySamples(float t0, float t1, float guide_t, int n_stratified, int n_surface,
+                      float truncation_m, Rng* rng, absl::Span<float> t) {
+  if (guide_t > 0) {
+    float strat[512], near[512];
+    EvenSamples(t0, std::max(t0 + 1e-4f, std::min(1.2f * guide_t, t1)),
+                absl::MakeSpan(strat, n_stratified));
+    NearSurfaceSamples(guide_t, truncation_m, absl::MakeSpan(near, n_surface));
+    MergeSorted(absl::MakeConstSpan(strat, n_stratified), absl::MakeConstSpan(near, n_surface), t);
+    PerturbSamples(t, rng);
+  } else {
+    StratifiedSamples(t0, t1, rng, t);
+  }
+}
+
+void SurfaceGuideDepths(const geometry::RayScene& mesh, absl::Span<const Vec3f> origins,
+                        absl::Span<const Vec3f> directions, absl::Span<const float> t_near,
+                        absl::Span<const float> t_far, absl::Span<float> guide_t) {
+  const size_t n = guide_t.size();
+  if (n == 0) return;
+  // One cast from each origin over [0, ∞); the first hit counts when it lies
+  // in the ray's own [t_near, t_far] (the mesh lies inside the field's box,
+  // so a first hit before the box entry does not happen in practice).
+  geometry::RayHits hits;
+  mesh.CastRays(origins, directions, &hits);
+  for (size_t i = 0; i < n; ++i) {
+    const float th = hits.t[i];
+    guide_t[i] = (hits.hit(i) && th >= t_near[i] && th <= t_far[i]) ? th : 0.0f;
+  }
+}
+
 }  // namespace ngf::render

@@ -17,6 +17,8 @@
 
 #include "absl/types/span.h"
 #include "ngf/core/random.h"
+#include "ngf/core/types.h"
+#include "ngf/geometry/ray_caster.h"
 
 namespace ngf::render {
 
@@ -34,6 +36,26 @@ void ImportanceSamples(absl::Span<const float> t_coarse, absl::Span<const float>
                        absl::Span<float> out);
 // Merges two ascending arrays into `out` (size a.size() + b.size()).
 void MergeSorted(absl::Span<const float> a, absl::Span<const float> b, absl::Span<float> out);
+
+// The samples of one ray with box interval [t0, t1] (t0 < t1) and a guide
+// depth: the measured depth, or the mesh hit of a ray without depth.
+//  - guide_t > 0: n_stratified evenly on [t0, max(t0 + 0.1 mm, min(1.2·guide_t,
+//    t1))] merged with n_surface near-surface samples on guide_t ± 1.5τ;
+//  - guide_t ≤ 0 (no depth, mesh miss): n_stratified + n_surface evenly on
+//    [t0, t1].
+// With an Rng the result is perturbed (PerturbSamples); without, it is exact.
+// t.size() must be n_stratified + n_surface ≤ 512.
+void GuidedRaySamples(float t0, float t1, float guide_t, int n_stratified, int n_surface,
+                      float truncation_m, Rng* rng, absl::Span<float> t);
+
+// Surface guide for rays without depth: casts every ray (origins[i],
+// directions[i]) on `mesh` with Embree (64-ray streams over TBB) and writes
+// the first hit's ray parameter to guide_t[i] when it lies in
+// [t_near[i], t_far[i]], or 0 otherwise (a miss). All spans have the same size. For camera rays
+// whose direction has z = 1 in the camera frame, the parameter is z-depth.
+void SurfaceGuideDepths(const geometry::RayScene& mesh, absl::Span<const Vec3f> origins,
+                        absl::Span<const Vec3f> directions, absl::Span<const float> t_near,
+                        absl::Span<const float> t_far, absl::Span<float> guide_t);
 
 }  // namespace ngf::render
 
