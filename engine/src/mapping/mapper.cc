@@ -29,8 +29,30 @@ struct TrainRay {
   bool has_rgb = false;
   float grasp = 0;
   bool has_grasp = false;
+  float t0 = 0, t1 = 0;  // box interval
+  float guide = 0;       // sampling guide: the depth, or the mesh hit (0 = none)
   uint32_t first_sample = 0;
 };
+
+// Sets the guide of every ray without depth to its mesh hit (0 on a miss).
+void GuideRaysWithoutDepth(const geometry::RayScene& mesh, std::vector<TrainRay>* rays) {
+  std::vector<Vec3f> o, d;
+  std::vector<float> t0, t1, hit;
+  std::vector<size_t> index;
+  for (size_t i = 0; i < rays->size(); ++i) {
+    const TrainRay& r = (*rays)[i];
+    if (r.depth > 0) continue;
+    index.push_back(i);
+    o.push_back(r.origin);
+    d.push_back(r.direction);
+    t0.push_back(r.t0);
+    t1.push_back(r.t1);
+  }
+  if (index.empty()) return;
+  hit.resize(index.size());
+  render::SurfaceGuideDepths(mesh, o, d, t0, t1, absl::MakeSpan(hit));
+  for (size_t j = 0; j < index.size(); ++j) (*rays)[index[j]].guide = hit[j];
+}
 
 struct Batch {
   std::vector<TrainRay> rays;
@@ -47,6 +69,14 @@ struct Slot {
 };
 
 }  // namespace
+
+struct Mapper::TrainBuffers {
+  std::vector<Slot> slots;
+  std::unique_ptr<FieldGradients> total;
+};
+
+Mapper::Mapper(const MapperConfig& config) : config_(config), rng_(config.seed) {}
+Mapper::~Mapper() = default;
 
 absl::Status MapperConfig::Validate() const {
   NGF_RETURN_IF_ERROR(field.Validate());
@@ -164,9 +194,14 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
   const int rays_per_tile = std::max(1, kMaxTile / spr);
   const int num_slots =
       config_.num_slots > 0 ? config_.num_slots : tbb::info::default_concurrency();
-  std::vector<Slot> slots(num_slots);
-  for (Slot& s : slots) s.grads = std::make_unique<FieldGradients>(*field_);
-  FieldGradients total(*field_);
+  if (train_ == nullptr || static_cast<int>(train_->slots.size()) != num_slots) {
+    train_ = std::make_unique<TrainBuffers>();
+    train_->slots.resize(num_slots);
+    for (Slot& s : train_->slots) s.grads = std::make_unique<FieldGradients>(*field_);
+    train_->total = std::make_unique<FieldGradients>(*field_);
+  }
+  std::vector<Slot>& slots = train_->slots;
+  FieldGradients& total = *train_->total;
   const Bounds3f& box = field_->bounds_W();
   const render::LossWeights& lw = config_.weights;
   Batch batch;
@@ -193,6 +228,9 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
         tr.origin = ray.origin;
         tr.direction = ray.direction;
         tr.depth = D;
+        tr.t0 = t0;
+        tr.t1 = t1;
+        tr.guide = D;
         if (!fr.rgb.empty()) {
           for (int c = 0; c < 3; ++c) tr.rgb[c] = fr.rgb.at(u, v, c) / 255.0f;
           tr.has_rgb = true;
@@ -201,26 +239,23 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
           tr.grasp = D > 0 ? kf.graspness.at(u, v) : 0.0f;
           tr.has_grasp = true;
         }
-        tr.first_sample = static_cast<uint32_t>(batch.t.size());
-        batch.t.resize(batch.t.size() + spr);
-        absl::Span<float> ts = absl::MakeSpan(batch.t).subspan(tr.first_sample, spr);
-        if (D > 0) {
-          float strat[kMaxTile], near[kMaxTile];
-          render::EvenSamples(t0, std::max(t0 + 1e-4f, std::min(1.2f * D, t1)),
-                              absl::MakeSpan(strat, config_.n_stratified));
-          render::NearSurfaceSamples(D, tau, absl::MakeSpan(near, config_.n_surface));
-          render::MergeSorted(absl::MakeConstSpan(strat, config_.n_stratified),
-                              absl::MakeConstSpan(near, config_.n_surface), ts);
-          render::PerturbSamples(ts, &rng_);
-          batch.counts.AddSamples(ts, D, tau);
-          ++batch.counts.depth_rays;
-        } else {
-          render::StratifiedSamples(t0, t1, &rng_, ts);
-        }
-        batch.counts.color_rays += tr.has_rgb;
-        batch.counts.grasp_rays += tr.has_grasp;
         batch.rays.push_back(tr);
       }
+    }
+    // Rays without depth sample around the current mesh (Embree), if any.
+    if (surface_guide_ != nullptr) GuideRaysWithoutDepth(*surface_guide_, &batch.rays);
+    for (TrainRay& tr : batch.rays) {
+      tr.first_sample = static_cast<uint32_t>(batch.t.size());
+      batch.t.resize(batch.t.size() + spr);
+      absl::Span<float> ts = absl::MakeSpan(batch.t).subspan(tr.first_sample, spr);
+      render::GuidedRaySamples(tr.t0, tr.t1, tr.guide, config_.n_stratified, config_.n_surface, tau,
+                               &rng_, ts);
+      if (tr.depth > 0) {
+        batch.counts.AddSamples(ts, tr.depth, tau);
+        ++batch.counts.depth_rays;
+      }
+      batch.counts.color_rays += tr.has_rgb;
+      batch.counts.grasp_rays += tr.has_grasp;
     }
     const int num_rays = static_cast<int>(batch.rays.size());
     if (num_rays == 0) continue;
@@ -359,6 +394,9 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
   const float tau = config_.truncation_m;
   const Bounds3f& box = field_->bounds_W();
   const int num_pixels = K.width * K.height;
+  // Pixels without a guide depth sample around the current mesh (Embree).
+  geometry::RayHits mesh_hits;
+  if (surface_guide_ != nullptr) surface_guide_->CastCamera(K, T_W_C, &mesh_hits);
   tbb::parallel_for(
       tbb::blocked_range<int>(0, num_pixels, 64), [&](const tbb::blocked_range<int>& pr) {
         FieldWorkspace ws;
@@ -369,14 +407,13 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
           const render::Ray ray = render::PixelRay(K, T_W_C, u, v);
           float t0, t1;
           if (!render::IntersectBox(ray.origin, ray.direction, box, &t0, &t1)) continue;
-          const float D = guide ? guide->at(u, v) : 0.0f;
+          float D = guide ? guide->at(u, v) : 0.0f;
+          if (!(D > 0) && !mesh_hits.t.empty() && mesh_hits.hit(p) && mesh_hits.t[p] >= t0 &&
+              mesh_hits.t[p] <= t1) {
+            D = mesh_hits.t[p];
+          }
           if (D > 0) {
-            float strat[kMaxTile], near[kMaxTile];
-            render::EvenSamples(t0, std::max(t0 + 1e-4f, std::min(1.2f * D, t1)),
-                                absl::MakeSpan(strat, ns));
-            render::NearSurfaceSamples(D, tau, absl::MakeSpan(near, nf));
-            render::MergeSorted(absl::MakeConstSpan(strat, ns), absl::MakeConstSpan(near, nf),
-                                absl::MakeSpan(t, spr));
+            render::GuidedRaySamples(t0, t1, D, ns, nf, tau, nullptr, absl::MakeSpan(t, spr));
           } else {
             // Coarse TSDF pass, then importance samples where the weights are.
             float coarse[kMaxTile];

@@ -4,46 +4,12 @@
 
 #include <cmath>
 
-#include "ngf/geometry/mesh_ops.h"
-#include "ngf/geometry/ray_caster.h"
+#include "testing/sphere_scene.h"
 
 namespace ngf::mapping {
 namespace {
 
-// A 4 cm-radius sphere resting on a table plane, rendered exactly with Embree.
-class SphereScene {
- public:
-  SphereScene() {
-    auto sphere = std::make_shared<const TriangleMesh>(
-        geometry::MakeSphere(Vec3f(0.0f, 0.0f, 0.04f), 0.04f, 64, 128));
-    auto table = std::make_shared<const TriangleMesh>(
-        geometry::MakeBox(Vec3f(-0.5f, -0.5f, -0.05f), Vec3f(0.5f, 0.5f, 0.0f)));
-    auto s1 = *geometry::MeshShape::Create(sphere);
-    auto s2 = *geometry::MeshShape::Create(table);
-    scene_ = *geometry::RayScene::Build({{s2, SE3::Identity(), 0}, {s1, SE3::Identity(), 1}});
-  }
-  RgbdFrame Render(const SE3& T_W_C, int downsample) const {
-    RgbdFrame f;
-    f.intrinsics = *CameraIntrinsics::RealSenseD435().Downsampled(downsample);
-    f.T_W_C = T_W_C;
-    geometry::RayHits hits;
-    scene_->CastCamera(f.intrinsics, T_W_C, &hits);
-    f.depth_m = DepthImage(f.intrinsics.width, f.intrinsics.height, 1, 0.0f);
-    f.rgb = ColorImage(f.intrinsics.width, f.intrinsics.height, 3, 0);
-    f.label = LabelImage(f.intrinsics.width, f.intrinsics.height, 1, 0);
-    for (size_t i = 0; i < hits.size(); ++i) {
-      if (!hits.hit(i)) continue;
-      f.depth_m.data()[i] = hits.t[i];
-      f.label.data()[i] = static_cast<uint8_t>(hits.geometry_id[i]);
-      const uint8_t c = hits.geometry_id[i] == 1 ? 200 : 90;
-      for (int k = 0; k < 3; ++k) f.rgb.data()[3 * i + k] = c;
-    }
-    return f;
-  }
-
- private:
-  std::shared_ptr<const geometry::RayScene> scene_;
-};
+using ::ngf::testing::SphereScene;
 
 MapperConfig SmallConfig() {
   MapperConfig c;

@@ -33,6 +33,7 @@
 #include "ngf/core/rgbd_frame.h"
 #include "ngf/field/field.h"
 #include "ngf/field/sparse_adam.h"
+#include "ngf/geometry/ray_caster.h"
 #include "ngf/mapping/keyframes.h"
 #include "ngf/render/losses.h"
 
@@ -86,16 +87,18 @@ struct RenderedView {
 
 class Mapper {
  public:
+  ~Mapper();
   static absl::StatusOr<std::unique_ptr<Mapper>> Create(const MapperConfig& config);
 
   // `graspness` may be empty (no graspness training for this view) or the
   // depth's size. Errors name the field and value; the mapper is unchanged then.
   absl::StatusOr<ObserveStats> Observe(const RgbdFrame& frame, const FloatImage& graspness);
 
-  // Renders every pixel of a camera. With `guide_depth` (same size), rays with
-  // a guide value use the training sampling (stratified + near-surface);
-  // others use n_stratified samples, then n_surface importance samples from
-  // the TSDF weights.
+  // Renders every pixel of a camera. A pixel with a guide depth — its value in
+  // `guide_depth` (same size) when > 0, else the hit of its ray on the surface
+  // guide mesh — uses the training sampling (stratified + near-surface,
+  // render::GuidedRaySamples, unperturbed); others use n_stratified samples,
+  // then n_surface importance samples from the TSDF weights.
   absl::StatusOr<RenderedView> Render(const CameraIntrinsics& K, const SE3& T_W_C,
                                       const DepthImage* guide_depth = nullptr) const;
 
@@ -106,12 +109,23 @@ class Mapper {
   const std::vector<Keyframe>& keyframes() const { return keyframes_; }
   const MapperConfig& config() const { return config_; }
   Rng& rng() { return rng_; }
+  const Rng& rng() const { return rng_; }
+
+  // The mesh that guides the sampling of rays without depth (training and
+  // Render): Embree surface-guided sampling, DESIGN §4. Usually the latest
+  // mesh refresh; null (the default) = stratified / importance sampling.
+  void set_surface_guide(std::shared_ptr<const geometry::RayScene> mesh) {
+    surface_guide_ = std::move(mesh);
+  }
+  const std::shared_ptr<const geometry::RayScene>& surface_guide() const { return surface_guide_; }
+  // Restores keyframes (for a scene load); the field and Adam are loaded separately.
+  void RestoreKeyframes(std::vector<Keyframe> keyframes) { keyframes_ = std::move(keyframes); }
 
   // Validation used by Observe (exposed for the server and tests).
   absl::Status CheckFrame(const RgbdFrame& frame, const FloatImage& graspness) const;
 
  private:
-  explicit Mapper(const MapperConfig& config) : config_(config), rng_(config.seed) {}
+  explicit Mapper(const MapperConfig& config);
   PhaseStats RunPhase(const std::vector<int>& window, int iterations, bool graspness_phase);
 
   MapperConfig config_;
@@ -119,6 +133,10 @@ class Mapper {
   std::unique_ptr<field::SparseAdam> adam_;
   std::vector<Keyframe> keyframes_;
   Rng rng_;
+  std::shared_ptr<const geometry::RayScene> surface_guide_;
+  // Per-slot workspaces and gradient buffers, kept across iterations and views.
+  struct TrainBuffers;
+  std::unique_ptr<TrainBuffers> train_;
 };
 
 }  // namespace ngf::mapping
