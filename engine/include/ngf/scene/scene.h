@@ -1,0 +1,128 @@
+// The per-scene facade a server or a program holds (DESIGN §2, §3): one
+// Neural Graspness Field with its mapper, its keyframes, the graspness model
+// that supplies view targets, and the latest mesh with its Embree scene.
+//
+//   auto scene = Scene::Create(config, model);      // planes + decoders allocated
+//   scene->Observe(frame);                           // model → mapping → mesh refresh
+//   scene->Render(K, T_W_C);                         // depth, colour, graspness, weights
+//   scene->ExportMesh(MeshColoring::kGraspness);     // TSDF zero level with graspness
+//   scene->Save(path); Scene::Load(path, model);     // the whole state, bit-exact
+//
+// Observe(frame) runs, in order: frame validation (on error nothing changes),
+// the graspness model on the frame (targets for phase B; no model = no
+// graspness training), the mapper (phases A and B, mapping/mapper.h), then the
+// mesh refresh (mapping/field_mesh.h) and the build of a new Embree scene,
+// swapped in atomically: readers holding the previous ray_scene() snapshot keep
+// a valid scene. The new mesh also becomes the mapper's surface guide for rays
+// without depth.
+//
+// Thread safety: Observe, Load-into and other mutations must not overlap each
+// other or Render / ExportMesh (one writer; the server serialises per scene).
+// ray_scene() and mesh() may be called from any thread at any time.
+#ifndef NGF_SCENE_SCENE_H_
+#define NGF_SCENE_SCENE_H_
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "ngf/core/rgbd_frame.h"
+#include "ngf/core/triangle_mesh.h"
+#include "ngf/geometry/ray_caster.h"
+#include "ngf/graspness/graspness_model.h"
+#include "ngf/mapping/field_mesh.h"
+#include "ngf/mapping/mapper.h"
+
+namespace ngf::scene {
+
+struct SceneConfig {
+  mapping::MapperConfig mapper;
+  mapping::FieldMeshConfig mesh;
+  bool refresh_mesh = true;    // mesh refresh + Embree swap after each Observe
+  bool surface_guided = true;  // the mesh guides rays without depth
+  absl::Status Validate() const;
+};
+
+struct SceneObserveStats {
+  mapping::ObserveStats mapping;
+  mapping::FieldMeshStats mesh;
+  double graspness_ms = 0;  // graspness model
+  double mapping_ms = 0;    // phases A + B
+  double mesh_ms = 0;       // marching cubes + cull + vertex attributes
+  double embree_ms = 0;     // Embree scene build of the new mesh
+  double total_ms = 0;
+};
+
+// Bytes held by a scene, by part.
+struct SceneMemory {
+  int64_t planes = 0, decoders = 0, adam = 0, keyframes = 0, mesh = 0;
+  int64_t total() const { return planes + decoders + adam + keyframes + mesh; }
+};
+
+enum class MeshColoring { kAppearance, kGraspness };
+
+class Scene {
+ public:
+  // `model` may be null: views then carry no graspness target.
+  static absl::StatusOr<std::unique_ptr<Scene>> Create(
+      const SceneConfig& config, std::shared_ptr<const graspness::GraspnessModel> model);
+
+  // Observes one frame; the model predicts its graspness target.
+  absl::StatusOr<SceneObserveStats> Observe(const RgbdFrame& frame);
+  // Observes one frame with a given graspness target (empty = none), bypassing the model.
+  absl::StatusOr<SceneObserveStats> ObserveWithTarget(const RgbdFrame& frame,
+                                                      const FloatImage& graspness);
+
+  // Volume-renders the view at 1/downsample of K's resolution (pixel centres
+  // preserved). Rays sample around the mesh when there is one.
+  absl::StatusOr<mapping::RenderedView> Render(const CameraIntrinsics& K, const SE3& T_W_C,
+                                               int downsample = 1) const;
+
+  // Re-extracts the mesh from the field now (what Observe does at its end).
+  absl::StatusOr<mapping::FieldMeshStats> RefreshMesh();
+
+  // The latest mesh (W, metres; vertex scalar "graspness", appearance colours,
+  // normals), or an empty mesh before the first refresh. With kGraspness the
+  // colours show the graspness colour map (mapping::GraspnessColor).
+  TriangleMesh ExportMesh(MeshColoring coloring = MeshColoring::kGraspness) const;
+  // ExportMesh written as binary PLY.
+  absl::Status ExportMeshPly(const std::string& path,
+                             MeshColoring coloring = MeshColoring::kGraspness) const;
+
+  std::shared_ptr<const TriangleMesh> mesh() const;
+  // The Embree scene of the latest mesh (null before the first refresh).
+  std::shared_ptr<const geometry::RayScene> ray_scene() const { return ray_scene_.Get(); }
+
+  // Writes the whole state to a versioned binary file (scene_state.h); the
+  // mesh is not stored, Load re-extracts it (deterministic).
+  absl::Status Save(const std::string& path) const;
+  // Reads a file written by Save. The model is not stored (only its name, which
+  // must match model->name() when both exist). Errors name the file and what
+  // was wrong; nothing is returned on error.
+  static absl::StatusOr<std::unique_ptr<Scene>> Load(
+      const std::string& path, std::shared_ptr<const graspness::GraspnessModel> model);
+
+  const SceneConfig& config() const { return config_; }
+  const mapping::Mapper& mapper() const { return *mapper_; }
+  mapping::Mapper& mutable_mapper() { return *mapper_; }
+  const graspness::GraspnessModel* model() const { return model_.get(); }
+  int num_views() const { return static_cast<int>(mapper_->keyframes().size()); }
+  SceneMemory memory() const;
+
+ private:
+  Scene() = default;
+  absl::Status SwapInMesh(TriangleMesh mesh, SceneObserveStats* stats);
+
+  SceneConfig config_;
+  std::shared_ptr<const graspness::GraspnessModel> model_;
+  std::unique_ptr<mapping::Mapper> mapper_;
+  mutable std::mutex mesh_mu_;
+  std::shared_ptr<const TriangleMesh> mesh_;
+  geometry::RaySceneHolder ray_scene_;
+};
+
+}  // namespace ngf::scene
+
+#endif  // NGF_SCENE_SCENE_H_

@@ -1,0 +1,29 @@
+// The scene state file written by Scene::Save and read by Scene::Load.
+//
+// Format (little-endian, io/binary_stream.h), version 1:
+//   "NGFSCENE", u32 version,
+//   the SceneConfig: every MapperConfig value (FieldConfig, sampling,
+//     iterations, learning rates, loss weights, window, seed, slots), the
+//     FieldMeshConfig, refresh_mesh and surface_guided, in declaration order;
+//   the graspness model's name (u64 length + bytes; empty = no model);
+//   the mapper's RNG state (4 × u64, f64 cached normal, u8 flag);
+//   u32 keyframe count, then per keyframe: i32 width, height; f64 fx, fy, cx,
+//     cy; f64 R (row-major 9) and t (3) of T_W_C; width·height f32 depth; u8
+//     flags (1 colour, 2 labels, 4 graspness target) and the present images
+//     (u8 RGB, u8 labels, f32 graspness);
+//   the field state with the Adam moments (field/field_io.h);
+//   "NGFSEND!".
+// The mesh is not stored: Load re-extracts it, which is deterministic, so a
+// loaded scene continues training exactly as the saved one would have.
+#ifndef NGF_SCENE_SCENE_STATE_H_
+#define NGF_SCENE_SCENE_STATE_H_
+
+#include <cstdint>
+
+namespace ngf::scene {
+
+inline constexpr uint32_t kSceneStateVersion = 1;
+
+}  // namespace ngf::scene
+
+#endif  // NGF_SCENE_SCENE_STATE_H_

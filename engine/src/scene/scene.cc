@@ -1,0 +1,142 @@
+#include "ngf/scene/scene.h"
+
+#include "absl/strings/str_cat.h"
+#include "ngf/core/status.h"
+#include "ngf/core/timer.h"
+#include "ngf/io/ply.h"
+
+namespace ngf::scene {
+
+absl::Status SceneConfig::Validate() const {
+  NGF_RETURN_IF_ERROR(mapper.Validate());
+  return mesh.Validate();
+}
+
+absl::StatusOr<std::unique_ptr<Scene>> Scene::Create(
+    const SceneConfig& config, std::shared_ptr<const graspness::GraspnessModel> model) {
+  NGF_RETURN_IF_ERROR(config.Validate());
+  auto scene = std::unique_ptr<Scene>(new Scene());
+  scene->config_ = config;
+  scene->model_ = std::move(model);
+  NGF_ASSIGN_OR_RETURN(scene->mapper_, mapping::Mapper::Create(config.mapper));
+  return scene;
+}
+
+absl::StatusOr<SceneObserveStats> Scene::Observe(const RgbdFrame& frame) {
+  NGF_RETURN_IF_ERROR(mapper_->CheckFrame(frame, {}));
+  FloatImage target;
+  Timer t;
+  if (model_ != nullptr && config_.mapper.train_graspness) {
+    auto predicted = model_->Predict(frame);
+    if (!predicted.ok()) {
+      return Annotate(predicted.status(), absl::StrCat("graspness model ", model_->name()));
+    }
+    target = *std::move(predicted);
+  }
+  const double graspness_ms = t.ElapsedMs();
+  NGF_ASSIGN_OR_RETURN(SceneObserveStats stats, ObserveWithTarget(frame, target));
+  stats.graspness_ms = graspness_ms;
+  stats.total_ms += graspness_ms;
+  return stats;
+}
+
+absl::StatusOr<SceneObserveStats> Scene::ObserveWithTarget(const RgbdFrame& frame,
+                                                           const FloatImage& graspness) {
+  Timer total;
+  SceneObserveStats stats;
+  NGF_ASSIGN_OR_RETURN(stats.mapping, mapper_->Observe(frame, graspness));
+  stats.mapping_ms = stats.mapping.total_s * 1e3;
+  if (config_.refresh_mesh) {
+    NGF_ASSIGN_OR_RETURN(TriangleMesh mesh,
+                         mapping::ExtractFieldMesh(mapper_->field(), mapper_->keyframes(),
+                                                   config_.mesh, &stats.mesh));
+    stats.mesh_ms = stats.mesh.total_ms;
+    NGF_RETURN_IF_ERROR(SwapInMesh(std::move(mesh), &stats));
+  }
+  stats.total_ms = total.ElapsedMs();
+  return stats;
+}
+
+absl::Status Scene::SwapInMesh(TriangleMesh mesh, SceneObserveStats* stats) {
+  Timer t;
+  auto shared = std::make_shared<const TriangleMesh>(std::move(mesh));
+  // A field without a zero crossing yet gives an empty mesh: an empty scene
+  // (every ray misses) keeps the facade's invariants simple.
+  std::shared_ptr<const geometry::RayScene> rs;
+  if (shared->num_faces() == 0) {
+    NGF_ASSIGN_OR_RETURN(rs, geometry::RayScene::Build({}));
+  } else {
+    NGF_ASSIGN_OR_RETURN(rs, geometry::RayScene::FromMesh(shared));
+  }
+  {
+    std::lock_guard<std::mutex> lock(mesh_mu_);
+    mesh_ = shared;
+  }
+  ray_scene_.Set(rs);
+  mapper_->set_surface_guide(config_.surface_guided ? rs : nullptr);
+  if (stats != nullptr) stats->embree_ms = t.ElapsedMs();
+  return absl::OkStatus();
+}
+
+absl::StatusOr<mapping::FieldMeshStats> Scene::RefreshMesh() {
+  mapping::FieldMeshStats st;
+  NGF_ASSIGN_OR_RETURN(
+      TriangleMesh mesh,
+      mapping::ExtractFieldMesh(mapper_->field(), mapper_->keyframes(), config_.mesh, &st));
+  NGF_RETURN_IF_ERROR(SwapInMesh(std::move(mesh), nullptr));
+  return st;
+}
+
+absl::StatusOr<mapping::RenderedView> Scene::Render(const CameraIntrinsics& K, const SE3& T_W_C,
+                                                    int downsample) const {
+  if (downsample < 1) return InvalidArgument("render downsample must be >= 1, got ", downsample);
+  NGF_ASSIGN_OR_RETURN(const CameraIntrinsics Kd, K.Downsampled(downsample));
+  return mapper_->Render(Kd, T_W_C);
+}
+
+std::shared_ptr<const TriangleMesh> Scene::mesh() const {
+  std::lock_guard<std::mutex> lock(mesh_mu_);
+  return mesh_;
+}
+
+TriangleMesh Scene::ExportMesh(MeshColoring coloring) const {
+  const std::shared_ptr<const TriangleMesh> m = mesh();
+  if (m == nullptr) return TriangleMesh();
+  if (coloring == MeshColoring::kGraspness) {
+    auto colored = mapping::ColorByGraspness(*m);
+    if (colored.ok()) return *std::move(colored);
+  }
+  return *m;
+}
+
+absl::Status Scene::ExportMeshPly(const std::string& path, MeshColoring coloring) const {
+  return io::WritePly(path, ExportMesh(coloring));
+}
+
+SceneMemory Scene::memory() const {
+  SceneMemory m;
+  const field::NeuralGraspnessField& f = mapper_->field();
+  for (int b = 0; b < field::kNumBranches; ++b) {
+    m.planes += static_cast<int64_t>(f.planes(b).num_values() * sizeof(float));
+    m.decoders += static_cast<int64_t>(f.decoder(b).num_params() * sizeof(float));
+  }
+  // Two moments per parameter (an upper bound: untouched plane regions are
+  // never committed, see field/sparse_adam.h).
+  m.adam = 2 * (m.planes + m.decoders);
+  for (const mapping::Keyframe& kf : mapper_->keyframes()) {
+    const RgbdFrame& fr = kf.frame;
+    m.keyframes += static_cast<int64_t>(fr.depth_m.vector().size() * sizeof(float) +
+                                        fr.rgb.vector().size() + fr.label.vector().size() +
+                                        kf.graspness.vector().size() * sizeof(float));
+  }
+  if (const auto mesh = this->mesh(); mesh != nullptr) {
+    m.mesh = static_cast<int64_t>(mesh->vertices.size() *
+                                      (2 * sizeof(Vec3f) + sizeof(Rgb8) + sizeof(float)) +
+                                  mesh->faces.size() * sizeof(Triangle));
+    // Embree's BVH is roughly the size of the triangle data again.
+    m.mesh *= 2;
+  }
+  return m;
+}
+
+}  // namespace ngf::scene

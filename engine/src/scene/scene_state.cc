@@ -1,0 +1,235 @@
+// Scene::Save and Scene::Load: the file format of scene/scene_state.h.
+#include "ngf/scene/scene_state.h"
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "absl/strings/str_cat.h"
+#include "ngf/core/status.h"
+#include "ngf/field/field_io.h"
+#include "ngf/io/binary_stream.h"
+#include "ngf/scene/scene.h"
+
+namespace ngf::scene {
+namespace {
+
+constexpr char kMagic[8] = {'N', 'G', 'F', 'S', 'C', 'E', 'N', 'E'};
+constexpr char kEnd[8] = {'N', 'G', 'F', 'S', 'E', 'N', 'D', '!'};
+constexpr uint8_t kHasRgb = 1, kHasLabel = 2, kHasGraspness = 4;
+
+// Visits every SceneConfig value in file order with a (name, value&) callback,
+// so writing and reading cannot drift apart.
+template <typename C, typename F>
+void VisitConfig(C& c, F&& f) {
+  auto& m = c.mapper;
+  auto& fc = m.field;
+  f("field.bounds_W.min.x", fc.bounds_W.min.x());
+  f("field.bounds_W.min.y", fc.bounds_W.min.y());
+  f("field.bounds_W.min.z", fc.bounds_W.min.z());
+  f("field.bounds_W.max.x", fc.bounds_W.max.x());
+  f("field.bounds_W.max.y", fc.bounds_W.max.y());
+  f("field.bounds_W.max.z", fc.bounds_W.max.z());
+  f("field.bound_dividable_m", fc.bound_dividable_m);
+  f("field.coarse_res_m", fc.coarse_res_m);
+  f("field.fine_res_m", fc.fine_res_m);
+  f("field.color_coarse_res_m", fc.color_coarse_res_m);
+  f("field.color_fine_res_m", fc.color_fine_res_m);
+  f("field.channels", fc.channels);
+  f("field.init_std", fc.init_std);
+  f("field.beta_init", fc.beta_init);
+  f("field.seed", fc.seed);
+  f("truncation_m", m.truncation_m);
+  f("n_stratified", m.n_stratified);
+  f("n_surface", m.n_surface);
+  f("rays_per_iteration", m.rays_per_iteration);
+  f("first_view_iterations", m.first_view_iterations);
+  f("iterations_per_phase", m.iterations_per_phase);
+  f("first_view_lr_factor", m.first_view_lr_factor);
+  f("plane_lr", m.plane_lr);
+  f("decoder_lr", m.decoder_lr);
+  f("weights.free_space", m.weights.free_space);
+  f("weights.sdf_center", m.weights.sdf_center);
+  f("weights.sdf_tail", m.weights.sdf_tail);
+  f("weights.depth", m.weights.depth);
+  f("weights.color", m.weights.color);
+  f("weights.graspness", m.weights.graspness);
+  f("max_window_random", m.max_window_random);
+  f("train_graspness", m.train_graspness);
+  f("seed", m.seed);
+  f("num_slots", m.num_slots);
+  f("mesh.voxel_size_m", c.mesh.voxel_size_m);
+  f("mesh.coarse_factor", c.mesh.coarse_factor);
+  f("mesh.cull_unobserved", c.mesh.cull_unobserved);
+  f("refresh_mesh", c.refresh_mesh);
+  f("surface_guided", c.surface_guided);
+}
+
+void WriteKeyframe(const mapping::Keyframe& kf, io::BinaryWriter& w) {
+  const RgbdFrame& fr = kf.frame;
+  const CameraIntrinsics& K = fr.intrinsics;
+  w.Pod<int32_t>(K.width);
+  w.Pod<int32_t>(K.height);
+  for (double v : {K.fx, K.fy, K.cx, K.cy}) w.Pod(v);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) w.Pod(fr.T_W_C.R()(r, c));
+  }
+  for (int r = 0; r < 3; ++r) w.Pod(fr.T_W_C.t()(r));
+  w.Floats(fr.depth_m.vector());
+  const uint8_t flags = (fr.rgb.empty() ? 0 : kHasRgb) | (fr.label.empty() ? 0 : kHasLabel) |
+                        (kf.graspness.empty() ? 0 : kHasGraspness);
+  w.Pod(flags);
+  if (flags & kHasRgb) w.Array<uint8_t>(fr.rgb.vector());
+  if (flags & kHasLabel) w.Array<uint8_t>(fr.label.vector());
+  if (flags & kHasGraspness) w.Floats(kf.graspness.vector());
+}
+
+absl::Status ReadKeyframe(io::BinaryReader& r, int index, mapping::Keyframe* kf) {
+  const std::string what = absl::StrCat("keyframe ", index);
+  RgbdFrame& fr = kf->frame;
+  CameraIntrinsics& K = fr.intrinsics;
+  int32_t w = 0, h = 0;
+  NGF_RETURN_IF_ERROR(r.Pod(&w, what + " width"));
+  NGF_RETURN_IF_ERROR(r.Pod(&h, what + " height"));
+  K.width = w;
+  K.height = h;
+  for (double* v : {&K.fx, &K.fy, &K.cx, &K.cy})
+    NGF_RETURN_IF_ERROR(r.Pod(v, what + " intrinsics"));
+  if (!K.Validate().ok() || int64_t{w} * h > (int64_t{1} << 26)) {
+    return DataLoss(r.context(), ": ", what, " has invalid intrinsics ", w, "x", h);
+  }
+  Mat3d R;
+  Vec3d t;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) NGF_RETURN_IF_ERROR(r.Pod(&R(i, j), what + " pose"));
+  }
+  for (int i = 0; i < 3; ++i) NGF_RETURN_IF_ERROR(r.Pod(&t(i), what + " pose"));
+  fr.T_W_C = SE3(R, t);
+  const size_t n = static_cast<size_t>(w) * h;
+  fr.depth_m = DepthImage(w, h, 1, 0.0f);
+  NGF_RETURN_IF_ERROR(r.Bytes(fr.depth_m.data(), n * sizeof(float), what + " depth"));
+  uint8_t flags = 0;
+  NGF_RETURN_IF_ERROR(r.Pod(&flags, what + " flags"));
+  if (flags & ~(kHasRgb | kHasLabel | kHasGraspness)) {
+    return DataLoss(r.context(), ": ", what, " flags ", int{flags}, " invalid");
+  }
+  if (flags & kHasRgb) {
+    fr.rgb = ColorImage(w, h, 3, 0);
+    NGF_RETURN_IF_ERROR(r.Bytes(fr.rgb.data(), 3 * n, what + " colour"));
+  }
+  if (flags & kHasLabel) {
+    fr.label = LabelImage(w, h, 1, 0);
+    NGF_RETURN_IF_ERROR(r.Bytes(fr.label.data(), n, what + " labels"));
+  }
+  if (flags & kHasGraspness) {
+    kf->graspness = FloatImage(w, h, 1, 0.0f);
+    NGF_RETURN_IF_ERROR(r.Bytes(kf->graspness.data(), n * sizeof(float), what + " graspness"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::unique_ptr<Scene>> ReadScene(
+    std::istream& in, std::shared_ptr<const graspness::GraspnessModel> model) {
+  io::BinaryReader r(in, "scene state");
+  char magic[8];
+  NGF_RETURN_IF_ERROR(r.Bytes(magic, sizeof(magic), "magic"));
+  if (std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) {
+    return DataLoss("scene state: bad magic (not an ngf scene file)");
+  }
+  uint32_t version = 0;
+  NGF_RETURN_IF_ERROR(r.Pod(&version, "version"));
+  if (version != kSceneStateVersion) {
+    return DataLoss("scene state: version ", version, " is not supported (this build reads ",
+                    kSceneStateVersion, ")");
+  }
+  SceneConfig config;
+  absl::Status st;
+  VisitConfig(config, [&](const char* name, auto& v) {
+    if (st.ok()) st = r.Pod(&v, absl::StrCat("config ", name));
+  });
+  NGF_RETURN_IF_ERROR(st);
+  if (absl::Status valid = config.Validate(); !valid.ok()) {
+    return DataLoss("scene state: stored config is invalid: ", valid.message());
+  }
+  std::string model_name;
+  NGF_RETURN_IF_ERROR(r.String(&model_name, "model name"));
+  if (model != nullptr && !model_name.empty() && model->name() != model_name) {
+    return InvalidArgument("scene state was made with graspness model \"", model_name,
+                           "\", loading with \"", model->name(), "\"");
+  }
+  Rng::State rs;
+  for (uint64_t& s : rs.s) NGF_RETURN_IF_ERROR(r.Pod(&s, "rng state"));
+  NGF_RETURN_IF_ERROR(r.Pod(&rs.cached_normal, "rng state"));
+  uint8_t has_cached = 0;
+  NGF_RETURN_IF_ERROR(r.Pod(&has_cached, "rng state"));
+  rs.has_cached_normal = has_cached != 0;
+  uint32_t num_keyframes = 0;
+  NGF_RETURN_IF_ERROR(r.Pod(&num_keyframes, "keyframe count"));
+  if (num_keyframes > 100000) {
+    return DataLoss("scene state: keyframe count ", num_keyframes, " is implausible");
+  }
+  std::vector<mapping::Keyframe> keyframes(num_keyframes);
+  for (uint32_t k = 0; k < num_keyframes; ++k) {
+    NGF_RETURN_IF_ERROR(ReadKeyframe(r, static_cast<int>(k), &keyframes[k]));
+  }
+  NGF_ASSIGN_OR_RETURN(std::unique_ptr<Scene> scene, Scene::Create(config, std::move(model)));
+  mapping::Mapper& mapper = scene->mutable_mapper();
+  NGF_RETURN_IF_ERROR(field::LoadFieldState(in, &mapper.mutable_field(), &mapper.mutable_adam()));
+  char end[8];
+  NGF_RETURN_IF_ERROR(r.Bytes(end, sizeof(end), "end marker"));
+  if (std::memcmp(end, kEnd, sizeof(kEnd)) != 0) {
+    return DataLoss("scene state: bad end marker (corrupt or mismatched data)");
+  }
+  mapper.rng().set_state(rs);
+  mapper.RestoreKeyframes(std::move(keyframes));
+  if (config.refresh_mesh && scene->num_views() > 0) {
+    NGF_RETURN_IF_ERROR(scene->RefreshMesh().status());
+  }
+  return scene;
+}
+
+}  // namespace
+
+absl::Status Scene::Save(const std::string& path) const {
+  std::ostringstream buf(std::ios::binary);
+  io::BinaryWriter w(buf);
+  w.Bytes(kMagic, sizeof(kMagic));
+  w.Pod(kSceneStateVersion);
+  VisitConfig(config_, [&w](const char*, const auto& v) { w.Pod(v); });
+  w.String(model_ != nullptr ? model_->name() : std::string());
+  const Rng::State rs = mapper_->rng().state();
+  for (uint64_t s : rs.s) w.Pod(s);
+  w.Pod(rs.cached_normal);
+  w.Pod<uint8_t>(rs.has_cached_normal ? 1 : 0);
+  w.Pod<uint32_t>(static_cast<uint32_t>(mapper_->keyframes().size()));
+  for (const mapping::Keyframe& kf : mapper_->keyframes()) WriteKeyframe(kf, w);
+  NGF_RETURN_IF_ERROR(field::SaveFieldState(mapper_->field(), &mapper_->adam(), buf));
+  w.Bytes(kEnd, sizeof(kEnd));
+  if (!w.ok()) return DataLoss("scene state: serialising failed");
+  // Write to a temporary file, then rename: a crash never leaves a torn file.
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) return NotFound("cannot open ", tmp, " for writing");
+    const std::string bytes = std::move(buf).str();
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    if (!out) return DataLoss("writing ", tmp, " failed");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return DataLoss("renaming ", tmp, " to ", path, " failed");
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::unique_ptr<Scene>> Scene::Load(
+    const std::string& path, std::shared_ptr<const graspness::GraspnessModel> model) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return NotFound("cannot open scene state ", path);
+  auto scene = ReadScene(in, std::move(model));
+  if (!scene.ok()) return Annotate(scene.status(), absl::StrCat("loading ", path));
+  return scene;
+}
+
+}  // namespace ngf::scene

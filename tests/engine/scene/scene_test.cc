@@ -1,0 +1,250 @@
+#include "ngf/scene/scene.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "ngf/io/ply.h"
+#include "testing/sphere_scene.h"
+#include "testing/test_paths.h"
+
+namespace ngf::scene {
+namespace {
+
+using ::ngf::testing::SphereScene;
+
+// A real GraspnessModel: 0.8 on sphere pixels (label 1), 0 elsewhere.
+class LabelModel : public graspness::GraspnessModel {
+ public:
+  absl::StatusOr<FloatImage> Predict(const RgbdFrame& f) const override {
+    if (f.label.empty()) return absl::InvalidArgumentError("frame has no labels");
+    FloatImage g(f.depth_m.width(), f.depth_m.height(), 1, 0.0f);
+    for (size_t i = 0; i < g.num_pixels(); ++i) g.data()[i] = f.label.data()[i] == 1 ? 0.8f : 0;
+    return g;
+  }
+  std::string name() const override { return "label-model"; }
+};
+
+SceneConfig SmallConfig() {
+  SceneConfig c;
+  c.mapper.field.bounds_W = Bounds3f(Vec3f(-0.15f, -0.15f, -0.01f), Vec3f(0.15f, 0.15f, 0.15f));
+  c.mapper.first_view_iterations = 60;
+  c.mapper.iterations_per_phase = 10;
+  c.mapper.rays_per_iteration = 500;
+  c.mapper.seed = 11;
+  c.mapper.num_slots = 2;
+  return c;
+}
+
+SE3 View(int k) {
+  const double a = k * 2.1 + 0.3;
+  return LookAt(Vec3d(0.25 * std::cos(a), 0.25 * std::sin(a), 0.25), Vec3d(0, 0, 0.03));
+}
+
+std::string ReadAll(const std::string& path) { return ::ngf::testing::ReadFileBytes(path); }
+
+bool SameField(const field::NeuralGraspnessField& a, const field::NeuralGraspnessField& b) {
+  for (int br = 0; br < field::kNumBranches; ++br) {
+    const auto pa = a.planes(br).data(), pb = b.planes(br).data();
+    if (!std::equal(pa.begin(), pa.end(), pb.begin(), pb.end())) return false;
+    const auto da = a.decoder(br).params(), db = b.decoder(br).params();
+    if (!std::equal(da.begin(), da.end(), db.begin(), db.end())) return false;
+  }
+  return a.beta() == b.beta();
+}
+
+TEST(SceneTest, ObserveRefreshesMeshAndEmbreeScene) {
+  auto model = std::make_shared<LabelModel>();
+  auto scene = Scene::Create(SmallConfig(), model);
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  EXPECT_EQ((*scene)->ray_scene(), nullptr);
+  EXPECT_EQ((*scene)->ExportMesh().num_faces(), 0u);
+  SphereScene sphere;
+  auto st = (*scene)->Observe(sphere.Render(View(0), 8));
+  ASSERT_TRUE(st.ok()) << st.status();
+  EXPECT_EQ(st->mapping.phase_a.iterations, 60);
+  EXPECT_EQ(st->mapping.phase_b.iterations, 60);
+  EXPECT_GT(st->mesh.faces, 100);
+  EXPECT_GT(st->mesh_ms, 0);
+  EXPECT_GE(st->total_ms, st->mapping_ms + st->mesh_ms);
+  auto first = (*scene)->ray_scene();
+  ASSERT_NE(first, nullptr);
+  EXPECT_EQ(first->num_triangles(), static_cast<size_t>(st->mesh.faces));
+  EXPECT_EQ((*scene)->mapper().surface_guide(), first);
+
+  // A reader's snapshot stays valid across the next refresh.
+  ASSERT_TRUE((*scene)->Observe(sphere.Render(View(1), 8)).ok());
+  EXPECT_NE((*scene)->ray_scene(), first);
+  geometry::RayHits hits;
+  first->CastCamera(*CameraIntrinsics::RealSenseD435().Downsampled(16), View(0), &hits);
+  size_t n_hit = 0;
+  for (size_t i = 0; i < hits.size(); ++i) n_hit += hits.hit(i);
+  EXPECT_GT(n_hit, hits.size() / 2);
+
+  // Export: graspness colours and the raw property, readable as PLY.
+  const TriangleMesh m = (*scene)->ExportMesh(MeshColoring::kGraspness);
+  ASSERT_NE(m.FindScalar("graspness"), nullptr);
+  const std::string dir = ::ngf::testing::MakeTempDir();
+  ASSERT_TRUE((*scene)->ExportMeshPly(dir + "/mesh.ply").ok());
+  auto back = io::ReadPly(dir + "/mesh.ply");
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(back->num_faces(), m.num_faces());
+  ASSERT_NE(back->FindScalar("graspness"), nullptr);
+  EXPECT_EQ(*back->FindScalar("graspness"), *m.FindScalar("graspness"));
+  EXPECT_TRUE(back->colors == m.colors);
+
+  const SceneMemory mem = (*scene)->memory();
+  EXPECT_GT(mem.planes, 0);
+  EXPECT_GT(mem.keyframes, 0);
+  EXPECT_GT(mem.mesh, 0);
+}
+
+TEST(SceneTest, RenderUsesTheMeshAndDownsamples) {
+  auto scene = Scene::Create(SmallConfig(), std::make_shared<LabelModel>());
+  ASSERT_TRUE(scene.ok());
+  SphereScene sphere;
+  const RgbdFrame f = sphere.Render(View(0), 8);
+  ASSERT_TRUE((*scene)->Observe(f).ok());
+  auto view = (*scene)->Render(*CameraIntrinsics::RealSenseD435().Downsampled(4), View(0), 2);
+  ASSERT_TRUE(view.ok()) << view.status();
+  EXPECT_EQ(view->depth_m.width(), f.depth_m.width());
+  EXPECT_EQ(view->depth_m.height(), f.depth_m.height());
+  // Rendered depth follows the measured depth on the sphere.
+  double err = 0;
+  int n = 0;
+  for (int v = 0; v < f.depth_m.height(); ++v) {
+    for (int u = 0; u < f.depth_m.width(); ++u) {
+      if (f.label.at(u, v) != 1) continue;
+      err += std::abs(view->depth_m.at(u, v) - f.depth_m.at(u, v));
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 50);
+  EXPECT_LT(err / n, 0.02);
+  EXPECT_FALSE((*scene)->Render(f.intrinsics, View(0), 0).ok());
+}
+
+TEST(SceneTest, BadFramesAreRejectedAndLeaveTheSceneUnchanged) {
+  auto scene = Scene::Create(SmallConfig(), std::make_shared<LabelModel>());
+  ASSERT_TRUE(scene.ok());
+  SphereScene sphere;
+  const RgbdFrame good = sphere.Render(View(0), 8);
+  ASSERT_TRUE((*scene)->Observe(good).ok());
+  const std::string dir = ::ngf::testing::MakeTempDir();
+  ASSERT_TRUE((*scene)->Save(dir + "/before.ngfscene").ok());
+  const auto mesh_before = (*scene)->mesh();
+
+  RgbdFrame nan_depth = good;
+  nan_depth.depth_m.at(3, 4) = std::nanf("");
+  auto a = (*scene)->Observe(nan_depth);
+  ASSERT_FALSE(a.ok());
+  EXPECT_NE(a.status().message().find("non-finite"), std::string::npos) << a.status();
+  RgbdFrame small = good;
+  small.intrinsics.width = 17;
+  auto b = (*scene)->Observe(small);
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.status().message().find("17"), std::string::npos) << b.status();
+  RgbdFrame no_label = good;  // the model needs labels: its error is passed on
+  no_label.label = LabelImage();
+  auto c = (*scene)->Observe(no_label);
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find("label-model"), std::string::npos) << c.status();
+
+  EXPECT_EQ((*scene)->num_views(), 1);
+  EXPECT_EQ((*scene)->mesh(), mesh_before);
+  ASSERT_TRUE((*scene)->Save(dir + "/after.ngfscene").ok());
+  EXPECT_EQ(ReadAll(dir + "/before.ngfscene"), ReadAll(dir + "/after.ngfscene"));
+  // And it still works.
+  EXPECT_TRUE((*scene)->Observe(sphere.Render(View(1), 8)).ok());
+}
+
+TEST(SceneTest, SaveLoadIsBitExactAndTrainingContinuesIdentically) {
+  auto model = std::make_shared<LabelModel>();
+  auto scene = Scene::Create(SmallConfig(), model);
+  ASSERT_TRUE(scene.ok());
+  SphereScene sphere;
+  ASSERT_TRUE((*scene)->Observe(sphere.Render(View(0), 8)).ok());
+  ASSERT_TRUE((*scene)->Observe(sphere.Render(View(1), 8)).ok());
+  const std::string dir = ::ngf::testing::MakeTempDir();
+  const std::string path = dir + "/a.ngfscene";
+  ASSERT_TRUE((*scene)->Save(path).ok());
+  auto loaded = Scene::Load(path, model);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ((*loaded)->num_views(), 2);
+  EXPECT_TRUE(SameField((*scene)->mapper().field(), (*loaded)->mapper().field()));
+  // Save again: the same bytes.
+  ASSERT_TRUE((*loaded)->Save(dir + "/b.ngfscene").ok());
+  EXPECT_EQ(ReadAll(path), ReadAll(dir + "/b.ngfscene"));
+  // The re-extracted mesh is the same.
+  const TriangleMesh m0 = (*scene)->ExportMesh(), m1 = (*loaded)->ExportMesh();
+  EXPECT_TRUE(m0.vertices == m1.vertices);
+  EXPECT_TRUE(m0.faces == m1.faces);
+  // One more view on both: identical losses and parameters.
+  const RgbdFrame next = sphere.Render(View(2), 8);
+  auto s0 = (*scene)->Observe(next);
+  auto s1 = (*loaded)->Observe(next);
+  ASSERT_TRUE(s0.ok() && s1.ok());
+  EXPECT_EQ(s0->mapping.phase_a.last_loss, s1->mapping.phase_a.last_loss);
+  EXPECT_EQ(s0->mapping.phase_b.last_loss, s1->mapping.phase_b.last_loss);
+  EXPECT_EQ(s0->mapping.window_size, s1->mapping.window_size);
+  EXPECT_TRUE(SameField((*scene)->mapper().field(), (*loaded)->mapper().field()));
+}
+
+TEST(SceneTest, LoadRejectsBadFiles) {
+  auto model = std::make_shared<LabelModel>();
+  auto scene = Scene::Create(SmallConfig(), model);
+  ASSERT_TRUE(scene.ok());
+  SphereScene sphere;
+  ASSERT_TRUE((*scene)->Observe(sphere.Render(View(0), 8)).ok());
+  const std::string dir = ::ngf::testing::MakeTempDir();
+  const std::string path = dir + "/s.ngfscene";
+  ASSERT_TRUE((*scene)->Save(path).ok());
+  const std::string bytes = ReadAll(path);
+
+  auto missing = Scene::Load(dir + "/nope.ngfscene", model);
+  EXPECT_EQ(missing.status().code(), absl::StatusCode::kNotFound);
+  // Truncated in the middle of the keyframe.
+  {
+    ::ngf::testing::WriteFileBytes(dir + "/cut.ngfscene", bytes.substr(0, 400));
+    auto cut = Scene::Load(dir + "/cut.ngfscene", model);
+    ASSERT_FALSE(cut.ok());
+    EXPECT_EQ(cut.status().code(), absl::StatusCode::kDataLoss);
+    EXPECT_NE(cut.status().message().find("keyframe 0"), std::string::npos) << cut.status();
+    EXPECT_NE(cut.status().message().find("cut.ngfscene"), std::string::npos);
+  }
+  {
+    std::string bad = bytes;
+    bad[0] = 'X';
+    ::ngf::testing::WriteFileBytes(dir + "/magic.ngfscene", bad);
+    auto m = Scene::Load(dir + "/magic.ngfscene", model);
+    ASSERT_FALSE(m.ok());
+    EXPECT_NE(m.status().message().find("magic"), std::string::npos);
+  }
+  {
+    std::string bad = bytes;
+    bad[bad.size() - 1] = '?';
+    ::ngf::testing::WriteFileBytes(dir + "/end.ngfscene", bad);
+    auto m = Scene::Load(dir + "/end.ngfscene", model);
+    ASSERT_FALSE(m.ok());
+    EXPECT_NE(m.status().message().find("end marker"), std::string::npos) << m.status();
+  }
+  class OtherModel : public LabelModel {
+    std::string name() const override { return "other"; }
+  };
+  auto other = Scene::Load(path, std::make_shared<OtherModel>());
+  ASSERT_FALSE(other.ok());
+  EXPECT_NE(other.status().message().find("label-model"), std::string::npos);
+  // No model is fine: the scene loads and renders.
+  EXPECT_TRUE(Scene::Load(path, nullptr).ok());
+}
+
+TEST(SceneTest, CreateRejectsBadConfig) {
+  SceneConfig c = SmallConfig();
+  c.mesh.voxel_size_m = 0;
+  auto s = Scene::Create(c, nullptr);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("voxel_size_m"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ngf::scene
