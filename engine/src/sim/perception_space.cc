@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ngf/core/random.h"
 #include "ngf/core/status.h"
 
 namespace ngf::sim {
@@ -83,6 +84,29 @@ std::vector<int> PerceptionSpace::Neighbors(int i, double min_m, double max_m) c
   std::vector<int> out;
   for (const auto& [d, j] : found) out.push_back(j);
   return out;
+}
+
+absl::StatusOr<std::vector<int>> PerceptionSpace::RandomWalk(int start, int steps,
+                                                             uint64_t seed) const {
+  NGF_RETURN_IF_ERROR(Pose(start).status());
+  if (steps < 0) return OutOfRange("random walk steps must be >= 0, got ", steps);
+  Rng rng(seed);
+  std::vector<int> walk = {start};
+  std::vector<bool> visited(size(), false);
+  visited[start] = true;
+  for (int s = 0; s < steps; ++s) {
+    const std::vector<int> ring = Neighbors(walk.back());
+    if (ring.empty()) break;
+    std::vector<int> fresh;
+    for (int j : ring) {
+      if (!visited[j]) fresh.push_back(j);
+    }
+    const std::vector<int>& pool = fresh.empty() ? ring : fresh;
+    const int next = pool[rng.UniformInt(pool.size())];
+    visited[next] = true;
+    walk.push_back(next);
+  }
+  return walk;
 }
 
 }  // namespace ngf::sim

@@ -62,3 +62,28 @@ TEST(PerceptionSpaceTest, RejectsBadConfigAndIndex) {
 
 }  // namespace
 }  // namespace ngf::sim
+
+namespace ngf::sim {
+namespace {
+
+TEST(PerceptionSpaceWalkTest, RandomWalkStepsOnTheRingWithoutRevisiting) {
+  auto space = PerceptionSpace::Create();
+  ASSERT_TRUE(space.ok());
+  auto walk = space->RandomWalk(0, 10, 7);
+  ASSERT_TRUE(walk.ok()) << walk.status();
+  ASSERT_EQ(walk->size(), 11u);
+  EXPECT_EQ((*walk)[0], 0);
+  for (size_t i = 1; i < walk->size(); ++i) {
+    const double d = (space->pose((*walk)[i]).t() - space->pose((*walk)[i - 1]).t()).norm();
+    EXPECT_GE(d, 0.09);
+    EXPECT_LE(d, 0.11);
+  }
+  std::vector<int> sorted = *walk;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_EQ(std::unique(sorted.begin(), sorted.end()), sorted.end());
+  EXPECT_EQ(*space->RandomWalk(0, 10, 7), *walk);  // seeded
+  EXPECT_FALSE(space->RandomWalk(999, 3, 0).ok());
+}
+
+}  // namespace
+}  // namespace ngf::sim

@@ -48,6 +48,11 @@ class PerceptionSpace {
   int ring_of(int i) const { return ring_[i]; }
   // Views whose camera centre is within [min_m, max_m] of view i's, nearest first.
   std::vector<int> Neighbors(int i, double min_m = 0.09, double max_m = 0.11) const;
+  // A random walk of `steps` moves from `start` on the 9–11 cm ring (the
+  // paper's random-policy trajectory): each move goes to a uniformly chosen
+  // ring neighbour not yet visited, or any ring neighbour when all were.
+  // Returns start followed by the steps. OutOfRange for a bad start.
+  absl::StatusOr<std::vector<int>> RandomWalk(int start, int steps, uint64_t seed) const;
   const PerceptionSpaceConfig& config() const { return config_; }
 
  private:

@@ -1,0 +1,54 @@
+// Quality of a mapped field against the simulator's ground truth (issue 4's
+// quality figures): rendered depth and graspness on observed views, and mesh
+// accuracy / completion against the ground-truth scene surface.
+#ifndef NGF_EVAL_MAPPING_QUALITY_H_
+#define NGF_EVAL_MAPPING_QUALITY_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "ngf/core/image.h"
+#include "ngf/core/random.h"
+#include "ngf/core/triangle_mesh.h"
+#include "ngf/geometry/ray_caster.h"
+#include "ngf/mapping/mapper.h"
+
+namespace ngf::eval {
+
+// Sums over the pixels of one or more views; Add() merges.
+struct ViewQuality {
+  int64_t object_pixels = 0;
+  double depth_abs_sum_m = 0;  // Σ |rendered − true| depth on object pixels
+  int64_t grasp_pixels = 0;    // pixels with a graspness target (true depth > 0)
+  double grasp_abs_sum = 0;    // Σ |rendered − target| graspness
+  std::vector<float> targets;  // the targets, for the constant baseline
+  void Add(const ViewQuality& o);
+  double depth_l1_m() const { return object_pixels ? depth_abs_sum_m / object_pixels : 0; }
+  double graspness_mae() const { return grasp_pixels ? grasp_abs_sum / grasp_pixels : 0; }
+  // MAE of the best constant predictor (the median target).
+  double constant_mae() const;
+};
+
+// Compares a rendered view with the true (noise-free) frame of the same camera:
+// object pixels are truth.label > 0 with truth depth > 0. `target` (may be
+// empty) is the true per-pixel graspness, compared where the truth has depth.
+absl::StatusOr<ViewQuality> CompareView(const mapping::RenderedView& rendered,
+                                        const RgbdFrame& truth, const FloatImage& target);
+
+struct MeshQuality {
+  double accuracy_mean_m = 0;    // mesh surface samples → nearest true surface
+  double completion_mean_m = 0;  // true object surface samples → nearest mesh point
+  double accuracy_ratio_5mm = 0, completion_ratio_5mm = 0;  // fraction within 5 mm
+  int64_t samples = 0;
+};
+
+// `truth` is the full true scene (objects and table) for accuracy;
+// `truth_objects` the object surfaces sampled for completion. `n` samples per
+// side. InvalidArgument if a mesh is empty.
+absl::StatusOr<MeshQuality> CompareMeshes(const TriangleMesh& mesh, const geometry::RayScene& truth,
+                                          const TriangleMesh& truth_objects, size_t n, Rng* rng);
+
+}  // namespace ngf::eval
+
+#endif  // NGF_EVAL_MAPPING_QUALITY_H_
