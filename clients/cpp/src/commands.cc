@@ -15,6 +15,7 @@ void PrintUsage() {
          "  sim scene         generate a simulated tabletop scene (objects and poses)\n"
          "  sim render        render RGB-D + labels of views of a simulated scene\n"
          "  sim export-graspnet  export a simulated scene as a GraspNet-1Billion folder\n"
+         "  map               map views of a simulated scene into a Neural Graspness Field\n"
          "  labels            build grasp-label caches (objects, scene collisions, graspness)\n"
          "  eval              score a grasp .npy against a scene (GraspNet AP protocol)\n"
          "  bench <name>      macro benchmarks (ngf bench --help lists them)\n\n"
@@ -41,6 +42,7 @@ int Main(int argc, char** argv) {
   if (cmd == "sim") return RunSimCommand(argc, argv);
   if (cmd == "bench") return RunBenchCommand(argc, argv);
   if (cmd == "demo") return RunDemoCommand(argc, argv);
+  if (cmd == "map") return RunMapCommand(argc, argv);
   if (cmd == "labels") return RunLabelsCommand(argc, argv);
   if (cmd == "eval") return RunEvalCommand(argc, argv);
   std::cerr << "ngf: unknown command '" << cmd << "'\n";

@@ -27,9 +27,9 @@ absl::StatusOr<SimSetup> SetUpScene(const Args& args) {
   return s;
 }
 
-absl::StatusOr<sim::SensorConfig> SensorConfigFromArgs(const Args& args) {
+absl::StatusOr<sim::SensorConfig> SensorConfigFromArgs(const Args& args, int default_downsample) {
   sim::SensorConfig c;
-  NGF_ASSIGN_OR_RETURN(const int64_t ds, args.GetInt("downsample", 1));
+  NGF_ASSIGN_OR_RETURN(const int64_t ds, args.GetInt("downsample", default_downsample));
   auto k = CameraIntrinsics::RealSenseD435().Downsampled(static_cast<int>(ds));
   if (!k.ok()) return Annotate(k.status(), "--downsample");
   c.intrinsics = *k;

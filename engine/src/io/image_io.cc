@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "ngf/core/colormap.h"
 #include "ngf/core/status.h"
 
 namespace ngf::io {
@@ -86,22 +87,6 @@ uint16_t DepthToMillimetres(float d) {
   if (!std::isfinite(d) || !(d > 0.0f) || d >= 65.535f) return 0;
   const long mm = std::lround(static_cast<double>(d) * 1000.0);
   return static_cast<uint16_t>(std::min<long>(mm, 65535));
-}
-
-// A turbo-like rainbow: dark blue → blue → cyan → green → yellow → red → dark red.
-// Piecewise-linear through 9 anchors chosen by eye (not the published table).
-void Colormap(float t, uint8_t* rgb) {
-  static constexpr uint8_t kAnchors[9][3] = {
-      {48, 18, 59},   {67, 85, 202},  {62, 155, 254}, {27, 217, 210}, {98, 252, 108},
-      {183, 243, 51}, {250, 186, 57}, {236, 96, 22},  {122, 4, 3},
-  };
-  t = std::clamp(t, 0.0f, 1.0f) * 8.0f;
-  const int i = std::min(static_cast<int>(t), 7);
-  const float f = t - static_cast<float>(i);
-  for (int c = 0; c < 3; ++c) {
-    const float v = kAnchors[i][c] + f * (kAnchors[i + 1][c] - kAnchors[i][c]);
-    rgb[c] = static_cast<uint8_t>(std::lround(v));
-  }
 }
 
 }  // namespace
@@ -184,11 +169,10 @@ absl::Status WriteFloatColormapPng(const std::string& path, const FloatImage& im
     const float* src = image.row(v);
     uint8_t* dst = bgr.ptr<uint8_t>(v);
     for (int u = 0; u < image.width(); ++u) {
-      uint8_t rgb[3] = {0, 0, 0};
-      if (std::isfinite(src[u])) Colormap((src[u] - lo) * scale, rgb);
-      dst[3 * u + 0] = rgb[2];
-      dst[3 * u + 1] = rgb[1];
-      dst[3 * u + 2] = rgb[0];
+      const Rgb8 c = std::isfinite(src[u]) ? TurboColor((src[u] - lo) * scale) : Rgb8{0, 0, 0};
+      dst[3 * u + 0] = c.b;
+      dst[3 * u + 1] = c.g;
+      dst[3 * u + 2] = c.r;
     }
   }
   return WritePng(path, bgr);

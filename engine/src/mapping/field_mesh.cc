@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ngf/core/colormap.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
 #include "ngf/geometry/mesh_ops.h"
@@ -157,17 +158,7 @@ absl::StatusOr<TriangleMesh> ExtractFieldMesh(const field::NeuralGraspnessField&
 
 Rgb8 GraspnessColor(float g) {
   if (std::isnan(g)) return {128, 128, 128};
-  g = std::clamp(g, 0.0f, 1.0f);
-  // Stops of a turbo-like map: dark blue, blue, cyan, green-yellow, orange, red.
-  static constexpr float kStops[6][3] = {{0.19f, 0.07f, 0.23f}, {0.16f, 0.47f, 0.93f},
-                                         {0.10f, 0.82f, 0.78f}, {0.64f, 0.99f, 0.24f},
-                                         {0.98f, 0.60f, 0.13f}, {0.80f, 0.11f, 0.02f}};
-  const float x = g * 5.0f;
-  const int i = std::min(4, static_cast<int>(x));
-  const float a = x - static_cast<float>(i);
-  float c[3];
-  for (int k = 0; k < 3; ++k) c[k] = (1 - a) * kStops[i][k] + a * kStops[i + 1][k];
-  return {ToByte(c[0]), ToByte(c[1]), ToByte(c[2])};
+  return TurboColor(g);
 }
 
 absl::StatusOr<TriangleMesh> ColorByGraspness(const TriangleMesh& mesh) {

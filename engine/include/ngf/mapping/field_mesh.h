@@ -53,9 +53,8 @@ absl::StatusOr<TriangleMesh> ExtractFieldMesh(const field::NeuralGraspnessField&
                                               const FieldMeshConfig& config,
                                               FieldMeshStats* stats = nullptr);
 
-// The graspness colour map used for exports: g is clamped to [0, 1]; 0 is dark
-// blue, 0.5 green-yellow, 1 red (a piecewise-linear approximation of "turbo").
-// NaN maps to grey.
+// The graspness colour map used for exports: TurboColor (core/colormap.h) of g
+// clamped to [0, 1], so 0 is dark blue and 1 dark red; NaN maps to grey.
 Rgb8 GraspnessColor(float g);
 
 // A copy of `mesh` whose colours show its "graspness" scalar through

@@ -25,8 +25,9 @@ struct SimSetup {
 };
 absl::StatusOr<SimSetup> SetUpScene(const Args& args);
 
-// Flags: --downsample F (default 1), --no-noise, --sensor-seed N.
-absl::StatusOr<sim::SensorConfig> SensorConfigFromArgs(const Args& args);
+// Flags: --downsample F (default `default_downsample`), --no-noise, --sensor-seed N.
+absl::StatusOr<sim::SensorConfig> SensorConfigFromArgs(const Args& args,
+                                                       int default_downsample = 1);
 
 io::Json SceneToJson(const sim::SimScene& scene, const sim::ObjectLibrary& library);
 

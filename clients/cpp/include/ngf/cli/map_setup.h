@@ -1,0 +1,52 @@
+// Shared set-up of the mapping commands (`ngf map`, `ngf demo`): flags → the
+// view sequence, the graspness model and the scene configuration, plus the
+// report of one mapping run.
+#ifndef NGF_CLI_MAP_SETUP_H_
+#define NGF_CLI_MAP_SETUP_H_
+
+#include <memory>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "ngf/cli/args.h"
+#include "ngf/cli/sim_setup.h"
+#include "ngf/scene/sim_mapping.h"
+
+namespace ngf::cli {
+
+// --views LIST | --all | --walk START:STEPS (random ring walk, --walk-seed N);
+// `fallback_walk` {start, steps} when none is given.
+absl::StatusOr<std::vector<int>> MapViewsFromArgs(const Args& args,
+                                                  const sim::PerceptionSpace& space,
+                                                  std::pair<int, int> fallback_walk);
+
+// --graspness gt|none (default gt): the simulator's ground truth (labels are
+// computed once and cached, --cache DIR) or no graspness training.
+struct GraspnessSetup {
+  std::shared_ptr<const sim::SceneGroundTruth> ground_truth;  // null for none
+  std::shared_ptr<const graspness::GraspnessModel> model;
+};
+absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::SimWorld& world);
+
+// --iterations-first N, --iterations N, --rays N, --mapper-seed N, --threads N,
+// --voxel M on top of the DESIGN defaults.
+absl::StatusOr<scene::SceneConfig> SceneConfigFromArgs(const Args& args);
+
+// The flags the three helpers above read.
+const std::set<std::string>& MapFlags();
+
+// Per-view line, printed by the on_view callback.
+void PrintObserveLine(std::ostream& out, int step, int view, const scene::SceneObserveStats& s);
+// Quality summary of a run.
+void PrintQuality(std::ostream& out, const scene::SimMappingResult& r);
+
+// Writes mesh_graspness.ply, mesh_rgb.ply and view_XXXX_{depth,rgb,graspness}.png.
+absl::Status WriteMappingOutputs(const std::string& dir, const scene::Scene& scene,
+                                 const std::vector<int>& views,
+                                 const scene::SimMappingResult& result);
+
+}  // namespace ngf::cli
+
+#endif  // NGF_CLI_MAP_SETUP_H_

@@ -1,0 +1,137 @@
+#include "ngf/cli/map_setup.h"
+
+#include <algorithm>
+#include <filesystem>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "ngf/core/status.h"
+#include "ngf/io/image_io.h"
+#include "ngf/io/ply.h"
+#include "ngf/sim/ground_truth_model.h"
+
+namespace ngf::cli {
+
+const std::set<std::string>& MapFlags() {
+  static const std::set<std::string> flags = {
+      "views",      "all",  "walk",        "walk-seed", "graspness", "cache", "iterations-first",
+      "iterations", "rays", "mapper-seed", "threads",   "voxel"};
+  return flags;
+}
+
+absl::StatusOr<std::vector<int>> MapViewsFromArgs(const Args& args,
+                                                  const sim::PerceptionSpace& space,
+                                                  std::pair<int, int> fallback_walk) {
+  const int given = args.Has("views") + args.GetBool("all") + args.Has("walk");
+  if (given > 1) return InvalidArgument("give only one of --views, --all and --walk");
+  if (args.Has("views")) {
+    NGF_ASSIGN_OR_RETURN(std::vector<int> v, args.GetIntList("views", {}));
+    for (int i : v) NGF_RETURN_IF_ERROR(Annotate(space.Pose(i).status(), "--views"));
+    if (v.empty()) return InvalidArgument("--views is empty");
+    return v;
+  }
+  if (args.GetBool("all")) {
+    std::vector<int> v(space.size());
+    for (int i = 0; i < space.size(); ++i) v[i] = i;
+    return v;
+  }
+  std::pair<int, int> walk = fallback_walk;
+  if (args.Has("walk")) {
+    const std::string w = args.GetString("walk", "");
+    const std::vector<std::string> parts = absl::StrSplit(w, ':');
+    if (parts.size() != 2 || !absl::SimpleAtoi(parts[0], &walk.first) ||
+        !absl::SimpleAtoi(parts[1], &walk.second)) {
+      return InvalidArgument("--walk must be START:STEPS, got '", w, "'");
+    }
+  }
+  NGF_ASSIGN_OR_RETURN(const int64_t seed, args.GetInt("walk-seed", 0));
+  auto v = space.RandomWalk(walk.first, walk.second, static_cast<uint64_t>(seed));
+  if (!v.ok()) return Annotate(v.status(), "--walk");
+  return v;
+}
+
+absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::SimWorld& world) {
+  const std::string kind = args.GetString("graspness", "gt");
+  GraspnessSetup g;
+  if (kind == "none") return g;
+  if (kind != "gt") return InvalidArgument("--graspness must be gt or none, got '", kind, "'");
+  sim::GroundTruthConfig cfg;
+  cfg.cache_dir = args.GetString("cache", sim::DefaultCacheDir());
+  NGF_ASSIGN_OR_RETURN(g.ground_truth, sim::SceneGroundTruth::Build(world, cfg));
+  g.model = std::make_shared<sim::GroundTruthGraspnessModel>(g.ground_truth);
+  return g;
+}
+
+absl::StatusOr<scene::SceneConfig> SceneConfigFromArgs(const Args& args) {
+  scene::SceneConfig c;
+  mapping::MapperConfig& m = c.mapper;
+  NGF_ASSIGN_OR_RETURN(const int64_t first,
+                       args.GetInt("iterations-first", m.first_view_iterations));
+  NGF_ASSIGN_OR_RETURN(const int64_t iters, args.GetInt("iterations", m.iterations_per_phase));
+  NGF_ASSIGN_OR_RETURN(const int64_t rays, args.GetInt("rays", m.rays_per_iteration));
+  NGF_ASSIGN_OR_RETURN(const int64_t seed, args.GetInt("mapper-seed", 0));
+  NGF_ASSIGN_OR_RETURN(const int64_t threads, args.GetInt("threads", 0));
+  NGF_ASSIGN_OR_RETURN(const double voxel, args.GetDouble("voxel", c.mesh.voxel_size_m));
+  m.first_view_iterations = static_cast<int>(first);
+  m.iterations_per_phase = static_cast<int>(iters);
+  m.rays_per_iteration = static_cast<int>(rays);
+  m.seed = static_cast<uint64_t>(seed);
+  m.num_slots = static_cast<int>(threads);
+  c.mesh.voxel_size_m = static_cast<float>(voxel);
+  NGF_RETURN_IF_ERROR(c.Validate());
+  return c;
+}
+
+void PrintObserveLine(std::ostream& out, int step, int view, const scene::SceneObserveStats& s) {
+  out << absl::StrFormat(
+      "  step %3d view %3d: window %2d | graspness %6.1f ms | phase A %4d it %7.1f ms loss "
+      "%.4f→%.4f | phase B %4d it %7.1f ms | mesh %5.1f ms (%d tris) | embree %4.1f ms | total "
+      "%7.1f ms\n",
+      step, view, s.mapping.window_size, s.graspness_ms, s.mapping.phase_a.iterations,
+      s.mapping.phase_a.seconds * 1e3, s.mapping.phase_a.first_loss, s.mapping.phase_a.last_loss,
+      s.mapping.phase_b.iterations, s.mapping.phase_b.seconds * 1e3, s.mesh_ms, s.mesh.faces,
+      s.embree_ms, s.total_ms);
+}
+
+void PrintQuality(std::ostream& out, const scene::SimMappingResult& r) {
+  const eval::ViewQuality& q = r.views;
+  out << absl::StrFormat("  rendered depth L1 on object pixels: %.2f mm (%d pixels)\n",
+                         q.depth_l1_m() * 1e3, q.object_pixels);
+  if (q.grasp_pixels > 0) {
+    out << absl::StrFormat(
+        "  rendered graspness MAE: %.4f (constant predictor %.4f, ratio %.2f) over %d pixels\n",
+        q.graspness_mae(), q.constant_mae(),
+        q.constant_mae() > 0 ? q.graspness_mae() / q.constant_mae() : 0.0, q.grasp_pixels);
+  }
+  if (r.mesh) {
+    out << absl::StrFormat(
+        "  mesh accuracy %.2f mm (%.1f%% within 5 mm), completion %.2f mm (%.1f%% within 5 mm)\n",
+        r.mesh->accuracy_mean_m * 1e3, 100 * r.mesh->accuracy_ratio_5mm,
+        r.mesh->completion_mean_m * 1e3, 100 * r.mesh->completion_ratio_5mm);
+  }
+}
+
+absl::Status WriteMappingOutputs(const std::string& dir, const scene::Scene& scene,
+                                 const std::vector<int>& views,
+                                 const scene::SimMappingResult& result) {
+  std::filesystem::create_directories(dir);
+  NGF_RETURN_IF_ERROR(
+      scene.ExportMeshPly(dir + "/mesh_graspness.ply", scene::MeshColoring::kGraspness));
+  NGF_RETURN_IF_ERROR(scene.ExportMeshPly(dir + "/mesh_rgb.ply", scene::MeshColoring::kAppearance));
+  for (size_t i = 0; i < result.renders.size() && i < views.size(); ++i) {
+    const mapping::RenderedView& r = result.renders[i];
+    const std::string stem = absl::StrFormat("%s/view_%04d", dir, views[i]);
+    NGF_RETURN_IF_ERROR(io::WriteDepthPng(stem + "_depth.png", r.depth_m));
+    ColorImage rgb(r.rgb.width(), r.rgb.height(), 3, 0);
+    for (size_t k = 0; k < rgb.vector().size(); ++k) {
+      rgb.data()[k] = static_cast<uint8_t>(std::clamp(r.rgb.data()[k], 0.0f, 1.0f) * 255.0f + 0.5f);
+    }
+    NGF_RETURN_IF_ERROR(io::WriteColorPng(stem + "_rgb.png", rgb));
+    NGF_RETURN_IF_ERROR(
+        io::WriteFloatColormapPng(stem + "_graspness.png", r.graspness, 0.0f, 1.0f));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace ngf::cli
