@@ -1,11 +1,16 @@
-// ngf demo: the README's first command. Today: a simulated test-seen scene,
-// three RGB-D views rendered with the RealSense model, PNGs and the scene PLY
-// written, timings printed. Later issues extend it to the full active loop.
+// ngf demo: the README's first command, end to end on a simulated test-seen
+// scene: generate the scene, compute its grasp ground truth (cached), render
+// the start view and a short random walk on the 9–11 cm ring with the
+// RealSense model, map every view into the Neural Graspness Field (phase A,
+// phase B, mesh refresh), and write the sensor PNGs, the rendered views, the
+// graspness-coloured mesh, the true scene mesh and the scene state. Later
+// issues extend it with next-best-view planning and grasp detection.
 #include <filesystem>
 #include <iostream>
 
 #include "absl/strings/str_format.h"
 #include "ngf/cli/commands.h"
+#include "ngf/cli/map_setup.h"
 #include "ngf/cli/sim_setup.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
@@ -16,32 +21,38 @@
 namespace ngf::cli {
 
 int RunDemoCommand(int argc, char** argv) {
-  const Args args = Args::Parse(argc, argv, 2, {"help", "no-noise"});
+  const Args args = Args::Parse(argc, argv, 2, {"help", "no-noise", "all", "no-eval"});
   if (args.GetBool("help")) {
-    std::cout << "usage: ngf demo [--out DIR] [--scene ID] [--seed N] [--views 0,128,200]\n"
-                 "  Generates a simulated test-seen scene, renders RGB-D views, writes\n"
-                 "  depth/colour/label PNGs and the scene PLY to DIR (default ngf_demo_out).\n";
+    std::cout << "usage: ngf demo [--out DIR] [--scene ID] [--seed N] [--walk START:STEPS]\n"
+                 "                [--graspness gt|none] [map flags, see ngf map --help]\n"
+                 "  Generates simulated test-seen scene 100, renders view 0 and a 3-step\n"
+                 "  random walk (default), maps them into a Neural Graspness Field and writes\n"
+                 "  sensor PNGs, rendered views, mesh_graspness.ply, mesh_rgb.ply, scene.ply\n"
+                 "  (the true scene) and scene.ngfscene to DIR (default ngf_demo_out).\n";
     return 0;
   }
-  const std::set<std::string> known = {"out",   "scene",      "seed",     "split", "objects",
-                                       "views", "downsample", "no-noise", "help",  "sensor-seed"};
-  if (auto st = args.CheckKnown(known); !st.ok()) {
-    std::cerr << "ngf demo: " << st.message() << "\n";
-    return 2;
-  }
+  std::set<std::string> known = {"out",     "scene",    "seed",           "split",
+                                 "objects", "no-noise", "sensor-seed",    "downsample",
+                                 "help",    "no-eval",  "eval-downsample"};
+  known.insert(MapFlags().begin(), MapFlags().end());
   auto fail = [](const absl::Status& st) {
     std::cerr << "ngf demo: " << st.message() << "\n";
-    return 1;
+    return st.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
   };
+  if (auto st = args.CheckKnown(known); !st.ok()) return fail(st);
   Timer total;
   auto setup = SetUpScene(args);
   if (!setup.ok()) return fail(setup.status());
-  auto cfg = SensorConfigFromArgs(args);
-  if (!cfg.ok()) return fail(cfg.status());
-  auto views = args.GetIntList("views", {0, 128, 200});
-  if (!views.ok()) return fail(views.status());
+  auto sensor = SensorConfigFromArgs(args, /*default_downsample=*/2);
+  if (!sensor.ok()) return fail(sensor.status());
   auto space = sim::PerceptionSpace::Create();
   if (!space.ok()) return fail(space.status());
+  auto views = MapViewsFromArgs(args, *space, {0, 3});
+  if (!views.ok()) return fail(views.status());
+  auto config = SceneConfigFromArgs(args);
+  if (!config.ok()) return fail(config.status());
+  auto eval_ds = args.GetInt("eval-downsample", 4);
+  if (!eval_ds.ok()) return fail(eval_ds.status());
   const std::string out = args.GetString("out", "ngf_demo_out");
   std::filesystem::create_directories(out);
 
@@ -55,36 +66,53 @@ int RunDemoCommand(int argc, char** argv) {
                                  info.ok() ? (*info)->name : "?", o.T_W_O.t().x(), o.T_W_O.t().y(),
                                  o.T_W_O.t().z());
   }
-  const sim::RgbdSensor sensor(*cfg);
+  Timer gt_timer;
+  std::cout << "  grasp ground truth (labels are computed once, then cached)...\n" << std::flush;
+  auto grasp = GraspnessFromArgs(args, *setup->world);
+  if (!grasp.ok()) return fail(grasp.status());
+  std::cout << absl::StrFormat("  graspness model: %s (%.1f s)\n",
+                               grasp->model ? grasp->model->name() : "none",
+                               gt_timer.ElapsedSeconds());
+
+  // Sensor frames of the trajectory, as PNGs (what a RealSense would deliver).
+  const sim::RgbdSensor sensor_model(*sensor);
   for (int v : *views) {
-    auto pose = space->Pose(v);
-    if (!pose.ok()) return fail(pose.status());
     Timer t;
-    auto frame = sensor.Render(*setup->world, *pose, v);
+    auto frame = sensor_model.Render(*setup->world, space->pose(v), static_cast<uint64_t>(v));
     if (!frame.ok()) return fail(frame.status());
-    const double render_ms = t.ElapsedMs();
-    size_t valid = 0, object_px = 0;
-    for (size_t i = 0; i < frame->depth_m.num_pixels(); ++i) {
-      valid += frame->depth_m.data()[i] > 0;
-      object_px += frame->label.data()[i] > 0;
-    }
-    const std::string stem = absl::StrFormat("%s/view_%04d", out, v);
+    const std::string stem = absl::StrFormat("%s/sensor_%04d", out, v);
     for (auto st : {io::WriteDepthPng(stem + "_depth.png", frame->depth_m),
                     io::WriteColorPng(stem + "_rgb.png", frame->rgb),
                     io::WriteLabelPng(stem + "_label.png", frame->label)}) {
       if (!st.ok()) return fail(st);
     }
-    std::cout << absl::StrFormat(
-        "  view %3d: %dx%d RGB-D in %6.1f ms, %.1f%% valid depth, %.1f%% object pixels\n", v,
-        cfg->intrinsics.width, cfg->intrinsics.height, render_ms,
-        100.0 * valid / frame->depth_m.num_pixels(),
-        100.0 * object_px / frame->depth_m.num_pixels());
   }
-  Timer ply_t;
-  const std::string ply = out + "/scene.ply";
-  if (auto st = io::WritePly(ply, setup->world->SceneMesh(true)); !st.ok()) return fail(st);
-  std::cout << absl::StrFormat("  scene mesh -> %s (%.1f ms)\n", ply, ply_t.ElapsedMs());
-  std::cout << absl::StrFormat("ngf demo: done in %.2f s, outputs in %s/\n", total.ElapsedSeconds(),
+  auto scene = scene::Scene::Create(*config, grasp->model);
+  if (!scene.ok()) return fail(scene.status());
+  scene::SimMappingOptions opt;
+  opt.sensor = *sensor;
+  opt.evaluate = !args.GetBool("no-eval");
+  opt.eval_downsample = static_cast<int>(*eval_ds);
+  opt.on_view = [](int step, int view, const scene::SceneObserveStats& s) {
+    PrintObserveLine(std::cout, step, view, s);
+    std::cout.flush();
+  };
+  std::cout << absl::StrFormat("  mapping %d views (%dx%d RealSense frames)...\n", views->size(),
+                               sensor->intrinsics.width, sensor->intrinsics.height);
+  auto result = scene::MapSimViews(*setup->world, *space, *views, grasp->ground_truth.get(), opt,
+                                   scene->get());
+  if (!result.ok()) return fail(result.status());
+  if (opt.evaluate) PrintQuality(std::cout, *result);
+  if (auto st = WriteMappingOutputs(out, **scene, *views, *result); !st.ok()) return fail(st);
+  if (auto st = io::WritePly(out + "/scene.ply", setup->world->SceneMesh(true)); !st.ok()) {
+    return fail(st);
+  }
+  if (auto st = (*scene)->Save(out + "/scene.ngfscene"); !st.ok()) return fail(st);
+  std::cout << absl::StrFormat(
+      "  wrote %s/mesh_graspness.ply (%d triangles), mesh_rgb.ply, scene.ply, scene.ngfscene,\n"
+      "  sensor_*.png and view_*_{depth,rgb,graspness}.png\n",
+      out, (*scene)->mesh() ? (*scene)->mesh()->num_faces() : 0);
+  std::cout << absl::StrFormat("ngf demo: done in %.1f s, outputs in %s/\n", total.ElapsedSeconds(),
                                out);
   return 0;
 }
