@@ -7,12 +7,23 @@
 // and read clamped border features. Each timed call is BackwardBatch (tiles of 128 over TBB:
 // forward, backward, per-slot gradient accumulation, reduction). The reference is the scalar
 // double-precision ReferenceField on one thread.
+//
+// The "mapper layout" rows reproduce one mapping iteration of mapping::Mapper::RunPhase: 1000
+// random pixels drawn evenly from 12 perception-space views (so rays cross the box from many
+// directions and consecutive rays are far apart), 32 samples evenly on [box entry, 1.2·D] plus 8
+// within D ± 1.5τ, merged and perturbed, with D the z-depth of a bumpy tabletop; tiles of 3 rays
+// (120 samples), static slot partition, then the ordered Reduce and the sparse Adam step.
+// Phase A: geometry + colour heads, both back-propagated; phase B: geometry forward, graspness
+// forward + backward, only the graspness groups updated. A fresh batch every iteration.
+#include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <tbb/parallel_for.h>
 #include <time.h>
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <ostream>
 #include <string>
 #include <utility>
@@ -25,6 +36,9 @@
 #include "ngf/field/field.h"
 #include "ngf/field/reference_field.h"
 #include "ngf/field/sparse_adam.h"
+#include "ngf/render/rays.h"
+#include "ngf/render/samplers.h"
+#include "ngf/sim/perception_space.h"
 
 namespace ngf::bench {
 namespace {
@@ -62,6 +76,182 @@ std::vector<Vec3f> RaySamples(Rng& rng) {
   return pts;
 }
 
+// One mapper iteration's samples: ray-major, kSamplesPerRay per ray.
+struct MapperBatch {
+  std::vector<Vec3f> pts;
+  std::vector<float> g_sdf, g_rgb, g_grasp;  // stand-ins for dL/d(outputs)
+};
+
+// z-depth of the first hit of the pixel ray o + t·d (unit camera-z d) with the bumpy tabletop,
+// or 0 if it misses inside [t0, t1]: 2 mm march, then bisection.
+float SurfaceDepth(const Vec3f& o, const Vec3f& d, float t0, float t1) {
+  auto above = [&](float t) {
+    const Vec3f p = o + t * d;
+    return p.z() > SurfaceHeight(p.x(), p.y());
+  };
+  const float step = 0.002f / d.norm();
+  for (float t = t0; t < t1; t += step) {
+    if (above(t)) continue;
+    float lo = std::max(t0, t - step), hi = t;
+    for (int i = 0; i < 20; ++i) {
+      const float mid = 0.5f * (lo + hi);
+      (above(mid) ? lo : hi) = mid;
+    }
+    return hi;
+  }
+  return 0.0f;
+}
+
+std::vector<MapperBatch> MapperBatches(const Bounds3f& box, int count, Rng& rng) {
+  constexpr int kViews = 12, kStratified = 32, kSurface = 8;
+  const absl::StatusOr<sim::PerceptionSpace> space = sim::PerceptionSpace::Create();
+  const CameraIntrinsics K = CameraIntrinsics::RealSenseD435();
+  std::vector<MapperBatch> batches(count);
+  for (MapperBatch& b : batches) {
+    b.pts.reserve(kRays * kSamplesPerRay);
+    for (int k = 0; k < kViews; ++k) {
+      const SE3& T_W_C = space->pose(k * space->size() / kViews);
+      std::vector<std::pair<int, int>> pixels(kRays / kViews);
+      for (auto& [v, u] : pixels) {
+        u = static_cast<int>(rng.UniformInt(K.width));
+        v = static_cast<int>(rng.UniformInt(K.height));
+      }
+      for (const auto& [v, u] : pixels) {
+        const render::Ray ray =
+            render::PixelRay(K, T_W_C, static_cast<float>(u), static_cast<float>(v));
+        float t0, t1;
+        if (!render::IntersectBox(ray.origin, ray.direction, box, &t0, &t1)) continue;
+        const float D = SurfaceDepth(ray.origin, ray.direction, t0, t1);
+        if (D <= 0) continue;  // the mapper drops rays whose depth lies beyond the box
+        float strat[kStratified], near[kSurface], t[kSamplesPerRay];
+        render::EvenSamples(t0, std::max(t0 + 1e-4f, std::min(1.2f * D, t1)),
+                            absl::MakeSpan(strat));
+        render::NearSurfaceSamples(D, static_cast<float>(kTruncation), absl::MakeSpan(near));
+        render::MergeSorted(strat, near, absl::MakeSpan(t));
+        render::PerturbSamples(absl::MakeSpan(t), &rng);
+        for (float ti : t) b.pts.push_back(ray.origin + ti * ray.direction);
+      }
+    }
+    const size_t n = b.pts.size();
+    b.g_sdf.resize(n);
+    b.g_rgb.resize(3 * n);
+    b.g_grasp.resize(n);
+    for (float& g : b.g_sdf) g = static_cast<float>(rng.Uniform(-1e-3, 1e-3));
+    for (float& g : b.g_rgb) g = static_cast<float>(rng.Uniform(-1e-3, 1e-3));
+    for (float& g : b.g_grasp) g = static_cast<float>(rng.Uniform(-1e-3, 1e-3));
+  }
+  return batches;
+}
+
+struct MapperTiming {
+  double samples = 0;   // per iteration
+  double kernel_ms = 0;  // forward + backward over the slots (median)
+  double reduce_ms = 0;  // total.Clear + Reduce (median)
+  double adam_ms = 0;    // SparseAdam::Step (median)
+  double iter_ms = 0;    // the three (median of the sums)
+  size_t touched = 0;    // texels touched per plane set and iteration (first set trained)
+};
+
+// Mapper::RunPhase's field work on `batches` (cycled), `iterations` iterations after one
+// warm-up round over every batch.
+MapperTiming RunMapperLayout(NeuralGraspnessField& field, const std::vector<MapperBatch>& batches,
+                             bool grasp_phase, int slots, int iterations) {
+  constexpr int kRaysPerTile = field::kMaxTile / kSamplesPerRay;
+  const field::HeadMask heads =
+      grasp_phase ? (field::kGeometry | field::kGraspness) : (field::kGeometry | field::kColor);
+  absl::StatusOr<field::SparseAdam> adam = field::SparseAdam::Create(field);
+  if (grasp_phase) {
+    for (int g : {field::kGeometryPlanesGroup, field::kAppearancePlanesGroup,
+                  field::kDecodersGroup}) {
+      (void)adam->set_lr(g, 0.0f);
+    }
+  }
+  std::vector<field::FieldWorkspace> ws(slots);
+  std::vector<std::unique_ptr<FieldGradients>> grads;
+  for (int s = 0; s < slots; ++s) grads.push_back(std::make_unique<FieldGradients>(field));
+  FieldGradients total(field);
+  std::vector<double> kernel, reduce, step, iter;
+  size_t touched = 0;
+  const int warmup = static_cast<int>(batches.size());
+  for (int it = 0; it < warmup + iterations; ++it) {
+    const MapperBatch& b = batches[it % batches.size()];
+    const int num_rays = static_cast<int>(b.pts.size()) / kSamplesPerRay;
+    const int num_tiles = (num_rays + kRaysPerTile - 1) / kRaysPerTile;
+    Timer t;
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, slots, 1),
+        [&](const tbb::blocked_range<int>& sr) {
+          for (int s = sr.begin(); s != sr.end(); ++s) {
+            const int lo = static_cast<int>(static_cast<int64_t>(num_tiles) * s / slots);
+            const int hi = static_cast<int>(static_cast<int64_t>(num_tiles) * (s + 1) / slots);
+            float sdf[field::kMaxTile], rgb[3 * field::kMaxTile], grasp[field::kMaxTile];
+            for (int tile = lo; tile < hi; ++tile) {
+              const size_t begin = static_cast<size_t>(tile) * kRaysPerTile * kSamplesPerRay;
+              const size_t m = std::min<size_t>(kRaysPerTile * kSamplesPerRay, b.pts.size() - begin);
+              field::FieldOutputs out;
+              out.sdf = absl::MakeSpan(sdf, m);
+              if (grasp_phase) {
+                out.grasp = absl::MakeSpan(grasp, m);
+              } else {
+                out.rgb = absl::MakeSpan(rgb, 3 * m);
+              }
+              field.Forward(absl::MakeConstSpan(b.pts).subspan(begin, m), heads, ws[s], out);
+              field::FieldOutputGrads g;
+              if (grasp_phase) {
+                g.grasp = absl::MakeConstSpan(b.g_grasp).subspan(begin, m);
+              } else {
+                g.sdf = absl::MakeConstSpan(b.g_sdf).subspan(begin, m);
+                g.rgb = absl::MakeConstSpan(b.g_rgb).subspan(3 * begin, 3 * m);
+              }
+              field.Backward(ws[s], g, grads[s].get());
+            }
+          }
+        },
+        tbb::simple_partitioner());
+    const double k_ms = t.ElapsedMs();
+    t.Reset();
+    std::vector<FieldGradients*> parts;
+    for (auto& g : grads) parts.push_back(g.get());
+    total.Clear();
+    field::Reduce(absl::MakeSpan(parts), &total);
+    const double r_ms = t.ElapsedMs();
+    t.Reset();
+    adam->Step(total, &field);
+    const double a_ms = t.ElapsedMs();
+    touched = total.touched_texels(grasp_phase ? field::kGraspnessBranch : field::kGeometryBranch)
+                  .size();
+    if (it >= warmup) {
+      kernel.push_back(k_ms);
+      reduce.push_back(r_ms);
+      step.push_back(a_ms);
+      iter.push_back(k_ms + r_ms + a_ms);
+    }
+  }
+  double samples = 0;
+  for (const MapperBatch& b : batches) samples += b.pts.size();
+  return {samples / batches.size(), Median(kernel), Median(reduce), Median(step), Median(iter),
+          touched};
+}
+
+// Prints the two mapper-layout rows (phase A, phase B) and returns their rates and iteration
+// times.
+void MapperRows(const BenchOptions& options, int threads, NeuralGraspnessField& field,
+                std::ostream& out, double msps[2], double iter_ms[2]) {
+  Rng rng(77);
+  const std::vector<MapperBatch> batches = MapperBatches(field.bounds_W(), 6, rng);
+  const int iterations = options.quick ? 10 : 40;
+  for (int phase = 0; phase < 2; ++phase) {
+    const MapperTiming m = RunMapperLayout(field, batches, phase == 1, threads, iterations);
+    msps[phase] = m.samples / m.kernel_ms * 1e-3;
+    iter_ms[phase] = m.iter_ms;
+    out << "field: mapper layout phase " << (phase == 0 ? "A (geometry+colour)" : "B (graspness)")
+        << ": " << Fixed(m.samples, 0) << " samples, forward+backward " << Fixed(m.kernel_ms, 2)
+        << " ms  " << Fixed(msps[phase], 2) << " Msamples/s, reduce " << Fixed(m.reduce_ms, 2)
+        << " ms, Adam " << Fixed(m.adam_ms, 2) << " ms, iteration " << Fixed(m.iter_ms, 2)
+        << " ms (" << m.touched << " texels touched)" << std::endl;
+  }
+}
+
 struct Timing {
   double wall_s;  // median wall-clock seconds per call
   double cpu_s;   // mean process CPU seconds per call
@@ -92,6 +282,18 @@ absl::Status RunFieldBench(const BenchOptions& options, std::ostream& out) {
                        NeuralGraspnessField::Create(field::FieldConfig()));
   out << "field: GraspNet shapes, " << field.num_params() << " parameters ("
       << Fixed(t_create.ElapsedSeconds(), 2) << " s to create)" << std::endl;
+
+  if (options.extra.count("mapper_only")) {  // --mapper_only: just the mapper-layout rows
+    double msps[2], iter_ms[2];
+    MapperRows(options, threads, field, out, msps, iter_ms);
+    PrintResult(out, "field",
+                {{"mapper_a_msamples_per_s", Fixed(msps[0], 2)},
+                 {"mapper_b_msamples_per_s", Fixed(msps[1], 2)},
+                 {"mapper_a_iteration_ms", Fixed(iter_ms[0], 2)},
+                 {"mapper_b_iteration_ms", Fixed(iter_ms[1], 2)},
+                 {"threads", std::to_string(threads)}});
+    return absl::OkStatus();
+  }
 
   Rng rng(2024);
   const std::vector<Vec3f> pts = RaySamples(rng);
@@ -169,6 +371,10 @@ absl::Status RunFieldBench(const BenchOptions& options, std::ostream& out) {
       << Fixed(first_adam_ms, 2) << " ms), gradient clear "
       << Fixed(clear_ms / field::kNumBranches, 2) << " ms" << std::endl;
 
+  // The mapper's layout: whole iterations (phase A, then phase B) on fresh scattered rays.
+  double mapper_msps[2], mapper_iter_ms[2];
+  MapperRows(options, threads, field, out, mapper_msps, mapper_iter_ms);
+
   // The scalar reference (geometry head), on a ray-major subset, single thread.
   const field::ReferenceField ref(field);
   const size_t m = options.quick ? 800 : 4000;
@@ -207,6 +413,10 @@ absl::Status RunFieldBench(const BenchOptions& options, std::ostream& out) {
                {"grasp_msamples_per_cpu_s", Fixed(cpu_msps[2], 2)},
                {"forward_all_heads_msamples_per_s", Fixed(fwd_msps, 2)},
                {"adam_step_ms", Fixed(adam_ms, 2)},
+               {"mapper_a_msamples_per_s", Fixed(mapper_msps[0], 2)},
+               {"mapper_b_msamples_per_s", Fixed(mapper_msps[1], 2)},
+               {"mapper_a_iteration_ms", Fixed(mapper_iter_ms[0], 2)},
+               {"mapper_b_iteration_ms", Fixed(mapper_iter_ms[1], 2)},
                {"threads", std::to_string(threads)}});
   return absl::OkStatus();
 }

@@ -47,6 +47,9 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        RunMarchingCubesBench},
       {"field", "NGF forward+backward per plane set on 1000 rays x 40 samples: fast vs reference",
        RunFieldBench},
+      {"observe",
+       "one Scene::Observe (phases A+B, 50 it, 1000 rays x 40 samples, mesh refresh) by stage",
+       RunObserveBench},
   };
   return kAll;
 }

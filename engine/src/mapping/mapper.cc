@@ -209,6 +209,7 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
 
   for (int it = 0; it < iterations; ++it) {
     // 1. Rays and samples (serial: cheap, and keeps the RNG stream deterministic).
+    Timer stage;
     batch.rays.clear();
     batch.t.clear();
     batch.counts = render::LossCounts();
@@ -258,7 +259,9 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
       batch.counts.grasp_rays += tr.has_grasp;
     }
     const int num_rays = static_cast<int>(batch.rays.size());
+    ps.sampling_s += stage.ElapsedSeconds();
     if (num_rays == 0) continue;
+    stage.Reset();
     const int num_tiles = (num_rays + rays_per_tile - 1) / rays_per_tile;
 
     // 2. Fused forward → render → loss → backward per tile, static slot partition.
@@ -357,6 +360,8 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
         },
         tbb::simple_partitioner());
 
+    ps.field_s += stage.ElapsedSeconds();
+    stage.Reset();
     // 3. Ordered reduction and the Adam step.
     std::vector<FieldGradients*> parts;
     render::LossTerms terms;
@@ -366,7 +371,10 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
     }
     total.Clear();
     field::Reduce(parts, &total);
+    ps.reduce_s += stage.ElapsedSeconds();
+    stage.Reset();
     adam_->Step(total, field_.get());
+    ps.adam_s += stage.ElapsedSeconds();
     const double loss = terms.Total(lw);
     if (ps.iterations == 0) ps.first_loss = loss;
     ps.last_loss = loss;

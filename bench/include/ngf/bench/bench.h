@@ -46,6 +46,7 @@ absl::Status RunEvalBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunLabelsBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunFieldBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunMarchingCubesBench(const BenchOptions& options, std::ostream& out);
+absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out);
 
 }  // namespace ngf::bench
 

@@ -63,6 +63,10 @@ struct PhaseStats {
   double first_loss = 0, last_loss = 0;
   render::LossTerms last_terms;
   double seconds = 0;
+  // Split of `seconds`: ray drawing + sampling (incl. Embree guides), the fused
+  // field forward/render/loss/backward over tiles, the gradient reduction and
+  // the Adam step.
+  double sampling_s = 0, field_s = 0, reduce_s = 0, adam_s = 0;
 };
 
 struct ObserveStats {

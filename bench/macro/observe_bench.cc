@@ -1,0 +1,149 @@
+// `ngf bench observe`: one Scene::Observe on a simulated test-seen scene at
+// the DESIGN defaults (phases A and B of 50 iterations, 1000 rays × 40
+// samples, mesh refresh at 5 mm, Embree build), with the split by stage.
+//
+// Workload: scene 100 (10 objects), RealSense frames at 640×360 with noise,
+// the start view 0 and a 10-step random walk on the 9–11 cm ring (seed 0), so
+// the window grows 1 → 11 keyframes. The graspness target of each view is the
+// object mask (1 on object pixels): the workload of phase B does not depend on
+// the target's values, and this keeps label computation out of the benchmark
+// (`ngf map` runs the same loop with the ground-truth model and reports
+// quality). The first view (100 iterations per phase, ×5 learning rates) is
+// reported apart; the headline is the median over the later views.
+//
+// Memory: the process's resident set (VmRSS) before the scene is created and
+// after the last view, and the scene's own accounting (planes, Adam moments
+// upper bound, keyframes, mesh).
+//
+// Flags: --views N (later views, default 10; --quick 3), --downsample F.
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <fstream>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "absl/strings/numbers.h"
+#include "ngf/bench/bench.h"
+#include "ngf/core/status.h"
+#include "ngf/core/timer.h"
+#include "ngf/scene/scene.h"
+#include "ngf/sim/perception_space.h"
+#include "ngf/sim/rgbd_sensor.h"
+#include "ngf/sim/scene_generator.h"
+#include "ngf/sim/sim_world.h"
+
+namespace ngf::bench {
+namespace {
+
+// Resident set size of this process in bytes (0 if /proc is unavailable).
+int64_t ResidentBytes() {
+  std::ifstream in("/proc/self/status");
+  std::string key;
+  while (in >> key) {
+    if (key == "VmRSS:") {
+      int64_t kb = 0;
+      in >> kb;
+      return kb * 1024;
+    }
+    std::getline(in, key);
+  }
+  return 0;
+}
+
+int IntFlag(const BenchOptions& o, const std::string& key, int fallback) {
+  auto it = o.extra.find(key);
+  int v = fallback;
+  if (it != o.extra.end() && !absl::SimpleAtoi(it->second, &v)) return fallback;
+  return v;
+}
+
+}  // namespace
+
+absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
+  const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  const int later = IntFlag(options, "views", options.quick ? 3 : 10);
+  const int downsample = IntFlag(options, "downsample", 2);
+  if (later < 1) return InvalidArgument("--views must be >= 1, got ", later);
+
+  NGF_ASSIGN_OR_RETURN(auto library, sim::ObjectLibrary::Load(options.objects_dir));
+  NGF_ASSIGN_OR_RETURN(const sim::SimScene sim_scene, sim::GenerateScene(*library, 100, 0));
+  NGF_ASSIGN_OR_RETURN(auto world, sim::SimWorld::Create(library, sim_scene));
+  NGF_ASSIGN_OR_RETURN(const sim::PerceptionSpace space, sim::PerceptionSpace::Create());
+  NGF_ASSIGN_OR_RETURN(const std::vector<int> views, space.RandomWalk(0, later, 0));
+  sim::SensorConfig sc;
+  NGF_ASSIGN_OR_RETURN(sc.intrinsics, CameraIntrinsics::RealSenseD435().Downsampled(downsample));
+  const sim::RgbdSensor sensor(sc);
+  std::vector<RgbdFrame> frames;
+  std::vector<FloatImage> targets;
+  for (int v : views) {
+    NGF_ASSIGN_OR_RETURN(RgbdFrame f, sensor.Render(*world, space.pose(v), v));
+    FloatImage g(f.depth_m.width(), f.depth_m.height(), 1, 0.0f);
+    for (size_t i = 0; i < g.num_pixels(); ++i) g.data()[i] = f.label.data()[i] > 0 ? 1.0f : 0;
+    frames.push_back(std::move(f));
+    targets.push_back(std::move(g));
+  }
+  out << "observe: scene 100, " << views.size() << " views at " << sc.intrinsics.width << "x"
+      << sc.intrinsics.height << ", " << threads << " threads\n";
+
+  const int64_t rss_before = ResidentBytes();
+  scene::SceneConfig config;
+  config.mapper.num_slots = threads;
+  NGF_ASSIGN_OR_RETURN(auto scene, scene::Scene::Create(config, nullptr));
+  std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, reduce, adam;
+  double first_total = 0;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    NGF_ASSIGN_OR_RETURN(const scene::SceneObserveStats s,
+                         scene->ObserveWithTarget(frames[k], targets[k]));
+    const mapping::PhaseStats& a = s.mapping.phase_a;
+    const mapping::PhaseStats& b = s.mapping.phase_b;
+    out << "  view " << views[k] << " (window " << s.mapping.window_size << "): total "
+        << Fixed(s.total_ms, 1) << " ms = phase A " << Fixed(a.seconds * 1e3, 1) << " + phase B "
+        << Fixed(b.seconds * 1e3, 1) << " + mesh " << Fixed(s.mesh_ms, 1) << " (" << s.mesh.faces
+        << " tris) + embree " << Fixed(s.embree_ms, 1) << "\n";
+    if (k == 0) {
+      first_total = s.total_ms;
+      continue;
+    }
+    total.push_back(s.total_ms);
+    phase_a.push_back(a.seconds * 1e3);
+    phase_b.push_back(b.seconds * 1e3);
+    mesh.push_back(s.mesh_ms);
+    embree.push_back(s.embree_ms);
+    sampling.push_back((a.sampling_s + b.sampling_s) * 1e3);
+    field.push_back((a.field_s + b.field_s) * 1e3);
+    reduce.push_back((a.reduce_s + b.reduce_s) * 1e3);
+    adam.push_back((a.adam_s + b.adam_s) * 1e3);
+  }
+  const int64_t rss_after = ResidentBytes();
+  const scene::SceneMemory mem = scene->memory();
+  PrintResult(out, "observe",
+              {{"median_ms", Fixed(Median(total), 1)},
+               {"phase_a_ms", Fixed(Median(phase_a), 1)},
+               {"phase_b_ms", Fixed(Median(phase_b), 1)},
+               {"mesh_ms", Fixed(Median(mesh), 1)},
+               {"embree_ms", Fixed(Median(embree), 1)},
+               {"first_view_ms", Fixed(first_total, 1)},
+               {"views", std::to_string(total.size())},
+               {"threads", std::to_string(threads)}});
+  PrintResult(out, "observe_stages",
+              {{"sampling_ms", Fixed(Median(sampling), 1)},
+               {"field_fwd_bwd_ms", Fixed(Median(field), 1)},
+               {"reduce_ms", Fixed(Median(reduce), 1)},
+               {"adam_ms", Fixed(Median(adam), 1)},
+               {"mesh_ms", Fixed(Median(mesh), 1)},
+               {"embree_ms", Fixed(Median(embree), 1)}});
+  PrintResult(out, "observe_memory",
+              {{"rss_delta_mb", Fixed((rss_after - rss_before) / 1e6, 1)},
+               {"rss_mb", Fixed(rss_after / 1e6, 1)},
+               {"planes_mb", Fixed(mem.planes / 1e6, 1)},
+               {"adam_max_mb", Fixed(mem.adam / 1e6, 1)},
+               {"keyframes_mb", Fixed(mem.keyframes / 1e6, 1)},
+               {"mesh_mb", Fixed(mem.mesh / 1e6, 1)},
+               {"keyframes", std::to_string(scene->num_views())}});
+  return absl::OkStatus();
+}
+
+}  // namespace ngf::bench
