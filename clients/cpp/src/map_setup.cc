@@ -23,8 +23,17 @@ const std::set<std::string>& MapFlags() {
 absl::StatusOr<std::vector<int>> MapViewsFromArgs(const Args& args,
                                                   const sim::PerceptionSpace& space,
                                                   std::pair<int, int> fallback_walk) {
-  const int given = args.Has("views") + args.GetBool("all") + args.Has("walk");
-  if (given > 1) return InvalidArgument("give only one of --views, --all and --walk");
+  const int given = args.Has("views") + args.GetBool("all") + args.Has("walk") + args.Has("even");
+  if (given > 1) return InvalidArgument("give only one of --views, --all, --even and --walk");
+  if (args.Has("even")) {
+    NGF_ASSIGN_OR_RETURN(const int64_t n, args.GetInt("even", 0));
+    if (n < 1 || n > space.size()) {
+      return InvalidArgument("--even must be in [1, ", space.size(), "], got ", n);
+    }
+    std::vector<int> v;
+    for (int64_t i = 0; i < n; ++i) v.push_back(static_cast<int>(i * space.size() / n));
+    return v;
+  }
   if (args.Has("views")) {
     NGF_ASSIGN_OR_RETURN(std::vector<int> v, args.GetIntList("views", {}));
     for (int i : v) NGF_RETURN_IF_ERROR(Annotate(space.Pose(i).status(), "--views"));
@@ -96,8 +105,9 @@ void PrintObserveLine(std::ostream& out, int step, int view, const scene::SceneO
 
 void PrintQuality(std::ostream& out, const scene::SimMappingResult& r) {
   const eval::ViewQuality& q = r.views;
-  out << absl::StrFormat("  rendered depth L1 on object pixels: %.2f mm (%d pixels)\n",
-                         q.depth_l1_m() * 1e3, q.object_pixels);
+  out << absl::StrFormat(
+      "  rendered depth L1 on object pixels: %.2f mm (TSDF zero crossing %.2f mm, %d pixels)\n",
+      q.depth_l1_m() * 1e3, q.surface_l1_m() * 1e3, q.object_pixels);
   if (q.grasp_pixels > 0) {
     out << absl::StrFormat(
         "  rendered graspness MAE: %.4f (constant predictor %.4f, ratio %.2f) over %d pixels\n",

@@ -11,6 +11,7 @@ namespace ngf::eval {
 void ViewQuality::Add(const ViewQuality& o) {
   object_pixels += o.object_pixels;
   depth_abs_sum_m += o.depth_abs_sum_m;
+  surface_abs_sum_m += o.surface_abs_sum_m;
   grasp_pixels += o.grasp_pixels;
   grasp_abs_sum += o.grasp_abs_sum;
   targets.insert(targets.end(), o.targets.begin(), o.targets.end());
@@ -45,6 +46,8 @@ absl::StatusOr<ViewQuality> CompareView(const mapping::RenderedView& r, const Rg
       if (!(d > 0)) continue;
       if (truth.label.at(u, v) > 0) {
         q.depth_abs_sum_m += std::abs(r.depth_m.at(u, v) - d);
+        if (!r.surface_depth_m.empty())
+          q.surface_abs_sum_m += std::abs(r.surface_depth_m.at(u, v) - d);
         ++q.object_pixels;
       }
       if (!target.empty()) {

@@ -1,0 +1,79 @@
+// Drives `ngf map` (RunMapCommand) in-process on a tiny budget.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ngf/cli/commands.h"
+#include "ngf/io/ply.h"
+#include "ngf/scene/scene.h"
+#include "testing/test_paths.h"
+
+namespace ngf::cli {
+namespace {
+
+struct RunResult {
+  int code = 0;
+  std::string out, err;
+};
+
+RunResult RunMap(std::vector<std::string> words) {
+  words.insert(words.begin(), {"ngf", "map", "--objects", ::ngf::testing::ObjectsDir()});
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  std::ostringstream out, err;
+  std::streambuf* old_out = std::cout.rdbuf(out.rdbuf());
+  std::streambuf* old_err = std::cerr.rdbuf(err.rdbuf());
+  RunResult r;
+  r.code = RunMapCommand(static_cast<int>(argv.size()), argv.data());
+  std::cout.rdbuf(old_out);
+  std::cerr.rdbuf(old_err);
+  r.out = out.str();
+  r.err = err.str();
+  return r;
+}
+
+TEST(MapCommandTest, MapsAWalkAndWritesMeshRendersAndState) {
+  const std::string dir = ::ngf::testing::MakeTempDir();
+  const RunResult r =
+      RunMap({"--walk", "0:1", "--graspness", "none", "--iterations-first", "30", "--iterations",
+              "10", "--rays", "500", "--downsample", "8", "--eval-downsample", "8", "--out", dir,
+              "--save", dir + "/s.ngfscene"});
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("step   1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("rendered depth L1"), std::string::npos);
+  EXPECT_NE(r.out.find("mesh accuracy"), std::string::npos);
+  auto mesh = io::ReadPly(dir + "/mesh_graspness.ply");
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_GT(mesh->num_faces(), 0u);
+  EXPECT_NE(mesh->FindScalar("graspness"), nullptr);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/view_0000_depth.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/view_0000_graspness.png"));
+  auto scene = scene::Scene::Load(dir + "/s.ngfscene", nullptr);
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  EXPECT_EQ((*scene)->num_views(), 2);
+}
+
+TEST(MapCommandTest, BadFlagsAreUsageErrors) {
+  RunResult r = RunMap({"--walk", "zero"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--walk"), std::string::npos) << r.err;
+  r = RunMap({"--views", "0,999"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("999"), std::string::npos) << r.err;
+  r = RunMap({"--graspness", "magic"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("magic"), std::string::npos) << r.err;
+  r = RunMap({"--rays", "0", "--views", "0"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("rays_per_iteration"), std::string::npos) << r.err;
+  r = RunMap({"--itertions", "3"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("itertions"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace ngf::cli
