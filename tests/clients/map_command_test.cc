@@ -2,38 +2,23 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <iostream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "ngf/cli/commands.h"
 #include "ngf/io/ply.h"
 #include "ngf/scene/scene.h"
+#include "testing/cli_runner.h"
 #include "testing/test_paths.h"
 
 namespace ngf::cli {
 namespace {
 
-struct RunResult {
-  int code = 0;
-  std::string out, err;
-};
+using RunResult = ::ngf::testing::CliResult;
 
 RunResult RunMap(std::vector<std::string> words) {
-  words.insert(words.begin(), {"ngf", "map", "--objects", ::ngf::testing::ObjectsDir()});
-  std::vector<char*> argv;
-  for (std::string& w : words) argv.push_back(w.data());
-  std::ostringstream out, err;
-  std::streambuf* old_out = std::cout.rdbuf(out.rdbuf());
-  std::streambuf* old_err = std::cerr.rdbuf(err.rdbuf());
-  RunResult r;
-  r.code = RunMapCommand(static_cast<int>(argv.size()), argv.data());
-  std::cout.rdbuf(old_out);
-  std::cerr.rdbuf(old_err);
-  r.out = out.str();
-  r.err = err.str();
-  return r;
+  words.insert(words.begin(), {"map", "--objects", ::ngf::testing::ObjectsDir()});
+  return ::ngf::testing::RunCli(RunMapCommand, std::move(words));
 }
 
 TEST(MapCommandTest, MapsAWalkAndWritesMeshRendersAndState) {

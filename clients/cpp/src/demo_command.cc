@@ -31,9 +31,7 @@ int RunDemoCommand(int argc, char** argv) {
                  "  (the true scene) and scene.ngfscene to DIR (default ngf_demo_out).\n";
     return 0;
   }
-  std::set<std::string> known = {"out",     "scene",    "seed",           "split",
-                                 "objects", "no-noise", "sensor-seed",    "downsample",
-                                 "help",    "no-eval",  "eval-downsample"};
+  std::set<std::string> known = {"out", "scene", "seed", "split", "objects", "help"};
   known.insert(MapFlags().begin(), MapFlags().end());
   auto fail = [](const absl::Status& st) {
     std::cerr << "ngf demo: " << st.message() << "\n";
@@ -43,16 +41,10 @@ int RunDemoCommand(int argc, char** argv) {
   Timer total;
   auto setup = SetUpScene(args);
   if (!setup.ok()) return fail(setup.status());
-  auto sensor = SensorConfigFromArgs(args, /*default_downsample=*/2);
-  if (!sensor.ok()) return fail(sensor.status());
   auto space = sim::PerceptionSpace::Create();
   if (!space.ok()) return fail(space.status());
   auto views = MapViewsFromArgs(args, *space, {0, 3});
   if (!views.ok()) return fail(views.status());
-  auto config = SceneConfigFromArgs(args);
-  if (!config.ok()) return fail(config.status());
-  auto eval_ds = args.GetInt("eval-downsample", 4);
-  if (!eval_ds.ok()) return fail(eval_ds.status());
   const std::string out = args.GetString("out", "ngf_demo_out");
   std::filesystem::create_directories(out);
 
@@ -66,18 +58,14 @@ int RunDemoCommand(int argc, char** argv) {
                                  info.ok() ? (*info)->name : "?", o.T_W_O.t().x(), o.T_W_O.t().y(),
                                  o.T_W_O.t().z());
   }
-  Timer gt_timer;
-  std::cout << "  grasp ground truth (labels are computed once, then cached)...\n" << std::flush;
-  auto grasp = GraspnessFromArgs(args, *setup->world);
-  if (!grasp.ok()) return fail(grasp.status());
-  std::cout << absl::StrFormat("  graspness model: %s (%.1f s)\n",
-                               grasp->model ? grasp->model->name() : "none",
-                               gt_timer.ElapsedSeconds());
-
-  // Sensor frames of the trajectory, as PNGs (what a RealSense would deliver).
-  const sim::RgbdSensor sensor_model(*sensor);
+  std::cout << "  grasp ground truth (labels are computed once, then cached) and mapping...\n"
+            << std::flush;
+  auto session = RunMapping("demo", args, *setup, *space, *views, std::cout);
+  if (!session.ok()) return fail(session.status());
+  const std::unique_ptr<scene::Scene>& scene = session->scene;
+  // Sensor frames of the trajectory as PNGs (what a RealSense would deliver).
+  const sim::RgbdSensor sensor_model(session->sensor);
   for (int v : *views) {
-    Timer t;
     auto frame = sensor_model.Render(*setup->world, space->pose(v), static_cast<uint64_t>(v));
     if (!frame.ok()) return fail(frame.status());
     const std::string stem = absl::StrFormat("%s/sensor_%04d", out, v);
@@ -87,31 +75,16 @@ int RunDemoCommand(int argc, char** argv) {
       if (!st.ok()) return fail(st);
     }
   }
-  auto scene = scene::Scene::Create(*config, grasp->model);
-  if (!scene.ok()) return fail(scene.status());
-  scene::SimMappingOptions opt;
-  opt.sensor = *sensor;
-  opt.evaluate = !args.GetBool("no-eval");
-  opt.eval_downsample = static_cast<int>(*eval_ds);
-  opt.on_view = [](int step, int view, const scene::SceneObserveStats& s) {
-    PrintObserveLine(std::cout, step, view, s);
-    std::cout.flush();
-  };
-  std::cout << absl::StrFormat("  mapping %d views (%dx%d RealSense frames)...\n", views->size(),
-                               sensor->intrinsics.width, sensor->intrinsics.height);
-  auto result = scene::MapSimViews(*setup->world, *space, *views, grasp->ground_truth.get(), opt,
-                                   scene->get());
-  if (!result.ok()) return fail(result.status());
-  if (opt.evaluate) PrintQuality(std::cout, *result);
-  if (auto st = WriteMappingOutputs(out, **scene, *views, *result); !st.ok()) return fail(st);
+  if (auto st = WriteMappingOutputs(out, *scene, *views, session->result); !st.ok())
+    return fail(st);
   if (auto st = io::WritePly(out + "/scene.ply", setup->world->SceneMesh(true)); !st.ok()) {
     return fail(st);
   }
-  if (auto st = (*scene)->Save(out + "/scene.ngfscene"); !st.ok()) return fail(st);
+  if (auto st = scene->Save(out + "/scene.ngfscene"); !st.ok()) return fail(st);
   std::cout << absl::StrFormat(
       "  wrote %s/mesh_graspness.ply (%d triangles), mesh_rgb.ply, scene.ply, scene.ngfscene,\n"
       "  sensor_*.png and view_*_{depth,rgb,graspness}.png\n",
-      out, (*scene)->mesh() ? (*scene)->mesh()->num_faces() : 0);
+      out, scene->mesh() ? scene->mesh()->num_faces() : 0);
   std::cout << absl::StrFormat("ngf demo: done in %.1f s, outputs in %s/\n", total.ElapsedSeconds(),
                                out);
   return 0;

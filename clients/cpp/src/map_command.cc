@@ -29,9 +29,7 @@ int RunMapCommand(int argc, char** argv) {
                  "  Evaluation: --eval-downsample F (default 4) of the 1280x720 camera.\n";
     return 0;
   }
-  std::set<std::string> known = {"scene",    "split",       "seed",    "objects",
-                                 "help",     "out",         "save",    "downsample",
-                                 "no-noise", "sensor-seed", "no-eval", "eval-downsample"};
+  std::set<std::string> known = {"scene", "split", "seed", "objects", "help", "out", "save"};
   known.insert(MapFlags().begin(), MapFlags().end());
   auto fail = [](const absl::Status& st) {
     std::cerr << "ngf map: " << st.message() << "\n";
@@ -44,51 +42,23 @@ int RunMapCommand(int argc, char** argv) {
   Timer total;
   auto setup = SetUpScene(args);
   if (!setup.ok()) return fail(setup.status());
-  auto sensor = SensorConfigFromArgs(args, /*default_downsample=*/2);
-  if (!sensor.ok()) return fail(sensor.status());
   auto space = sim::PerceptionSpace::Create();
   if (!space.ok()) return fail(space.status());
   auto views = MapViewsFromArgs(args, *space, {0, 10});
   if (!views.ok()) return fail(views.status());
-  auto config = SceneConfigFromArgs(args);
-  if (!config.ok()) return fail(config.status());
-  auto eval_ds = args.GetInt("eval-downsample", 4);
-  if (!eval_ds.ok()) return fail(eval_ds.status());
-
-  Timer gt_timer;
-  auto grasp = GraspnessFromArgs(args, *setup->world);
-  if (!grasp.ok()) return fail(grasp.status());
-  std::cout << absl::StrFormat(
-      "ngf map: scene %d, %d objects, %d views, graspness %s (%.1f s), sensor %dx%d%s\n",
-      setup->scene.scene_id, setup->scene.objects.size(), views->size(),
-      grasp->model ? grasp->model->name() : "none", gt_timer.ElapsedSeconds(),
-      sensor->intrinsics.width, sensor->intrinsics.height, sensor->noise ? " with noise" : "");
-  auto scene = scene::Scene::Create(*config, grasp->model);
-  if (!scene.ok()) return fail(scene.status());
-
-  scene::SimMappingOptions opt;
-  opt.sensor = *sensor;
-  opt.evaluate = !args.GetBool("no-eval");
-  opt.eval_downsample = static_cast<int>(*eval_ds);
-  opt.on_view = [](int step, int view, const scene::SceneObserveStats& s) {
-    PrintObserveLine(std::cout, step, view, s);
-    std::cout.flush();
-  };
-  auto result = scene::MapSimViews(*setup->world, *space, *views, grasp->ground_truth.get(), opt,
-                                   scene->get());
-  if (!result.ok()) return fail(result.status());
-  std::cout << absl::StrFormat("ngf map: mapped %d views in %.2f s (%.3f s per view)\n",
-                               views->size(), result->map_s, result->map_s / views->size());
-  if (opt.evaluate) PrintQuality(std::cout, *result);
-  const scene::SceneMemory mem = (*scene)->memory();
+  auto session = RunMapping("map", args, *setup, *space, *views, std::cout);
+  if (!session.ok()) return fail(session.status());
+  const std::unique_ptr<scene::Scene>& scene = session->scene;
+  const scene::SceneMemory mem = scene->memory();
   std::cout << absl::StrFormat(
       "  memory: planes %.1f MB, Adam ≤ %.1f MB, keyframes %.1f MB, mesh %.1f MB\n",
       mem.planes / 1e6, mem.adam / 1e6, mem.keyframes / 1e6, mem.mesh / 1e6);
   const std::string out = args.GetString("out", "ngf_map_out");
-  if (auto st = WriteMappingOutputs(out, **scene, *views, *result); !st.ok()) return fail(st);
+  if (auto st = WriteMappingOutputs(out, *scene, *views, session->result); !st.ok())
+    return fail(st);
   if (args.Has("save")) {
     const std::string path = args.GetString("save", "scene.ngfscene");
-    if (auto st = (*scene)->Save(path); !st.ok()) return fail(st);
+    if (auto st = scene->Save(path); !st.ok()) return fail(st);
     std::cout << "  scene state -> " << path << "\n";
   }
   std::cout << absl::StrFormat("ngf map: done in %.1f s, outputs in %s/\n", total.ElapsedSeconds(),

@@ -7,6 +7,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "ngf/core/status.h"
+#include "ngf/core/timer.h"
 #include "ngf/io/image_io.h"
 #include "ngf/io/ply.h"
 #include "ngf/sim/ground_truth_model.h"
@@ -14,9 +15,15 @@
 namespace ngf::cli {
 
 const std::set<std::string>& MapFlags() {
-  static const std::set<std::string> flags = {
-      "views",      "all",  "walk",        "walk-seed", "graspness", "cache", "iterations-first",
-      "iterations", "rays", "mapper-seed", "threads",   "voxel"};
+  static const std::set<std::string> flags = {"views",       "all",
+                                              "walk",        "even",
+                                              "walk-seed",   "graspness",
+                                              "cache",       "iterations-first",
+                                              "iterations",  "rays",
+                                              "mapper-seed", "threads",
+                                              "voxel",       "downsample",
+                                              "no-noise",    "sensor-seed",
+                                              "no-eval",     "eval-downsample"};
   return flags;
 }
 
@@ -142,6 +149,38 @@ absl::Status WriteMappingOutputs(const std::string& dir, const scene::Scene& sce
         io::WriteFloatColormapPng(stem + "_graspness.png", r.graspness, 0.0f, 1.0f));
   }
   return absl::OkStatus();
+}
+
+absl::StatusOr<MappingSession> RunMapping(const std::string& command, const Args& args,
+                                          const SimSetup& setup, const sim::PerceptionSpace& space,
+                                          const std::vector<int>& views, std::ostream& out) {
+  MappingSession m;
+  NGF_ASSIGN_OR_RETURN(m.sensor, SensorConfigFromArgs(args, /*default_downsample=*/2));
+  NGF_ASSIGN_OR_RETURN(const scene::SceneConfig config, SceneConfigFromArgs(args));
+  NGF_ASSIGN_OR_RETURN(const int64_t eval_ds, args.GetInt("eval-downsample", 4));
+  Timer gt_timer;
+  NGF_ASSIGN_OR_RETURN(m.grasp, GraspnessFromArgs(args, *setup.world));
+  out << absl::StrFormat(
+      "ngf %s: scene %d, %d objects, %d views, graspness %s (%.1f s), sensor %dx%d%s\n", command,
+      setup.scene.scene_id, setup.scene.objects.size(), views.size(),
+      m.grasp.model ? m.grasp.model->name() : "none", gt_timer.ElapsedSeconds(),
+      m.sensor.intrinsics.width, m.sensor.intrinsics.height, m.sensor.noise ? " with noise" : "");
+  NGF_ASSIGN_OR_RETURN(m.scene, scene::Scene::Create(config, m.grasp.model));
+  scene::SimMappingOptions opt;
+  opt.sensor = m.sensor;
+  opt.evaluate = !args.GetBool("no-eval");
+  opt.eval_downsample = static_cast<int>(eval_ds);
+  opt.on_view = [&out](int step, int view, const scene::SceneObserveStats& s) {
+    PrintObserveLine(out, step, view, s);
+    out.flush();
+  };
+  NGF_ASSIGN_OR_RETURN(
+      m.result, scene::MapSimViews(*setup.world, space, views, m.grasp.ground_truth.get(), opt,
+                                   m.scene.get()));
+  out << absl::StrFormat("ngf %s: mapped %d views in %.2f s (%.3f s per view)\n", command,
+                         views.size(), m.result.map_s, m.result.map_s / views.size());
+  if (opt.evaluate) PrintQuality(out, m.result);
+  return m;
 }
 
 }  // namespace ngf::cli

@@ -12,6 +12,7 @@
 #include "ngf/sim/graspnet_export.h"
 #include "ngf/sim/perception_space.h"
 #include "ngf/sim/rgbd_sensor.h"
+#include "testing/cli_runner.h"
 
 namespace ngf::cli {
 int RunEvalCommand(int argc, char** argv);
@@ -20,25 +21,11 @@ int RunEvalCommand(int argc, char** argv);
 namespace ngf::eval {
 namespace {
 
-struct RunResult {
-  int code = 0;
-  std::string out, err;
-};
+using RunResult = ::ngf::testing::CliResult;
 
 RunResult RunEval(std::vector<std::string> words) {
-  words.insert(words.begin(), {"ngf", "eval"});
-  std::vector<char*> argv;
-  for (std::string& w : words) argv.push_back(w.data());
-  std::ostringstream out, err;
-  std::streambuf* old_out = std::cout.rdbuf(out.rdbuf());
-  std::streambuf* old_err = std::cerr.rdbuf(err.rdbuf());
-  RunResult r;
-  r.code = cli::RunEvalCommand(static_cast<int>(argv.size()), argv.data());
-  std::cout.rdbuf(old_out);
-  std::cerr.rdbuf(old_err);
-  r.out = out.str();
-  r.err = err.str();
-  return r;
+  words.insert(words.begin(), "eval");
+  return ::ngf::testing::RunCli(cli::RunEvalCommand, std::move(words));
 }
 
 class EvalCommandTest : public ::testing::Test {

@@ -34,8 +34,22 @@ absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::Si
 // --voxel M on top of the DESIGN defaults.
 absl::StatusOr<scene::SceneConfig> SceneConfigFromArgs(const Args& args);
 
-// The flags the three helpers above read.
+// The flags the helpers in this file read (also --downsample, --no-noise,
+// --sensor-seed, --no-eval, --eval-downsample).
 const std::set<std::string>& MapFlags();
+
+// One mapping run from flags: sensor (--downsample default 2), scene config,
+// graspness model, then MapSimViews over `views` printing one line per view
+// to `out` after a header naming `command`.
+struct MappingSession {
+  sim::SensorConfig sensor;
+  GraspnessSetup grasp;
+  std::unique_ptr<scene::Scene> scene;
+  scene::SimMappingResult result;
+};
+absl::StatusOr<MappingSession> RunMapping(const std::string& command, const Args& args,
+                                          const SimSetup& setup, const sim::PerceptionSpace& space,
+                                          const std::vector<int>& views, std::ostream& out);
 
 // Per-view line, printed by the on_view callback.
 void PrintObserveLine(std::ostream& out, int step, int view, const scene::SceneObserveStats& s);
