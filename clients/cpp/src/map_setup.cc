@@ -113,8 +113,10 @@ void PrintObserveLine(std::ostream& out, int step, int view, const scene::SceneO
 void PrintQuality(std::ostream& out, const scene::SimMappingResult& r) {
   const eval::ViewQuality& q = r.views;
   out << absl::StrFormat(
-      "  rendered depth L1 on object pixels: %.2f mm (TSDF zero crossing %.2f mm, %d pixels)\n",
-      q.depth_l1_m() * 1e3, q.surface_l1_m() * 1e3, q.object_pixels);
+      "  rendered depth L1 on object pixels: %.2f mm (TSDF zero crossing %.2f mm, %d pixels); "
+      "interior object pixels %.2f mm (%d pixels)\n",
+      q.depth_l1_m() * 1e3, q.surface_l1_m() * 1e3, q.object_pixels, q.interior_l1_m() * 1e3,
+      q.interior_pixels);
   if (q.grasp_pixels > 0) {
     out << absl::StrFormat(
         "  rendered graspness MAE: %.4f (constant predictor %.4f, ratio %.2f) over %d pixels\n",

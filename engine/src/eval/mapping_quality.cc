@@ -12,6 +12,8 @@ void ViewQuality::Add(const ViewQuality& o) {
   object_pixels += o.object_pixels;
   depth_abs_sum_m += o.depth_abs_sum_m;
   surface_abs_sum_m += o.surface_abs_sum_m;
+  interior_pixels += o.interior_pixels;
+  interior_abs_sum_m += o.interior_abs_sum_m;
   grasp_pixels += o.grasp_pixels;
   grasp_abs_sum += o.grasp_abs_sum;
   targets.insert(targets.end(), o.targets.begin(), o.targets.end());
@@ -49,6 +51,17 @@ absl::StatusOr<ViewQuality> CompareView(const mapping::RenderedView& r, const Rg
         if (!r.surface_depth_m.empty())
           q.surface_abs_sum_m += std::abs(r.surface_depth_m.at(u, v) - d);
         ++q.object_pixels;
+        bool interior = u > 0 && v > 0 && u + 1 < W && v + 1 < H;
+        for (int dv = -1; dv <= 1 && interior; ++dv) {
+          for (int du = -1; du <= 1 && interior; ++du) {
+            interior = truth.label.at(u + du, v + dv) > 0 &&
+                       std::abs(truth.depth_m.at(u + du, v + dv) - d) < 0.01f;
+          }
+        }
+        if (interior) {
+          q.interior_abs_sum_m += std::abs(r.depth_m.at(u, v) - d);
+          ++q.interior_pixels;
+        }
       }
       if (!target.empty()) {
         q.grasp_abs_sum += std::abs(r.graspness.at(u, v) - target.at(u, v));

@@ -22,6 +22,7 @@ TEST(MappingQualityTest, ViewErrorsAndConstantBaseline) {
   auto q = CompareView(r, truth, target);
   ASSERT_TRUE(q.ok()) << q.status();
   EXPECT_EQ(q->object_pixels, 2);
+  EXPECT_EQ(q->interior_pixels, 0);  // a 4x1 image has no pixel with 8 neighbours
   EXPECT_NEAR(q->depth_l1_m(), 0.005, 1e-6);
   EXPECT_EQ(q->grasp_pixels, 3);
   EXPECT_NEAR(q->graspness_mae(), 0.3, 1e-6);
