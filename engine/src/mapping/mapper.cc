@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
@@ -63,7 +64,8 @@ struct Batch {
 
 // Per task slot: workspace, gradients and a loss accumulator.
 struct Slot {
-  FieldWorkspace ws;
+  FieldWorkspace ws;      // geometry at every sample
+  FieldWorkspace ws_aux;  // colour or graspness at the selected samples
   std::unique_ptr<FieldGradients> grads;
   render::LossTerms terms;
 };
@@ -97,6 +99,10 @@ absl::Status MapperConfig::Validate() const {
     return InvalidArgument(
         "mapper learning rates must be >= 0 (factor > 0), got plane_lr=", plane_lr,
         " decoder_lr=", decoder_lr, " first_view_lr_factor=", first_view_lr_factor);
+  }
+  if (!(head_weight_threshold >= 0) || !(head_weight_threshold < 1)) {
+    return InvalidArgument("mapper head_weight_threshold must be in [0, 1), got ",
+                           head_weight_threshold);
   }
   if (max_window_random < 0) {
     return InvalidArgument("mapper max_window_random must be >= 0, got ", max_window_random);
@@ -265,8 +271,8 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
     const int num_tiles = (num_rays + rays_per_tile - 1) / rays_per_tile;
 
     // 2. Fused forward → render → loss → backward per tile, static slot partition.
-    const field::HeadMask heads =
-        grasp_phase ? (field::kGeometry | field::kGraspness) : (field::kGeometry | field::kColor);
+    const field::HeadMask aux_head = grasp_phase ? field::kGraspness : field::kColor;
+    const float thr = config_.head_weight_threshold;
     tbb::parallel_for(
         tbb::blocked_range<int>(0, num_slots, 1),
         [&](const tbb::blocked_range<int>& sr) {
@@ -276,9 +282,14 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
             const int tile_lo = static_cast<int>(static_cast<int64_t>(num_tiles) * s / num_slots);
             const int tile_hi =
                 static_cast<int>(static_cast<int64_t>(num_tiles) * (s + 1) / num_slots);
-            Vec3f pts[kMaxTile];
+            Vec3f pts[kMaxTile], sel_pts[kMaxTile];
             float sdf[kMaxTile], rgb[3 * kMaxTile], grasp[kMaxTile], w[kMaxTile];
             float d_sdf[kMaxTile], d_rgb[3 * kMaxTile], d_grasp[kMaxTile];
+            float aux[3 * kMaxTile], d_aux[3 * kMaxTile];
+            int sel[kMaxTile];
+            const int aux_dim = grasp_phase ? 1 : 3;
+            float* aux_full = grasp_phase ? grasp : rgb;
+            float* d_aux_full = grasp_phase ? d_grasp : d_rgb;
             for (int tile = tile_lo; tile < tile_hi; ++tile) {
               const int r_lo = tile * rays_per_tile;
               const int r_hi = std::min(num_rays, r_lo + rays_per_tile);
@@ -290,14 +301,33 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                       tr.origin + batch.t[tr.first_sample + i] * tr.direction;
                 }
               }
-              field::FieldOutputs out;
-              out.sdf = absl::MakeSpan(sdf, n);
-              if (grasp_phase) {
-                out.grasp = absl::MakeSpan(grasp, n);
-              } else {
-                out.rgb = absl::MakeSpan(rgb, 3 * n);
+              // Geometry at every sample; the weights pick the samples whose
+              // colour / graspness can matter (MapperConfig::head_weight_threshold).
+              field_->Forward(absl::MakeConstSpan(pts, n), field::kGeometry, slot.ws,
+                              {absl::MakeSpan(sdf, n), {}, {}});
+              int m = 0;
+              for (int r = r_lo; r < r_hi; ++r) {
+                const TrainRay& tr = batch.rays[r];
+                const int o = (r - r_lo) * spr;
+                render::RenderRay(absl::MakeConstSpan(batch.t).subspan(tr.first_sample, spr),
+                                  absl::MakeConstSpan(sdf + o, spr), {}, {}, field_->beta(),
+                                  absl::MakeSpan(w + o, spr));
+                for (int i = 0; i < spr; ++i) {
+                  if (thr <= 0 || w[o + i] >= thr) sel[m++] = o + i;
+                }
               }
-              field_->Forward(absl::MakeConstSpan(pts, n), heads, slot.ws, out);
+              std::fill(aux_full, aux_full + aux_dim * n, 0.0f);
+              if (m > 0) {
+                for (int j = 0; j < m; ++j) sel_pts[j] = pts[sel[j]];
+                field::FieldOutputs ao;
+                (grasp_phase ? ao.grasp : ao.rgb) = absl::MakeSpan(aux, aux_dim * m);
+                field_->Forward(absl::MakeConstSpan(sel_pts, m), aux_head, slot.ws_aux, ao);
+                for (int j = 0; j < m; ++j) {
+                  for (int c = 0; c < aux_dim; ++c) {
+                    aux_full[aux_dim * sel[j] + c] = aux[aux_dim * j + c];
+                  }
+                }
+              }
               std::fill(d_sdf, d_sdf + n, 0.0f);
               float d_beta = 0;
               for (int r = r_lo; r < r_hi; ++r) {
@@ -313,7 +343,7 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                                                     ? absl::Span<const float>(grasp + o, spr)
                                                     : absl::Span<const float>();
                 const render::RayRender rr = render::RenderRay(
-                    ts, s_ray, rgb_ray, g_ray, field_->beta(), absl::MakeSpan(w, spr));
+                    ts, s_ray, rgb_ray, g_ray, field_->beta(), absl::MakeSpan(w + o, spr));
                 render::RayRenderGrad g;
                 if (grasp_phase) {
                   if (tr.has_grasp) {
@@ -338,7 +368,7 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                 }
                 float ds_render[kMaxTile];
                 d_beta += render::RenderRayBackward(
-                    ts, s_ray, rgb_ray, g_ray, field_->beta(), absl::MakeConstSpan(w, spr), g,
+                    ts, s_ray, rgb_ray, g_ray, field_->beta(), absl::MakeConstSpan(w + o, spr), g,
                     absl::MakeSpan(ds_render, spr),
                     grasp_phase ? absl::Span<float>() : absl::MakeSpan(d_rgb + 3 * o, 3 * spr),
                     grasp_phase ? absl::MakeSpan(d_grasp + o, spr) : absl::Span<float>());
@@ -346,15 +376,21 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                   for (int i = 0; i < spr; ++i) d_sdf[o + i] += ds_render[i];
                 }
               }
-              field::FieldOutputGrads dg;
-              if (grasp_phase) {
-                dg.grasp = absl::MakeConstSpan(d_grasp, n);
-              } else {
-                dg.sdf = absl::MakeConstSpan(d_sdf, n);
-                dg.rgb = absl::MakeConstSpan(d_rgb, 3 * n);
+              if (!grasp_phase) {
+                field_->Backward(slot.ws, {absl::MakeConstSpan(d_sdf, n), {}, {}},
+                                 slot.grads.get());
                 slot.grads->beta_grad() += d_beta;
               }
-              field_->Backward(slot.ws, dg, slot.grads.get());
+              if (m > 0) {
+                for (int j = 0; j < m; ++j) {
+                  for (int c = 0; c < aux_dim; ++c) {
+                    d_aux[aux_dim * j + c] = d_aux_full[aux_dim * sel[j] + c];
+                  }
+                }
+                field::FieldOutputGrads dg;
+                (grasp_phase ? dg.grasp : dg.rgb) = absl::MakeConstSpan(d_aux, aux_dim * m);
+                field_->Backward(slot.ws_aux, dg, slot.grads.get());
+              }
             }
           }
         },
@@ -449,13 +485,20 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
           for (int c = 0; c < 3; ++c) out.rgb.at(u, v, c) = rr.rgb[c];
           out.graspness.at(u, v) = rr.graspness;
           out.weight_sum.at(u, v) = rr.weight_sum;
+          // The + → − crossing nearest the rendered depth (a stray crossing
+          // far in front, e.g. in space no view constrains, is not the surface).
+          float best = 0, best_gap = std::numeric_limits<float>::infinity();
           for (int i = 0; i + 1 < spr; ++i) {
             if (sdf[i] > 0 && sdf[i + 1] <= 0) {
               const float a = sdf[i] / (sdf[i] - sdf[i + 1]);
-              out.surface_depth_m.at(u, v) = t[i] + a * (t[i + 1] - t[i]);
-              break;
+              const float z = t[i] + a * (t[i + 1] - t[i]);
+              if (std::abs(z - rr.depth) < best_gap) {
+                best_gap = std::abs(z - rr.depth);
+                best = z;
+              }
             }
           }
+          out.surface_depth_m.at(u, v) = best;
         }
       });
   return out;

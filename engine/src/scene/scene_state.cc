@@ -56,6 +56,7 @@ void VisitConfig(C& c, F&& f) {
   f("weights.color", m.weights.color);
   f("weights.graspness", m.weights.graspness);
   f("max_window_random", m.max_window_random);
+  f("head_weight_threshold", m.head_weight_threshold);
   f("train_graspness", m.train_graspness);
   f("seed", m.seed);
   f("num_slots", m.num_slots);

@@ -148,3 +148,37 @@ TEST(MapperTest, SingleSphereOverfitsDepth) {
 
 }  // namespace
 }  // namespace ngf::mapping
+
+namespace ngf::mapping {
+namespace {
+
+// Skipping colour / graspness at samples of negligible weight changes the
+// training only slightly; 0 evaluates every sample.
+TEST(MapperTest, HeadWeightThresholdIsANearlyExactShortcut) {
+  SphereScene scene;
+  const RgbdFrame f = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
+  FloatImage target(f.depth_m.width(), f.depth_m.height(), 1, 0.0f);
+  for (size_t i = 0; i < target.num_pixels(); ++i)
+    target.data()[i] = f.label.data()[i] ? 0.8f : 0.0f;
+  double a[2], b[2];
+  for (int k = 0; k < 2; ++k) {
+    MapperConfig c = SmallConfig();
+    c.head_weight_threshold = k == 0 ? 0.0f : 1e-4f;
+    auto mapper = Mapper::Create(c);
+    ASSERT_TRUE(mapper.ok());
+    auto st = (*mapper)->Observe(f, target);
+    ASSERT_TRUE(st.ok());
+    a[k] = st->phase_a.last_terms.color;
+    b[k] = st->phase_b.last_terms.graspness;
+  }
+  EXPECT_NEAR(a[1], a[0], 0.05 * a[0]);
+  EXPECT_NEAR(b[1], b[0], 0.05 * b[0] + 1e-4);
+  MapperConfig bad = SmallConfig();
+  bad.head_weight_threshold = -1;
+  auto m = Mapper::Create(bad);
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.status().message().find("head_weight_threshold"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ngf::mapping

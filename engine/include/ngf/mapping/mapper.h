@@ -52,6 +52,13 @@ struct MapperConfig {
   float decoder_lr = 0.001f;
   render::LossWeights weights;
   int max_window_random = 9;
+  // Colour (phase A) and graspness (phase B) are evaluated, and back-propagated,
+  // only at samples whose rendering weight w_i is ≥ this; the others count as
+  // 0. A skipped sample changes the rendered colour / graspness by at most
+  // w_i·|value| and its own gradient is w_i·dL/dvalue, so the error is bounded
+  // by the threshold per sample. Geometry and the SDF losses always use every
+  // sample. 0 = evaluate every sample (exact).
+  float head_weight_threshold = 1e-4f;
   bool train_graspness = true;
   uint64_t seed = 0;
   int num_slots = 0;  // parallel task slots; 0 = TBB's concurrency
@@ -82,10 +89,10 @@ struct RenderedView {
   FloatImage rgb;         // 3 channels in [0, 1]
   FloatImage graspness;   // Σ w g
   FloatImage weight_sum;  // Σ w
-  // Depth of the field's surface: the first + → − crossing of the TSDF along
-  // the samples, linearly interpolated (0 when none). Volume-rendered depth is
-  // biased towards the camera by ≈ τ/β·O(1) (a few mm at β = 10, as in ESLAM);
-  // the zero crossing is what the mesh shows.
+  // Depth of the field's surface: the + → − crossing of the TSDF along the
+  // samples nearest the rendered depth, linearly interpolated (0 when none). Volume-rendered depth
+  // is biased towards the camera by ≈ τ/β·O(1) (a few mm at β = 10, as in ESLAM); the zero crossing
+  // is what the mesh shows.
   DepthImage surface_depth_m;
 };
 
