@@ -93,6 +93,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   config.mapper.num_slots = threads;
   NGF_ASSIGN_OR_RETURN(auto scene, scene::Scene::Create(config, nullptr));
   std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, reduce, adam;
+  std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals;
   double first_total = 0;
   for (size_t k = 0; k < frames.size(); ++k) {
     NGF_ASSIGN_OR_RETURN(const scene::SceneObserveStats s,
@@ -116,6 +117,10 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     field.push_back((a.field_s + b.field_s) * 1e3);
     reduce.push_back((a.reduce_s + b.reduce_s) * 1e3);
     adam.push_back((a.adam_s + b.adam_s) * 1e3);
+    mc_ms.push_back(s.mesh.mc_ms);
+    cull_ms.push_back(s.mesh.cull_ms);
+    attr_ms.push_back(s.mesh.attributes_ms);
+    mc_evals.push_back(static_cast<double>(s.mesh.mc.field_evaluations));
   }
   const int64_t rss_after = ResidentBytes();
   const scene::SceneMemory mem = scene->memory();
@@ -135,6 +140,11 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
                {"adam_ms", Fixed(Median(adam), 1)},
                {"mesh_ms", Fixed(Median(mesh), 1)},
                {"embree_ms", Fixed(Median(embree), 1)}});
+  PrintResult(out, "observe_mesh",
+              {{"marching_cubes_ms", Fixed(Median(mc_ms), 1)},
+               {"cull_ms", Fixed(Median(cull_ms), 1)},
+               {"vertex_attributes_ms", Fixed(Median(attr_ms), 1)},
+               {"tsdf_evaluations", Fixed(Median(mc_evals), 0)}});
   PrintResult(out, "observe_memory",
               {{"rss_delta_mb", Fixed((rss_after - rss_before) / 1e6, 1)},
                {"rss_mb", Fixed(rss_after / 1e6, 1)},
