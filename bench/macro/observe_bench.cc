@@ -19,6 +19,7 @@
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
+#include <algorithm>
 #include <fstream>
 #include <ostream>
 #include <string>
@@ -93,7 +94,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   config.mapper.num_slots = threads;
   NGF_ASSIGN_OR_RETURN(auto scene, scene::Scene::Create(config, nullptr));
   std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, reduce, adam;
-  std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals;
+  std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac;
   double first_total = 0;
   for (size_t k = 0; k < frames.size(); ++k) {
     NGF_ASSIGN_OR_RETURN(const scene::SceneObserveStats s,
@@ -117,6 +118,8 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     field.push_back((a.field_s + b.field_s) * 1e3);
     reduce.push_back((a.reduce_s + b.reduce_s) * 1e3);
     adam.push_back((a.adam_s + b.adam_s) * 1e3);
+    head_frac.push_back(static_cast<double>(a.head_samples + b.head_samples) /
+                        std::max<int64_t>(1, a.samples + b.samples));
     mc_ms.push_back(s.mesh.mc_ms);
     cull_ms.push_back(s.mesh.cull_ms);
     attr_ms.push_back(s.mesh.attributes_ms);
@@ -138,6 +141,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
                {"field_fwd_bwd_ms", Fixed(Median(field), 1)},
                {"reduce_ms", Fixed(Median(reduce), 1)},
                {"adam_ms", Fixed(Median(adam), 1)},
+               {"head_sample_fraction", Fixed(Median(head_frac), 3)},
                {"mesh_ms", Fixed(Median(mesh), 1)},
                {"embree_ms", Fixed(Median(embree), 1)}});
   PrintResult(out, "observe_mesh",

@@ -68,6 +68,7 @@ struct Slot {
   FieldWorkspace ws_aux;  // colour or graspness at the selected samples
   std::unique_ptr<FieldGradients> grads;
   render::LossTerms terms;
+  int64_t samples = 0, head_samples = 0;
 };
 
 }  // namespace
@@ -279,6 +280,7 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
           for (int s = sr.begin(); s != sr.end(); ++s) {
             Slot& slot = slots[s];
             slot.terms = render::LossTerms();
+            slot.samples = slot.head_samples = 0;
             const int tile_lo = static_cast<int>(static_cast<int64_t>(num_tiles) * s / num_slots);
             const int tile_hi =
                 static_cast<int>(static_cast<int64_t>(num_tiles) * (s + 1) / num_slots);
@@ -316,6 +318,8 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                   if (thr <= 0 || w[o + i] >= thr) sel[m++] = o + i;
                 }
               }
+              slot.samples += n;
+              slot.head_samples += m;
               std::fill(aux_full, aux_full + aux_dim * n, 0.0f);
               if (m > 0) {
                 for (int j = 0; j < m; ++j) sel_pts[j] = pts[sel[j]];
@@ -404,6 +408,8 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
     for (Slot& s : slots) {
       parts.push_back(s.grads.get());
       terms.Add(s.terms);
+      ps.samples += s.samples;
+      ps.head_samples += s.head_samples;
     }
     total.Clear();
     field::Reduce(parts, &total);

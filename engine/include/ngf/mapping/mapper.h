@@ -58,7 +58,7 @@ struct MapperConfig {
   // w_i·|value| and its own gradient is w_i·dL/dvalue, so the error is bounded
   // by the threshold per sample. Geometry and the SDF losses always use every
   // sample. 0 = evaluate every sample (exact).
-  float head_weight_threshold = 1e-4f;
+  float head_weight_threshold = 1e-3f;
   bool train_graspness = true;
   uint64_t seed = 0;
   int num_slots = 0;  // parallel task slots; 0 = TBB's concurrency
@@ -74,6 +74,9 @@ struct PhaseStats {
   // field forward/render/loss/backward over tiles, the gradient reduction and
   // the Adam step.
   double sampling_s = 0, field_s = 0, reduce_s = 0, adam_s = 0;
+  // Samples through the geometry head, and through the phase's colour or
+  // graspness head (those with weight ≥ head_weight_threshold).
+  int64_t samples = 0, head_samples = 0;
 };
 
 struct ObserveStats {
