@@ -161,6 +161,7 @@ absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const Float
   NGF_RETURN_IF_ERROR(CheckFrame(frame, graspness));
   Timer total;
   keyframes_.push_back({frame, graspness});
+  keyframes_.back().frame.label = LabelImage();  // simulation labels: not used for training
   ObserveStats stats;
   stats.keyframe = static_cast<int>(keyframes_.size()) - 1;
   const std::vector<int> window = SelectWindow(keyframes_, config_.max_window_random, &rng_);
