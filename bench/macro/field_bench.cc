@@ -14,7 +14,9 @@
 // within D ± 1.5τ, merged and perturbed, with D the z-depth of a bumpy tabletop; tiles of 3 rays
 // (120 samples), static slot partition, then the ordered Reduce and the sparse Adam step.
 // Phase A: geometry + colour heads, both back-propagated; phase B: geometry forward, graspness
-// forward + backward, only the graspness groups updated. A fresh batch every iteration.
+// forward + backward, only the graspness groups updated. A fresh batch every iteration; every
+// other iteration runs SparseAdam::StepAndClear instead of Reduce + Step and is reported as the
+// "fused" time. `--mapper_only` runs just these two rows.
 #include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
@@ -144,16 +146,18 @@ std::vector<MapperBatch> MapperBatches(const Bounds3f& box, int count, Rng& rng)
 }
 
 struct MapperTiming {
-  double samples = 0;   // per iteration
+  double samples = 0;    // per iteration
   double kernel_ms = 0;  // forward + backward over the slots (median)
   double reduce_ms = 0;  // total.Clear + Reduce (median)
   double adam_ms = 0;    // SparseAdam::Step (median)
   double iter_ms = 0;    // the three (median of the sums)
   size_t touched = 0;    // texels touched per plane set and iteration (first set trained)
+  double fused_ms = 0;   // SparseAdam::StepAndClear instead of Reduce + Step (median)
 };
 
 // Mapper::RunPhase's field work on `batches` (cycled), `iterations` iterations after one
-// warm-up round over every batch.
+// warm-up round over every batch; odd iterations replace Reduce + Step by the fused
+// StepAndClear (timed separately, back to back with the even ones).
 MapperTiming RunMapperLayout(NeuralGraspnessField& field, const std::vector<MapperBatch>& batches,
                              bool grasp_phase, int slots, int iterations) {
   constexpr int kRaysPerTile = field::kMaxTile / kSamplesPerRay;
@@ -161,8 +165,8 @@ MapperTiming RunMapperLayout(NeuralGraspnessField& field, const std::vector<Mapp
       grasp_phase ? (field::kGeometry | field::kGraspness) : (field::kGeometry | field::kColor);
   absl::StatusOr<field::SparseAdam> adam = field::SparseAdam::Create(field);
   if (grasp_phase) {
-    for (int g : {field::kGeometryPlanesGroup, field::kAppearancePlanesGroup,
-                  field::kDecodersGroup}) {
+    for (int g :
+         {field::kGeometryPlanesGroup, field::kAppearancePlanesGroup, field::kDecodersGroup}) {
       (void)adam->set_lr(g, 0.0f);
     }
   }
@@ -170,7 +174,7 @@ MapperTiming RunMapperLayout(NeuralGraspnessField& field, const std::vector<Mapp
   std::vector<std::unique_ptr<FieldGradients>> grads;
   for (int s = 0; s < slots; ++s) grads.push_back(std::make_unique<FieldGradients>(field));
   FieldGradients total(field);
-  std::vector<double> kernel, reduce, step, iter;
+  std::vector<double> kernel, reduce, step, iter, fused;
   size_t touched = 0;
   const int warmup = static_cast<int>(batches.size());
   for (int it = 0; it < warmup + iterations; ++it) {
@@ -187,7 +191,8 @@ MapperTiming RunMapperLayout(NeuralGraspnessField& field, const std::vector<Mapp
             float sdf[field::kMaxTile], rgb[3 * field::kMaxTile], grasp[field::kMaxTile];
             for (int tile = lo; tile < hi; ++tile) {
               const size_t begin = static_cast<size_t>(tile) * kRaysPerTile * kSamplesPerRay;
-              const size_t m = std::min<size_t>(kRaysPerTile * kSamplesPerRay, b.pts.size() - begin);
+              const size_t m =
+                  std::min<size_t>(kRaysPerTile * kSamplesPerRay, b.pts.size() - begin);
               field::FieldOutputs out;
               out.sdf = absl::MakeSpan(sdf, m);
               if (grasp_phase) {
@@ -212,14 +217,20 @@ MapperTiming RunMapperLayout(NeuralGraspnessField& field, const std::vector<Mapp
     t.Reset();
     std::vector<FieldGradients*> parts;
     for (auto& g : grads) parts.push_back(g.get());
+    if (it % 2 == 1) {
+      // Every other iteration: the fused alternative, SparseAdam::StepAndClear.
+      adam->StepAndClear(absl::MakeSpan(parts), &field);
+      if (it >= warmup) fused.push_back(t.ElapsedMs());
+      continue;
+    }
     total.Clear();
     field::Reduce(absl::MakeSpan(parts), &total);
     const double r_ms = t.ElapsedMs();
     t.Reset();
     adam->Step(total, &field);
     const double a_ms = t.ElapsedMs();
-    touched = total.touched_texels(grasp_phase ? field::kGraspnessBranch : field::kGeometryBranch)
-                  .size();
+    touched =
+        total.touched_texels(grasp_phase ? field::kGraspnessBranch : field::kGeometryBranch).size();
     if (it >= warmup) {
       kernel.push_back(k_ms);
       reduce.push_back(r_ms);
@@ -229,8 +240,13 @@ MapperTiming RunMapperLayout(NeuralGraspnessField& field, const std::vector<Mapp
   }
   double samples = 0;
   for (const MapperBatch& b : batches) samples += b.pts.size();
-  return {samples / batches.size(), Median(kernel), Median(reduce), Median(step), Median(iter),
-          touched};
+  return {samples / batches.size(),
+          Median(kernel),
+          Median(reduce),
+          Median(step),
+          Median(iter),
+          touched,
+          Median(fused)};
 }
 
 // Prints the two mapper-layout rows (phase A, phase B) and returns their rates and iteration
@@ -239,7 +255,7 @@ void MapperRows(const BenchOptions& options, int threads, NeuralGraspnessField& 
                 std::ostream& out, double msps[2], double iter_ms[2]) {
   Rng rng(77);
   const std::vector<MapperBatch> batches = MapperBatches(field.bounds_W(), 6, rng);
-  const int iterations = options.quick ? 10 : 40;
+  const int iterations = options.quick ? 16 : 60;
   for (int phase = 0; phase < 2; ++phase) {
     const MapperTiming m = RunMapperLayout(field, batches, phase == 1, threads, iterations);
     msps[phase] = m.samples / m.kernel_ms * 1e-3;
@@ -247,8 +263,9 @@ void MapperRows(const BenchOptions& options, int threads, NeuralGraspnessField& 
     out << "field: mapper layout phase " << (phase == 0 ? "A (geometry+colour)" : "B (graspness)")
         << ": " << Fixed(m.samples, 0) << " samples, forward+backward " << Fixed(m.kernel_ms, 2)
         << " ms  " << Fixed(msps[phase], 2) << " Msamples/s, reduce " << Fixed(m.reduce_ms, 2)
-        << " ms, Adam " << Fixed(m.adam_ms, 2) << " ms, iteration " << Fixed(m.iter_ms, 2)
-        << " ms (" << m.touched << " texels touched)" << std::endl;
+        << " ms, Adam " << Fixed(m.adam_ms, 2) << " ms (fused StepAndClear " << Fixed(m.fused_ms, 2)
+        << " ms), iteration " << Fixed(m.iter_ms, 2) << " ms (" << m.touched << " texels touched)"
+        << std::endl;
   }
 }
 

@@ -1,5 +1,6 @@
 #include "ngf/field/field.h"
 
+#include <immintrin.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -35,11 +36,6 @@ constexpr int kC = kChannels;
 
 using Vec32f = Eigen::Matrix<float, kC, 1>;
 
-// d ← d where the ReLU output h was positive, else 0.
-inline void ReluMask(const float* __restrict h, float* __restrict d, int n) {
-  for (int i = 0; i < n; ++i) d[i] = h[i] > 0.0f ? d[i] : 0.0f;
-}
-
 // Prefetch distance (samples) of the plane gathers and gradient scatters.
 constexpr int kPrefetchAhead = 4;
 
@@ -60,11 +56,12 @@ inline void PrefetchCorners(const float* t00, int stride) {
 
 struct FieldWorkspace::Impl {
   // Per plane and sample: set-wide texel index of the (col0, row0) corner and the bilinear
-  // fractions along the plane's width (fu) and height (fv).
+  // weights of the corners (col0, row0), (col0 + 1, row0), (col0, row0 + 1), (col0 + 1, row0 + 1):
+  // (1 − fu)(1 − fv), fu(1 − fv), (1 − fu)fv, fu·fv with fu, fv the fractions along the plane's
+  // width and height.
   struct Corners {
     alignas(64) uint32_t base[kPlanesPerSet][kMaxTile];
-    alignas(64) float fu[kPlanesPerSet][kMaxTile];
-    alignas(64) float fv[kPlanesPerSet][kMaxTile];
+    alignas(64) float w[4][kPlanesPerSet][kMaxTile];
   };
   struct BranchTile {
     alignas(64) float features[kF * kMaxTile];  // column-major 64 × n
@@ -97,30 +94,90 @@ HeadMask FieldWorkspace::heads() const { return impl_->heads; }
 // ---------------------------------------------------------------------------------------------
 // FieldGradients
 
+// Touched-texel bookkeeping with per-texel epoch stamps: stamp[t] == epoch marks texel t touched
+// since the last Clear; stamp 0 means its accumulators are zero; any other stamp means they hold
+// stale values from an earlier epoch, zeroed on the next touch. So Clear is O(1) (a new epoch)
+// and zeroing happens while the texel is being written anyway. When the 8-bit epoch wraps (every
+// 255 clears) stale texels are zeroed in one dense pass.
 struct FieldGradients::PlaneGrad {
   explicit PlaneGrad(uint32_t texels)
       : num_texels(texels),
         grad(static_cast<float*>(detail::AllocateZeroed(Bytes(texels)))),
-        flags(new uint8_t[texels]()),
-        list(new uint32_t[texels]) {}
+        stamp(new uint8_t[texels]()),
+        list(new uint32_t[texels + 1]) {}
   ~PlaneGrad() { detail::FreeZeroed(grad, Bytes(num_texels)); }
   static size_t Bytes(uint32_t texels) { return sizeof(float) * kC * texels; }
   PlaneGrad(const PlaneGrad&) = delete;
   PlaneGrad& operator=(const PlaneGrad&) = delete;
 
+  float* texel(uint32_t t) { return grad + static_cast<size_t>(t) * kC; }
+  bool touched(uint32_t t) const { return stamp[t] == epoch; }
+
+  // Marks t touched; its accumulators are zero the first time in an epoch.
   float* Touch(uint32_t t) {
-    if (!flags[t]) {
-      flags[t] = 1;
+    if (stamp[t] != epoch) {
+      if (stamp[t] != 0) std::memset(texel(t), 0, kC * sizeof(float));
+      stamp[t] = epoch;
       list[count++] = t;
     }
-    return grad + static_cast<size_t>(t) * kC;
+    return texel(t);
+  }
+  // Marks t touched; true if it already was (its accumulators hold this epoch's sum), false if
+  // its values are undefined (the caller overwrites them).
+  bool TouchNoZero(uint32_t t) {
+    if (stamp[t] == epoch) return true;
+    stamp[t] = epoch;
+    list[count++] = t;
+    return false;
+  }
+
+  // The touched texels in increasing order into out[0, count) (out holds num_texels + 1).
+  void SortedTouched(uint32_t* out) const {
+    uint32_t k = 0, t = 0;
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+    const __m512i step = _mm512_set1_epi32(16);
+    const __m128i e = _mm_set1_epi8(static_cast<char>(epoch));
+    __m512i idx = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    for (; t + 16 <= num_texels; t += 16) {
+      const __m128i st = _mm_loadu_si128(reinterpret_cast<const __m128i*>(stamp.get() + t));
+      const __mmask16 m = _mm_cmpeq_epi8_mask(st, e);
+      _mm512_mask_compressstoreu_epi32(out + k, m, idx);
+      k += static_cast<uint32_t>(__builtin_popcount(m));
+      idx = _mm512_add_epi32(idx, step);
+    }
+#endif
+    for (; t < num_texels; ++t) {
+      out[k] = t;
+      k += stamp[t] == epoch;
+    }
+    assert(k == count);
+  }
+
+  void Clear() {
+    count = 0;
+    if (++epoch == 0) {
+      ZeroStale(0);
+      epoch = 1;
+    }
+  }
+  // Zeroes every texel whose stamp is neither 0 nor `keep` and restamps it 0.
+  void ZeroStale(uint8_t keep) {
+    for (uint32_t t = 0; t < num_texels; ++t) {
+      if (stamp[t] != 0 && stamp[t] != keep) {
+        std::memset(texel(t), 0, kC * sizeof(float));
+        stamp[t] = 0;
+      }
+    }
   }
 
   uint32_t num_texels;
-  float* grad;  // zeroed, 64-byte aligned, huge pages when large
-  std::unique_ptr<uint8_t[]> flags;
+  float* grad;  // 64-byte aligned, huge pages when large; see the stamps for which are valid
+  std::unique_ptr<uint8_t[]> stamp;
   std::unique_ptr<uint32_t[]> list;
+  std::vector<uint8_t> fresh;    // scratch of AddPlanes, per texel
+  std::vector<uint32_t> sorted;  // scratch of AddPlanes, num_texels + 1
   uint32_t count = 0;
+  uint8_t epoch = 1;
 };
 
 FieldGradients::FieldGradients(const NeuralGraspnessField& field) {
@@ -140,41 +197,60 @@ FieldGradients::PlaneGrad& FieldGradients::EnsureAllocated(int branch) {
 
 void FieldGradients::Clear() {
   for (int b = 0; b < kNumBranches; ++b) {
-    if (PlaneGrad* p = planes_[b].get()) {
-      for (uint32_t i = 0; i < p->count; ++i) {
-        const uint32_t t = p->list[i];
-        std::memset(p->grad + static_cast<size_t>(t) * kC, 0, kC * sizeof(float));
-        p->flags[t] = 0;
-      }
-      p->count = 0;
-    }
+    if (PlaneGrad* p = planes_[b].get()) p->Clear();
     std::fill(decoder_[b].begin(), decoder_[b].end(), 0.0f);
   }
   beta_grad_ = 0;
 }
 
-void FieldGradients::Add(const FieldGradients& other) {
-  for (int b = 0; b < kNumBranches; ++b) {
-    assert(num_texels_[b] == other.num_texels_[b]);
-    if (const PlaneGrad* src = other.planes_[b].get(); src != nullptr && src->count > 0) {
-      PlaneGrad& dst = EnsureAllocated(b);
-      // Mark serially (cheap), add in parallel (each texel is independent, so the result does
-      // not depend on the threads).
-      for (uint32_t i = 0; i < src->count; ++i) dst.Touch(src->list[i]);
-      auto add = [&](uint32_t begin, uint32_t end) {
-        for (uint32_t i = begin; i < end; ++i) {
-          const size_t off = static_cast<size_t>(src->list[i]) * kC;
-          Eigen::Map<Vec32f>(dst.grad + off) += Eigen::Map<const Vec32f>(src->grad + off);
-        }
-      };
-      constexpr uint32_t kGrain = 4096;
-      if (src->count <= kGrain) {
-        add(0, src->count);
+void FieldGradients::AddPlanes(int b, FieldGradients& other, bool clear_other) {
+  assert(num_texels_[b] == other.num_texels_[b]);
+  PlaneGrad* src = other.planes_[b].get();
+  if (src == nullptr || src->count == 0) return;
+  if (clear_other && planes_[b] != nullptr && planes_[b]->count == 0) {
+    // this is zero and other is to be cleared: take other's accumulators (exactly 0 + other's,
+    // but for the sign of zeros) and hand it this one's empty set.
+    std::swap(planes_[b], other.planes_[b]);
+    return;
+  }
+  PlaneGrad& dst = EnsureAllocated(b);
+  // Mark serially in other's first-touch order (cheap: one byte per texel; fresh[t] remembers
+  // that dst held nothing for t yet), then add in texel order (the arrays are walked forwards)
+  // and in parallel (each texel is independent, so the result does not depend on the threads).
+  if (dst.fresh.empty()) dst.fresh.resize(dst.num_texels);
+  if (dst.sorted.empty()) dst.sorted.resize(dst.num_texels + 1);
+  uint8_t* fresh = dst.fresh.data();
+  for (uint32_t i = 0; i < src->count; ++i) {
+    const uint32_t t = src->list[i];
+    fresh[t] = !dst.TouchNoZero(t);
+  }
+  const uint32_t* order = dst.sorted.data();
+  src->SortedTouched(dst.sorted.data());
+  auto add = [&](uint32_t begin, uint32_t end) {
+    for (uint32_t i = begin; i < end; ++i) {
+      const uint32_t t = order[i];
+      Eigen::Map<Vec32f> d(dst.texel(t));
+      const Eigen::Map<const Vec32f> g(src->texel(t));
+      if (fresh[t]) {
+        d = g + Vec32f::Zero();  // 0 + g, as when accumulating into zeroed storage
       } else {
-        tbb::parallel_for(tbb::blocked_range<uint32_t>(0, src->count, kGrain),
-                          [&](const tbb::blocked_range<uint32_t>& r) { add(r.begin(), r.end()); });
+        d += g;
       }
     }
+  };
+  constexpr uint32_t kGrain = 4096;
+  if (src->count <= kGrain) {
+    add(0, src->count);
+  } else {
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, src->count, kGrain),
+                      [&](const tbb::blocked_range<uint32_t>& r) { add(r.begin(), r.end()); });
+  }
+  if (clear_other) src->Clear();
+}
+
+void FieldGradients::Add(const FieldGradients& other) {
+  for (int b = 0; b < kNumBranches; ++b) {
+    AddPlanes(b, const_cast<FieldGradients&>(other), /*clear_other=*/false);
     assert(decoder_[b].size() == other.decoder_[b].size());
     for (size_t i = 0; i < decoder_[b].size(); ++i) decoder_[b][i] += other.decoder_[b][i];
   }
@@ -189,13 +265,78 @@ absl::Span<const uint32_t> FieldGradients::touched_texels(int branch) const {
 
 bool FieldGradients::touched(int branch, uint32_t texel) const {
   const PlaneGrad* p = planes_[branch].get();
-  return p != nullptr && p->flags[texel] != 0;
+  return p != nullptr && p->touched(texel);
+}
+
+void FieldGradients::SortedTouchedTexels(int branch, std::vector<uint32_t>* out) const {
+  const PlaneGrad* p = planes_[branch].get();
+  if (p == nullptr) {
+    out->clear();
+    return;
+  }
+  out->resize(p->num_texels + 1);
+  p->SortedTouched(out->data());
+  out->resize(p->count);
+}
+
+void FieldGradients::SortedTouchedUnion(absl::Span<const FieldGradients* const> parts, int branch,
+                                        std::vector<uint32_t>* out) {
+  out->clear();
+  std::vector<const PlaneGrad*> ps;
+  for (const FieldGradients* g : parts) {
+    if (const PlaneGrad* p = g->planes_[branch].get(); p != nullptr && p->count > 0) {
+      ps.push_back(p);
+    }
+  }
+  if (ps.empty()) return;
+  if (ps.size() == 1) {
+    out->resize(ps[0]->num_texels + 1);
+    ps[0]->SortedTouched(out->data());
+    out->resize(ps[0]->count);
+    return;
+  }
+  const uint32_t n = ps[0]->num_texels;
+  out->resize(n + 1);
+  uint32_t k = 0, t = 0;
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+  const __m512i step = _mm512_set1_epi32(16);
+  __m512i idx = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  for (; t + 16 <= n; t += 16) {
+    __mmask16 m = 0;
+    for (const PlaneGrad* p : ps) {
+      const __m128i st = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p->stamp.get() + t));
+      m |= _mm_cmpeq_epi8_mask(st, _mm_set1_epi8(static_cast<char>(p->epoch)));
+    }
+    _mm512_mask_compressstoreu_epi32(out->data() + k, m, idx);
+    k += static_cast<uint32_t>(__builtin_popcount(m));
+    idx = _mm512_add_epi32(idx, step);
+  }
+#endif
+  for (; t < n; ++t) {
+    bool any = false;
+    for (const PlaneGrad* p : ps) any |= p->stamp[t] == p->epoch;
+    (*out)[k] = t;
+    k += any;
+  }
+  out->resize(k);
+}
+
+FieldGradients::TouchedView FieldGradients::touched_view(int branch) const {
+  const PlaneGrad* p = planes_[branch].get();
+  if (p == nullptr) return {};
+  return {p->stamp.get(), p->grad, p->epoch};
 }
 
 absl::Span<const float> FieldGradients::plane_grad(int branch) const {
-  const PlaneGrad* p = planes_[branch].get();
+  PlaneGrad* p = planes_[branch].get();
   if (p == nullptr) return {};
+  p->ZeroStale(p->epoch);  // the dense view: untouched texels must read 0
   return absl::Span<const float>(p->grad, static_cast<size_t>(p->num_texels) * kC);
+}
+
+const float* FieldGradients::touched_plane_grad(int branch) const {
+  const PlaneGrad* p = planes_[branch].get();
+  return p == nullptr ? nullptr : p->grad;
 }
 
 float* FieldGradients::TouchTexel(int branch, uint32_t texel) {
@@ -206,7 +347,31 @@ float* FieldGradients::TouchTexel(int branch, uint32_t texel) {
 void Reduce(absl::Span<FieldGradients* const> parts, FieldGradients* out) {
   for (FieldGradients* part : parts) {
     assert(part != out);
-    out->Add(*part);
+    for (int b = 0; b < kNumBranches; ++b) {
+      out->AddPlanes(b, *part, /*clear_other=*/true);
+      for (size_t i = 0; i < out->decoder_[b].size(); ++i) {
+        out->decoder_[b][i] += part->decoder_[b][i];
+      }
+      std::fill(part->decoder_[b].begin(), part->decoder_[b].end(), 0.0f);
+    }
+    out->beta_grad_ += part->beta_grad_;
+    part->beta_grad_ = 0;
+  }
+}
+
+void ReduceReference(absl::Span<FieldGradients* const> parts, FieldGradients* out) {
+  for (FieldGradients* part : parts) {
+    assert(part != out);
+    for (int b = 0; b < kNumBranches; ++b) {
+      for (uint32_t t : part->touched_texels(b)) {
+        Eigen::Map<Vec32f>(out->TouchTexel(b, t)) +=
+            Eigen::Map<const Vec32f>(part->touched_plane_grad(b) + size_t{t} * kC);
+      }
+      for (size_t i = 0; i < out->decoder_grad(b).size(); ++i) {
+        out->decoder_grad(b)[i] += part->decoder_grad(b)[i];
+      }
+    }
+    out->beta_grad() += part->beta_grad();
     part->Clear();
   }
 }
@@ -282,8 +447,10 @@ void ComputeCorners(const FeaturePlanes& planes, const double (&coord)[3][kMaxTi
     const PlaneMap& m = maps[p];
     const double* __restrict pu = coord[m.axis_u];
     const double* __restrict pv = coord[m.axis_v];
-    float* __restrict fu = c.fu[p];
-    float* __restrict fv = c.fv[p];
+    float* __restrict w00 = c.w[0][p];
+    float* __restrict w10 = c.w[1][p];
+    float* __restrict w01 = c.w[2][p];
+    float* __restrict w11 = c.w[3][p];
     uint32_t* __restrict base = c.base[p];
     const int last_u = m.width - 2, last_v = static_cast<int>(m.max_v) - 1;
     for (int j = 0; j < n; ++j) {
@@ -296,8 +463,11 @@ void ComputeCorners(const FeaturePlanes& planes, const double (&coord)[3][kMaxTi
       int iu = static_cast<int>(u), iv = static_cast<int>(v);
       iu = iu < last_u ? iu : last_u;
       iv = iv < last_v ? iv : last_v;
-      fu[j] = static_cast<float>(u - iu);
-      fv[j] = static_cast<float>(v - iv);
+      const float fu = static_cast<float>(u - iu), fv = static_cast<float>(v - iv);
+      w00[j] = (1 - fu) * (1 - fv);
+      w10[j] = fu * (1 - fv);
+      w01[j] = (1 - fu) * fv;
+      w11[j] = fu * fv;
       base[j] = m.offset + static_cast<uint32_t>(iv * m.width + iu);
     }
   }
@@ -317,62 +487,92 @@ void Gather(const FeaturePlanes& planes, int n, const FieldWorkspace::Impl::Corn
       }
     }
     for (int level = 0; level < kLevels; ++level) {
-      Vec32f acc = Vec32f::Zero();
+      // Two short chains per plane (rows 0 and 1 of the corners) instead of one 12-term chain.
+      Vec32f acc[2 * kPlanesPerLevel];
       for (int axes = 0; axes < kPlanesPerLevel; ++axes) {
         const int p = PlaneIndex(level, axes);
-        const float fu = tile.fu[p][j], fv = tile.fv[p][j];
         const float* t00 = data + static_cast<size_t>(tile.base[p][j]) * kC;
         const float* t01 = t00 + stride[p];
-        acc += ((1 - fu) * (1 - fv)) * Eigen::Map<const Vec32f>(t00);
-        acc += (fu * (1 - fv)) * Eigen::Map<const Vec32f>(t00 + kC);
-        acc += ((1 - fu) * fv) * Eigen::Map<const Vec32f>(t01);
-        acc += (fu * fv) * Eigen::Map<const Vec32f>(t01 + kC);
+        acc[2 * axes] = tile.w[0][p][j] * Eigen::Map<const Vec32f>(t00) +
+                        tile.w[1][p][j] * Eigen::Map<const Vec32f>(t00 + kC);
+        acc[2 * axes + 1] = tile.w[2][p][j] * Eigen::Map<const Vec32f>(t01) +
+                            tile.w[3][p][j] * Eigen::Map<const Vec32f>(t01 + kC);
       }
-      Eigen::Map<Vec32f>(features + j * kF + level * kC) = acc;
+      Eigen::Map<Vec32f>(features + j * kF + level * kC) =
+          (acc[0] + acc[1]) + (acc[2] + acc[3]) + (acc[4] + acc[5]);
     }
   }
 }
 
-// The three 16 × 64 products of the first decoder layer, register-blocked by hand (no packing,
-// bias and ReLU fused). Activations are column-major: f is kF × n, h1 and d_h1 are kH × n; the
-// weight W1 is column-major kH × kF (column c at w1 + c·kH).
+// The decoder's products, register-blocked by hand for any tile width n (no packing; bias and
+// ReLU fused). Activations are column-major: a layer input x is kIn × n, hidden activations and
+// their gradients are kH × n; weights are column-major kH × kIn (column c at w + c·kH).
 using V16 = Eigen::Matrix<float, kH, 1>;
 using CV16 = Eigen::Map<const V16>;
 
-// h1 = relu(W1·f + b1).
-void Layer1Forward(const float* w1, const float* b1, const float* f, float* h1, int n) {
+// y = relu(W·x + b) (kMasked false) or y = (mask > 0 ? W·x : 0) (kMasked true, b ignored: the
+// ReLU backward of the layer whose output is `mask`), W kH × kIn.
+template <bool kMasked>
+__attribute__((always_inline)) inline void StoreActivation(const V16& a, const float* mask,
+                                                           float* y, int j) {
+  Eigen::Map<V16> yj(y + j * kH);
+  if constexpr (kMasked) {
+    yj = (CV16(mask + j * kH).array() > 0.0f).select(a, V16::Zero());
+  } else {
+    yj = a.cwiseMax(0.0f);
+  }
+}
+
+template <int kIn, bool kMasked>
+void DenseLayer(const float* w, const float* b, const float* x, const float* mask, float* y,
+                int n) {
   constexpr int kB = 8;  // samples per block: 8 independent accumulators
-  const V16 bias = CV16(b1);
+  const V16 bias = kMasked ? V16::Zero() : V16(CV16(b));
   int j = 0;
   for (; j + kB <= n; j += kB) {
     V16 a[kB];
     for (int s = 0; s < kB; ++s) a[s] = bias;
-    const float* fj = f + j * kF;
-    for (int c = 0; c < kF; ++c) {
-      const V16 wc = CV16(w1 + c * kH);
-      for (int s = 0; s < kB; ++s) a[s] += wc * fj[s * kF + c];
+    const float* xj = x + j * kIn;
+    for (int c = 0; c < kIn; ++c) {
+      const V16 wc = CV16(w + c * kH);
+      for (int s = 0; s < kB; ++s) a[s] += wc * xj[s * kIn + c];
     }
-    for (int s = 0; s < kB; ++s) Eigen::Map<V16>(h1 + (j + s) * kH) = a[s].cwiseMax(0.0f);
+    for (int s = 0; s < kB; ++s) {
+      StoreActivation<kMasked>(a[s], mask, y, j + s);
+    }
   }
   for (; j < n; ++j) {
     V16 a = bias;
-    for (int c = 0; c < kF; ++c) a += CV16(w1 + c * kH) * f[j * kF + c];
-    Eigen::Map<V16>(h1 + j * kH) = a.cwiseMax(0.0f);
+    for (int c = 0; c < kIn; ++c) a += CV16(w + c * kH) * x[j * kIn + c];
+    StoreActivation<kMasked>(a, mask, y, j);
   }
 }
 
-// dW1 += d_h1·fᵀ, 16 columns of dW1 at a time in registers.
-void Layer1WeightGrad(const float* d_h1, const float* f, float* dw1, int n) {
+// dW += d·xᵀ (dW kH × kIn, d kH × n, x kIn × n), 16 columns of dW at a time in registers; also
+// db += Σ_j d_j when db is non-null.
+template <int kIn>
+void WeightGrad(const float* d, const float* x, float* dw, float* db, int n) {
   constexpr int kQ = 16;
-  for (int cb = 0; cb < kF; cb += kQ) {
+  static_assert(kIn % kQ == 0);
+  for (int cb = 0; cb < kIn; cb += kQ) {
     V16 a[kQ];
-    for (int q = 0; q < kQ; ++q) a[q] = CV16(dw1 + (cb + q) * kH);
+    for (int q = 0; q < kQ; ++q) a[q] = CV16(dw + (cb + q) * kH);
     for (int j = 0; j < n; ++j) {
-      const V16 d = CV16(d_h1 + j * kH);
-      const float* fj = f + j * kF + cb;
-      for (int q = 0; q < kQ; ++q) a[q] += d * fj[q];
+      const V16 dj = CV16(d + j * kH);
+      const float* xj = x + j * kIn + cb;
+      for (int q = 0; q < kQ; ++q) a[q] += dj * xj[q];
     }
-    for (int q = 0; q < kQ; ++q) Eigen::Map<V16>(dw1 + (cb + q) * kH) = a[q];
+    for (int q = 0; q < kQ; ++q) Eigen::Map<V16>(dw + (cb + q) * kH) = a[q];
+  }
+  if (db != nullptr) {
+    V16 a0 = V16::Zero(), a1 = V16::Zero();
+    int j = 0;
+    for (; j + 2 <= n; j += 2) {
+      a0 += CV16(d + j * kH);
+      a1 += CV16(d + (j + 1) * kH);
+    }
+    if (j < n) a0 += CV16(d + j * kH);
+    Eigen::Map<V16>(db) += a0 + a1;
   }
 }
 
@@ -411,35 +611,17 @@ void Layer1InputGrad(const float* w1, const float* d_h1, float* d_f, int n) {
   }
 }
 
-// The decoder on one tile, templated on the output size K and the tile width N (kMaxTile, or
-// Eigen::Dynamic for partial tiles), so full tiles run on compile-time sizes. Activations are
+// The decoder on one tile of n samples, templated on the output size K. Activations are
 // column-major (features × samples) in 64-byte aligned workspace buffers.
-template <int K, int N>
+template <int K>
 struct MlpKernel {
-  using MatH = Eigen::Matrix<float, kH, N>;
-  using MatO = Eigen::Matrix<float, K, N>;
-  template <typename M>
-  using CMap = Eigen::Map<const M, Eigen::Aligned64>;
-  template <typename M>
-  using MMap = Eigen::Map<M, Eigen::Aligned64>;
-  template <typename M>
-  using WMap = Eigen::Map<const M>;  // parameters: no alignment guarantee
-  template <typename M>
-  using GMap = Eigen::Map<M>;
-
   static void Forward(const float* w, int n, const float* f_p, float* h1_p, float* h2_p,
                       float* o_p) {
-    WMap<Eigen::Matrix<float, kH, kH>> w2(w + Mlp::kW2Offset);
-    WMap<Eigen::Matrix<float, kH, 1>> b2(w + Mlp::kB2Offset);
-    WMap<Eigen::Matrix<float, K, kH>> w3(w + Mlp::kW3Offset);
-    WMap<Eigen::Matrix<float, K, 1>> b3(w + Mlp::kW3Offset + K * kH);
-    CMap<MatH> h1(h1_p, kH, n);
-    MMap<MatH> h2(h2_p, kH, n);
-    Layer1Forward(w + Mlp::kW1Offset, w + Mlp::kB1Offset, f_p, h1_p, n);
-    const Eigen::Matrix<float, kH, kH> w2c = w2;
-    h2.noalias() = w2c.lazyProduct(h1);
-    h2 = (h2.colwise() + b2).cwiseMax(0.0f);
+    DenseLayer<kF, false>(w + Mlp::kW1Offset, w + Mlp::kB1Offset, f_p, nullptr, h1_p, n);
+    DenseLayer<kH, false>(w + Mlp::kW2Offset, w + Mlp::kB2Offset, h1_p, nullptr, h2_p, n);
     // Layer 3: K dot products per sample (K = 1 or 3, too few rows for a vectorised product).
+    Eigen::Map<const Eigen::Matrix<float, K, kH>> w3(w + Mlp::kW3Offset);
+    const float* b3 = w + Mlp::kW3Offset + K * kH;
     V16 w3r[K];
     for (int r = 0; r < K; ++r) w3r[r] = w3.row(r).transpose();
     for (int j = 0; j < n; ++j) {
@@ -451,22 +633,17 @@ struct MlpKernel {
   static void Backward(const float* w, float* dw, int n, const float* f_p, const float* h1_p,
                        const float* h2_p, const float* d_o_p, float* d_h2_p, float* d_h1_p,
                        float* d_f_p) {
-    WMap<Eigen::Matrix<float, kH, kH>> w2(w + Mlp::kW2Offset);
-    WMap<Eigen::Matrix<float, K, kH>> w3(w + Mlp::kW3Offset);
-    GMap<Eigen::Matrix<float, kH, 1>> db1(dw + Mlp::kB1Offset);
-    GMap<Eigen::Matrix<float, kH, kH>> dw2(dw + Mlp::kW2Offset);
-    GMap<Eigen::Matrix<float, kH, 1>> db2(dw + Mlp::kB2Offset);
-    GMap<Eigen::Matrix<float, K, kH>> dw3(dw + Mlp::kW3Offset);
-    GMap<Eigen::Matrix<float, K, 1>> db3(dw + Mlp::kW3Offset + K * kH);
-    CMap<MatH> h1(h1_p, kH, n);
-    CMap<MatO> d_o(d_o_p, K, n);
-    MMap<MatH> d_h2(d_h2_p, kH, n), d_h1(d_h1_p, kH, n);
+    Eigen::Map<const Eigen::Matrix<float, K, kH>> w3(w + Mlp::kW3Offset);
+    Eigen::Map<Eigen::Matrix<float, K, kH>> dw3(dw + Mlp::kW3Offset);
+    float* db3 = dw + Mlp::kW3Offset + K * kH;
 
-    // Layer 3: dW3 rows and d_h2 as K vector updates per sample.
+    // Layer 3: dW3 rows, db3 and d_h2 (masked by the ReLU) as K vector updates per sample.
     V16 w3r[K], dw3r[K];
+    float db3r[K];
     for (int r = 0; r < K; ++r) {
       w3r[r] = w3.row(r).transpose();
       dw3r[r] = dw3.row(r).transpose();
+      db3r[r] = 0.0f;
     }
     for (int j = 0; j < n; ++j) {
       const V16 hj = CV16(h2_p + j * kH);
@@ -475,47 +652,59 @@ struct MlpKernel {
         const float g = d_o_p[j * K + r];
         dw3r[r] += hj * g;
         dh += w3r[r] * g;
+        db3r[r] += g;
       }
-      Eigen::Map<V16>(d_h2_p + j * kH) = dh;
+      Eigen::Map<V16>(d_h2_p + j * kH) = (hj.array() > 0.0f).select(dh, 0.0f);
     }
-    for (int r = 0; r < K; ++r) dw3.row(r) = dw3r[r].transpose();
-    db3 += d_o.rowwise().sum();
-    ReluMask(h2_p, d_h2_p, kH * n);
-    dw2.noalias() += d_h2.lazyProduct(h1.transpose());
-    db2 += d_h2.rowwise().sum();
-    const Eigen::Matrix<float, kH, kH> w2t = w2.transpose();
-    d_h1.noalias() = w2t.lazyProduct(d_h2);
-    ReluMask(h1_p, d_h1_p, kH * n);
-    Layer1WeightGrad(d_h1_p, f_p, dw + Mlp::kW1Offset, n);
-    db1 += d_h1.rowwise().sum();
+    for (int r = 0; r < K; ++r) {
+      dw3.row(r) = dw3r[r].transpose();
+      db3[r] += db3r[r];
+    }
+    // Layer 2: dW2, db2, then d_h1 = W2ᵀ·d_h2 masked by h1's ReLU.
+    WeightGrad<kH>(d_h2_p, h1_p, dw + Mlp::kW2Offset, dw + Mlp::kB2Offset, n);
+    alignas(64) float w2t[kH * kH];
+    Eigen::Map<Eigen::Matrix<float, kH, kH>> w2t_map(w2t);
+    w2t_map = Eigen::Map<const Eigen::Matrix<float, kH, kH>>(w + Mlp::kW2Offset).transpose();
+    DenseLayer<kH, true>(w2t, nullptr, d_h2_p, h1_p, d_h1_p, n);
+    // Layer 1.
+    WeightGrad<kF>(d_h1_p, f_p, dw + Mlp::kW1Offset, dw + Mlp::kB1Offset, n);
     Layer1InputGrad(w + Mlp::kW1Offset, d_h1_p, d_f_p, n);
   }
 };
 
-// Calls fn(MlpKernel<K, N>{}) for out_dim k and tile width n.
+// Calls fn(MlpKernel<K>{}) for out_dim k.
 template <typename Fn>
-void RunMlp(int k, int n, Fn&& fn) {
+void RunMlp(int k, Fn&& fn) {
   if (k == 1) {
-    if (n == kMaxTile) {
-      fn(MlpKernel<1, kMaxTile>{});
-    } else {
-      fn(MlpKernel<1, Eigen::Dynamic>{});
-    }
+    fn(MlpKernel<1>{});
   } else {
     assert(k == 3);
-    if (n == kMaxTile) {
-      fn(MlpKernel<3, kMaxTile>{});
-    } else {
-      fn(MlpKernel<3, Eigen::Dynamic>{});
-    }
+    fn(MlpKernel<3>{});
   }
 }
 
-// Adds dL/d(features) into the corner texels of `grad` (dense, texel-major); mark(t) records
-// texel t as touched.
-template <typename MarkFn>
+// acc[0..kC) ← (keep ? acc : 0) + w·d, branch-free (a stale texel's first touch in an epoch
+// reads zeros instead of its old values).
+inline void AccumulateTexel(float* __restrict acc, bool keep, float w, const float* __restrict d) {
+#if defined(__AVX512F__)
+  static_assert(kC == 32);
+  const __mmask16 m = static_cast<__mmask16>(-static_cast<int>(keep));
+  const __m512 ws = _mm512_set1_ps(w);
+  const __m512 a0 = _mm512_maskz_load_ps(m, acc), a1 = _mm512_maskz_load_ps(m, acc + 16);
+  _mm512_store_ps(acc, _mm512_fmadd_ps(ws, _mm512_load_ps(d), a0));
+  _mm512_store_ps(acc + 16, _mm512_fmadd_ps(ws, _mm512_load_ps(d + 16), a1));
+#else
+  if (!keep) std::memset(acc, 0, kC * sizeof(float));
+  Eigen::Map<Vec32f>(acc) += w * Eigen::Map<const Vec32f>(d);
+#endif
+}
+
+// Adds dL/d(features) into the corner texels of `grad` (dense, texel-major, 64-byte aligned);
+// touch(t) records texel t as touched and returns whether its accumulators already hold this
+// epoch's values (else they are overwritten).
+template <typename TouchFn>
 void Scatter(const FeaturePlanes& planes, int n, const FieldWorkspace::Impl::Corners& tile,
-             const float* d_features, float* grad, MarkFn&& mark) {
+             const float* d_features, float* grad, TouchFn&& touch) {
   uint32_t width[kPlanesPerSet];
   int stride[kPlanesPerSet];
   for (int p = 0; p < kPlanesPerSet; ++p) {
@@ -530,21 +719,16 @@ void Scatter(const FeaturePlanes& planes, int n, const FieldWorkspace::Impl::Cor
       }
     }
     for (int level = 0; level < kLevels; ++level) {
-      const Vec32f d = Eigen::Map<const Vec32f>(d_features + j * kF + level * kC);
+      const float* d = d_features + j * kF + level * kC;
       for (int axes = 0; axes < kPlanesPerLevel; ++axes) {
         const int p = PlaneIndex(level, axes);
-        const float fu = tile.fu[p][j], fv = tile.fv[p][j];
         const uint32_t t00 = tile.base[p][j], t01 = t00 + width[p];
         float* g00 = grad + static_cast<size_t>(t00) * kC;
         float* g01 = g00 + stride[p];
-        Eigen::Map<Vec32f>(g00) += ((1 - fu) * (1 - fv)) * d;
-        Eigen::Map<Vec32f>(g00 + kC) += (fu * (1 - fv)) * d;
-        Eigen::Map<Vec32f>(g01) += ((1 - fu) * fv) * d;
-        Eigen::Map<Vec32f>(g01 + kC) += (fu * fv) * d;
-        mark(t00);
-        mark(t00 + 1);
-        mark(t01);
-        mark(t01 + 1);
+        AccumulateTexel(g00, touch(t00), tile.w[0][p][j], d);
+        AccumulateTexel(g00 + kC, touch(t00 + 1), tile.w[1][p][j], d);
+        AccumulateTexel(g01, touch(t01), tile.w[2][p][j], d);
+        AccumulateTexel(g01 + kC, touch(t01 + 1), tile.w[3][p][j], d);
       }
     }
   }
@@ -579,7 +763,7 @@ void NeuralGraspnessField::Forward(absl::Span<const Vec3f> points_W, HeadMask he
     Gather(planes_[b], n, ws.corners[src], tile.features);
 
     const int k = decoders_[b].out_dim();
-    RunMlp(k, n, [&](auto kernel) {
+    RunMlp(k, [&](auto kernel) {
       kernel.Forward(decoders_[b].params().data(), n, tile.features, tile.h1, tile.h2, tile.out);
     });
     float* y = tile.out;
@@ -637,14 +821,26 @@ void NeuralGraspnessField::Backward(FieldWorkspace& workspace, FieldOutputGrads 
         break;
     }
 
-    RunMlp(k, n, [&](auto kernel) {
+    RunMlp(k, [&](auto kernel) {
       kernel.Backward(decoders_[b].params().data(), out->decoder_[b].data(), n, tile.features,
                       tile.h1, tile.h2, dy, ws.d_h2, ws.d_h1, ws.d_features);
     });
 
     FieldGradients::PlaneGrad& pg = out->EnsureAllocated(b);
-    Scatter(planes_[b], n, ws.corners[ws.corner_src[b]], ws.d_features, pg.grad,
-            [&pg](uint32_t t) { pg.Touch(t); });
+    // TouchNoZero, branch-free (the list has a spare slot for the unconditional write), with the
+    // bookkeeping in locals (so the accumulator stores cannot alias it).
+    uint8_t* __restrict stamp = pg.stamp.get();
+    uint32_t* __restrict list = pg.list.get();
+    uint32_t count = pg.count;
+    const uint8_t epoch = pg.epoch;
+    Scatter(planes_[b], n, ws.corners[ws.corner_src[b]], ws.d_features, pg.grad, [&](uint32_t t) {
+      const bool was = stamp[t] == epoch;
+      stamp[t] = epoch;
+      list[count] = t;
+      count += !was;
+      return was;
+    });
+    pg.count = count;
   }
 }
 

@@ -1,5 +1,6 @@
 #include "ngf/field/sparse_adam.h"
 
+#include <immintrin.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -192,12 +193,15 @@ void SparseAdam::Step(const FieldGradients& grads, NeuralGraspnessField* field) 
   for (int b = 0; b < kNumBranches; ++b) {
     const int group = PlaneGroup(b);
     if (!active[group]) continue;
-    const absl::Span<const uint32_t> touched = grads.touched_texels(b);
-    if (touched.empty()) continue;
+    if (grads.touched_texels(b).empty()) continue;
+    // In texel order: the four texel-major arrays are walked forwards (about half the texels of
+    // a set are touched per mapping iteration, so this is close to streaming).
+    std::vector<uint32_t>& touched = sorted_texels_;
+    grads.SortedTouchedTexels(b, &touched);
     float* p = field->planes(b).data().data();
     float* m = state_.plane_m(b).data();
     float* v = state_.plane_v(b).data();
-    const float* g = grads.plane_grad(b).data();
+    const float* g = grads.touched_plane_grad(b);
     const Consts kg = k[group];
     constexpr size_t kAhead = 4;  // prefetch distance (texels)
     tbb::parallel_for(tbb::blocked_range<size_t>(0, touched.size(), 2048),
@@ -225,6 +229,73 @@ void SparseAdam::Step(const FieldGradients& grads, NeuralGraspnessField* field) 
   if (active[kDecodersGroup]) {
     Update(field->beta(), state_.beta_m(), state_.beta_v(), grads.beta_grad(), k[kDecodersGroup]);
   }
+}
+
+void SparseAdam::StepAndClear(absl::Span<FieldGradients* const> parts,
+                              NeuralGraspnessField* field) {
+  std::array<Consts, kNumParamGroups> k{};
+  const std::array<bool, kNumParamGroups> active = BeginStep(options_, state_, &k);
+  const std::vector<const FieldGradients*> cparts(parts.begin(), parts.end());
+  for (int b = 0; b < kNumBranches; ++b) {
+    const int group = PlaneGroup(b);
+    if (!active[group]) continue;
+    std::vector<uint32_t>& touched = sorted_texels_;
+    FieldGradients::SortedTouchedUnion(cparts, b, &touched);
+    if (touched.empty()) continue;
+    std::vector<FieldGradients::TouchedView> views;
+    for (const FieldGradients* g : cparts) {
+      if (!g->touched_texels(b).empty()) views.push_back(g->touched_view(b));
+    }
+    float* p = field->planes(b).data().data();
+    float* m = state_.plane_m(b).data();
+    float* v = state_.plane_v(b).data();
+    const Consts kg = k[group];
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, touched.size(), 2048),
+        [&](const tbb::blocked_range<size_t>& r) {
+          using A = Eigen::Array<float, kChannels, 1>;
+          alignas(64) float g[kChannels];
+          Eigen::Map<A> ga(g);
+          for (size_t i = r.begin(); i < r.end(); ++i) {
+            const uint32_t t = touched[i];
+            // The parts in order, as Reduce sums them; a part that did not touch
+            // t adds zeros (branch-free), which can only change the sign of a
+            // zero sum.
+            ga.setZero();
+            for (const FieldGradients::TouchedView& view : views) {
+#if defined(__AVX512F__)
+              static_assert(kChannels == 32);
+              const __mmask16 mk = static_cast<__mmask16>(-static_cast<int>(view.touched(t)));
+              const float* x = view.texel(t);
+              _mm512_store_ps(g, _mm512_add_ps(_mm512_load_ps(g), _mm512_maskz_load_ps(mk, x)));
+              _mm512_store_ps(
+                  g + 16, _mm512_add_ps(_mm512_load_ps(g + 16), _mm512_maskz_load_ps(mk, x + 16)));
+#else
+              if (view.touched(t)) ga += Eigen::Map<const A>(view.texel(t));
+#endif
+            }
+            const size_t base = static_cast<size_t>(t) * kChannels;
+            UpdateTexel(p + base, m + base, v + base, g, kg);
+          }
+        });
+  }
+  // Decoders and β from the parts' sums, formed as Reduce forms them (0 + part 0 + part 1 …).
+  for (int b = 0; b < kNumBranches; ++b) {
+    const int group = DecoderGroup(b);
+    if (!active[group]) continue;
+    std::vector<float> sum(field->decoder(b).num_params(), 0.0f);
+    for (const FieldGradients* g : cparts) {
+      for (size_t i = 0; i < sum.size(); ++i) sum[i] += g->decoder_grad(b)[i];
+    }
+    UpdateDense(field->decoder(b).params(), state_.decoder_m(b), state_.decoder_v(b), sum,
+                k[group]);
+  }
+  if (active[kDecodersGroup]) {
+    float beta_grad = 0;
+    for (const FieldGradients* g : cparts) beta_grad += g->beta_grad();
+    Update(field->beta(), state_.beta_m(), state_.beta_v(), beta_grad, k[kDecodersGroup]);
+  }
+  for (FieldGradients* g : parts) g->Clear();
 }
 
 void DenseAdamReference::Step(const FieldGradients& grads, NeuralGraspnessField* field) {

@@ -352,6 +352,128 @@ TEST(FieldThreadsTest, ReduceAndClear) {
   }
 }
 
+// Equal touched lists (same order) and equal values (==, so ±0 match) at every touched texel.
+::testing::AssertionResult SameSparseGrad(const FieldGradients& a, const FieldGradients& b,
+                                          int branch) {
+  const auto ta = a.touched_texels(branch), tb = b.touched_texels(branch);
+  if (!std::equal(ta.begin(), ta.end(), tb.begin(), tb.end())) {
+    return ::testing::AssertionFailure()
+           << "touched lists differ: " << ta.size() << " vs " << tb.size() << " texels";
+  }
+  for (uint32_t t : ta) {
+    if (!a.touched(branch, t) || !b.touched(branch, t)) {
+      return ::testing::AssertionFailure() << "texel " << t << " listed but not touched()";
+    }
+    for (int c = 0; c < kChannels; ++c) {
+      const float x = a.touched_plane_grad(branch)[size_t{t} * kChannels + c];
+      const float y = b.touched_plane_grad(branch)[size_t{t} * kChannels + c];
+      if (!(x == y)) {
+        return ::testing::AssertionFailure()
+               << "texel " << t << " channel " << c << ": " << x << " vs " << y;
+      }
+    }
+  }
+  return ::testing::AssertionSuccess();
+}
+
+// Clear only starts a new epoch; stale accumulators must read as zero on the next touch, in
+// Backward (the branch-free scatter), Add and TouchTexel, also across the 8-bit epoch wrap.
+TEST(FieldGradientsTest, ReusedAccumulatorsEqualFreshOnes) {
+  const NeuralGraspnessField field = MakeField(SmallConfig(0.3f));
+  FieldWorkspace ws;
+  FieldGradients reused(field), sum(field);
+  Rng rng(23);
+  for (int cycle = 0; cycle < 300; ++cycle) {
+    Batch batch(rng, 1 + static_cast<int>(rng.UniformInt(kMaxTile)), field.bounds_W());
+    const HeadMask heads = cycle % 3 == 0 ? kAllHeads : (1u << (cycle % kNumBranches));
+    FieldGradients fresh(field), fresh_sum(field);
+    field.Forward(batch.points, heads, ws, {});
+    reused.Clear();
+    field.Backward(ws, batch.grads(), &reused);
+    field.Backward(ws, batch.grads(), &fresh);
+    const uint32_t extra = static_cast<uint32_t>(rng.UniformInt(field.planes(0).num_texels()));
+    reused.TouchTexel(0, extra)[1] += 1.0f;
+    fresh.TouchTexel(0, extra)[1] += 1.0f;
+    sum.Clear();
+    sum.Add(reused);
+    fresh_sum.Add(fresh);
+    for (int b = 0; b < kNumBranches; ++b) {
+      SCOPED_TRACE(::testing::Message() << "cycle " << cycle << " " << BranchName(b));
+      ASSERT_TRUE(SameSparseGrad(reused, fresh, b));
+      ASSERT_TRUE(SameSparseGrad(sum, fresh_sum, b));
+      ASSERT_TRUE(BitEqual(reused.decoder_grad(b), fresh.decoder_grad(b)));
+      std::vector<uint32_t> sorted;
+      reused.SortedTouchedTexels(b, &sorted);
+      ASSERT_EQ(sorted, SortedTouched(reused, b));
+      if (cycle % 97 == 0) {  // the dense view (which also restamps stale texels)
+        ASSERT_TRUE(AllClose(DensePlaneGrad(reused, b), DensePlaneGrad(fresh, b), 0, "dense"));
+      }
+    }
+  }
+}
+
+// Reduce (storage swap into an empty branch, fused add + clear otherwise) against the plain
+// texel-by-texel ReduceReference, into an empty and into a non-empty total.
+TEST(FieldGradientsTest, ReduceEqualsReduceReference) {
+  const NeuralGraspnessField field = MakeField(SmallConfig(0.3f));
+  FieldWorkspace ws;
+  std::vector<FieldGradients> fast, slow;
+  for (int t = 0; t < 3; ++t) {
+    fast.emplace_back(field);
+    slow.emplace_back(field);
+  }
+  FieldGradients total(field), total_ref(field);
+  Rng rng(31);
+  for (int round = 0; round < 4; ++round) {
+    for (int t = 0; t < 3; ++t) {
+      Batch batch(rng, 40 + 30 * t, field.bounds_W());
+      // Part 1 has no graspness gradients; round 1 also puts some into the totals first.
+      const HeadMask heads = t == 1 ? (kGeometry | kColor) : kAllHeads;
+      field.Forward(batch.points, heads, ws, {});
+      field.Backward(ws, batch.grads(), &fast[t]);
+      field.Backward(ws, batch.grads(), &slow[t]);
+      fast[t].beta_grad() = slow[t].beta_grad() = 0.25f * t;
+      if (round == 1 && t == 0) {
+        field.Backward(ws, batch.grads(), &total);
+        field.Backward(ws, batch.grads(), &total_ref);
+      }
+    }
+    std::vector<FieldGradients*> pf, ps;
+    for (int t = 0; t < 3; ++t) {
+      pf.push_back(&fast[t]);
+      ps.push_back(&slow[t]);
+    }
+    for (int b = 0; b < kNumBranches; ++b) {
+      std::set<uint32_t> all;
+      for (const FieldGradients& g : fast) {
+        all.insert(g.touched_texels(b).begin(), g.touched_texels(b).end());
+      }
+      std::vector<uint32_t> u;
+      const std::vector<const FieldGradients*> cf(pf.begin(), pf.end());
+      FieldGradients::SortedTouchedUnion(cf, b, &u);
+      EXPECT_EQ(u, std::vector<uint32_t>(all.begin(), all.end())) << BranchName(b);
+    }
+    Reduce(absl::MakeSpan(pf), &total);
+    ReduceReference(absl::MakeSpan(ps), &total_ref);
+    EXPECT_EQ(total.beta_grad(), total_ref.beta_grad());
+    for (int b = 0; b < kNumBranches; ++b) {
+      SCOPED_TRACE(::testing::Message() << "round " << round << " " << BranchName(b));
+      EXPECT_TRUE(SameSparseGrad(total, total_ref, b));
+      EXPECT_TRUE(BitEqual(total.decoder_grad(b), total_ref.decoder_grad(b)));
+      EXPECT_TRUE(AllClose(DensePlaneGrad(total, b), DensePlaneGrad(total_ref, b), 0, "dense"));
+      for (int t = 0; t < 3; ++t) {
+        EXPECT_TRUE(fast[t].touched_texels(b).empty());
+        for (float v : fast[t].decoder_grad(b)) ASSERT_EQ(v, 0.0f);
+      }
+    }
+    for (int t = 0; t < 3; ++t) EXPECT_EQ(fast[t].beta_grad(), 0.0f);
+    if (round != 0) {
+      total.Clear();
+      total_ref.Clear();
+    }
+  }
+}
+
 // Fixed seed + one slot: a short training run is bit-identical run to run.
 TEST(FieldDeterminismTest, TrainingRunsAreReproducible) {
   auto run = [](uint64_t seed) {

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "field_test_util.h"
@@ -140,6 +142,73 @@ TEST(SparseAdamTest, UntouchedTexelsStayBitIdentical) {
     EXPECT_GT(in2, 100) << BranchName(br);
     EXPECT_GT(dense_moved, only1 / 2) << BranchName(br);  // the test can tell the difference
   }
+}
+
+// The fused StepAndClear against Reduce into a total + Step: identical parameters and moments
+// over several steps, with parts that touch different texels, a part without graspness
+// gradients, and a phase with frozen groups; the parts end cleared.
+TEST(SparseAdamTest, StepAndClearEqualsReduceThenStep) {
+  NeuralGraspnessField fa = MakeField(SmallConfig(0.1f));
+  NeuralGraspnessField fb = MakeField(SmallConfig(0.1f));
+  SparseAdam aa = *SparseAdam::Create(fa), ab = *SparseAdam::Create(fb);
+  std::vector<FieldGradients> pa, pb;
+  for (int t = 0; t < 3; ++t) {
+    pa.emplace_back(fa);
+    pb.emplace_back(fb);
+  }
+  FieldGradients total(fa);
+  FieldWorkspace ws;
+  Rng rng(41);
+  for (int step = 0; step < 6; ++step) {
+    if (step == 3) {  // phase B: only the graspness groups train
+      for (SparseAdam* a : {&aa, &ab}) {
+        ASSERT_TRUE(a->set_lr(kGeometryPlanesGroup, 0).ok());
+        ASSERT_TRUE(a->set_lr(kAppearancePlanesGroup, 0).ok());
+        ASSERT_TRUE(a->set_lr(kDecodersGroup, 0).ok());
+      }
+    }
+    for (int t = 0; t < 3; ++t) {
+      const std::vector<Vec3f> pts = RandomPoints(rng, 50 + 20 * t, fa.bounds_W());
+      const std::vector<float> gs = RandomVector(rng, pts.size()),
+                               gc = RandomVector(rng, 3 * pts.size()),
+                               gg = RandomVector(rng, pts.size());
+      const HeadMask heads = t == 1 ? (kGeometry | kColor) : kAllHeads;
+      fa.Forward(pts, heads, ws, {});
+      fa.Backward(ws, {gs, gc, gg}, &pa[t]);
+      fb.Forward(pts, heads, ws, {});
+      fb.Backward(ws, {gs, gc, gg}, &pb[t]);
+      pa[t].beta_grad() = pb[t].beta_grad() = static_cast<float>(rng.Uniform(-1, 1));
+    }
+    std::vector<FieldGradients*> qa, qb;
+    for (int t = 0; t < 3; ++t) {
+      qa.push_back(&pa[t]);
+      qb.push_back(&pb[t]);
+    }
+    total.Clear();
+    Reduce(absl::MakeSpan(qa), &total);
+    aa.Step(total, &fa);
+    ab.StepAndClear(absl::MakeSpan(qb), &fb);
+    for (int b = 0; b < kNumBranches; ++b) {
+      SCOPED_TRACE(::testing::Message() << "step " << step << " " << BranchName(b));
+      ASSERT_TRUE(BitEqual(fa.planes(b).data(), fb.planes(b).data()));
+      ASSERT_TRUE(BitEqual(fa.decoder(b).params(), fb.decoder(b).params()));
+      // == rather than memcmp: a moment may differ in the sign of a zero (Reduce adds 0 + g where
+      // StepAndClear copies g), which never changes a parameter.
+      for (auto [x, y] : {std::pair(aa.state().plane_m(b), ab.state().plane_m(b)),
+                          std::pair(aa.state().plane_v(b), ab.state().plane_v(b))}) {
+        ASSERT_TRUE(std::equal(x.begin(), x.end(), y.begin(), y.end()));
+      }
+      for (const FieldGradients& g : pb) {
+        EXPECT_TRUE(g.touched_texels(b).empty());
+        for (float v : g.decoder_grad(b)) ASSERT_EQ(v, 0.0f);
+      }
+    }
+    ASSERT_EQ(fa.beta(), fb.beta());
+    for (const FieldGradients& g : pb) EXPECT_EQ(g.beta_grad(), 0.0f);
+    for (int g = 0; g < kNumParamGroups; ++g) EXPECT_EQ(aa.step(g), ab.step(g));
+  }
+  EXPECT_EQ(aa.step(kGeometryPlanesGroup), 3);
+  EXPECT_EQ(aa.step(kGraspnessPlanesGroup), 6);
 }
 
 // lr = 0 freezes a group: parameters, moments and step counter untouched, although the

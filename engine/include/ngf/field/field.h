@@ -101,9 +101,11 @@ class NeuralGraspnessField;
 
 // Gradient accumulators with the field's shapes. Plane gradients are dense per set (texel-major
 // like FeaturePlanes), allocated zeroed (lazily committed pages, see detail::AllocateZeroed) the
-// first time a branch receives gradients, plus a list of touched texels in first-touch order, so
-// Clear, Add and the sparse Adam step cost O(touched texels). Decoder gradients use the Mlp
-// parameter layout. Not thread-safe: one object per thread or task slot.
+// first time a branch receives gradients, plus a list of touched texels in first-touch order and
+// per-texel epoch stamps: Clear is O(1) for the planes (a texel's stale accumulators are zeroed
+// when it is next touched), Add and the sparse Adam step cost O(touched texels). Decoder
+// gradients use the Mlp parameter layout. Not thread-safe: one object per thread or task slot
+// (this includes the const plane_grad, which zeroes stale texels).
 class FieldGradients {
  public:
   explicit FieldGradients(const NeuralGraspnessField& field);
@@ -111,7 +113,7 @@ class FieldGradients {
   FieldGradients(FieldGradients&&) noexcept;
   FieldGradients& operator=(FieldGradients&&) noexcept;
 
-  // Zeroes everything (touched texels only for the planes); keeps the allocations.
+  // Zeroes everything (O(1) for the planes: starts a new epoch); keeps the allocations.
   void Clear();
   // this += other (same field shapes), O(other's touched texels).
   void Add(const FieldGradients& other);
@@ -121,9 +123,30 @@ class FieldGradients {
   // exactly 0 (at the far border the lower corner gets weight 0, the upper weight 1).
   absl::Span<const uint32_t> touched_texels(int branch) const;
   bool touched(int branch, uint32_t texel) const;
+  // The same texels as touched_texels, in increasing order (so a pass over them walks the
+  // texel-major arrays forwards), written to *out. O(num_texels) (a scan of one byte per texel).
+  void SortedTouchedTexels(int branch, std::vector<uint32_t>* out) const;
+  // The texels touched in any of `parts` for `branch`, in increasing order. O(num_texels).
+  static void SortedTouchedUnion(absl::Span<const FieldGradients* const> parts, int branch,
+                                 std::vector<uint32_t>* out);
+  // A cheap per-texel view of a branch's touched set (valid until the next mutation): touched(t)
+  // as touched(branch, t), and the accumulators of a touched texel.
+  struct TouchedView {
+    const uint8_t* stamp = nullptr;  // null: the branch never received gradients
+    const float* grad = nullptr;
+    uint8_t epoch = 0;
+    bool touched(uint32_t t) const { return stamp != nullptr && stamp[t] == epoch; }
+    const float* texel(uint32_t t) const { return grad + static_cast<size_t>(t) * kChannels; }
+  };
+  TouchedView touched_view(int branch) const;
   // The dense plane gradient (num_texels × kChannels) or an empty span if the branch never
-  // received gradients (all zero).
+  // received gradients (all zero). O(num_texels) (zeroes the texels touched before the last
+  // Clear); for tests and dense code.
   absl::Span<const float> plane_grad(int branch) const;
+  // The same storage without that pass: only the kChannels values of the touched texels
+  // (touched_texels) are defined, at touched_plane_grad(b) + texel·kChannels. Null if the
+  // branch never received gradients. For the sparse optimiser.
+  const float* touched_plane_grad(int branch) const;
   // Marks `texel` touched and returns its kChannels accumulators (allocates the branch's dense
   // buffer on first use). For the kernels and for tests.
   float* TouchTexel(int branch, uint32_t texel);
@@ -137,8 +160,12 @@ class FieldGradients {
 
  private:
   friend class NeuralGraspnessField;
+  friend void Reduce(absl::Span<FieldGradients* const> parts, FieldGradients* out);
   struct PlaneGrad;
   PlaneGrad& EnsureAllocated(int branch);
+  // Adds other's plane gradients of `branch`; with clear_other, also clears them (and may then
+  // swap storage with `other` instead of adding, when this holds none).
+  void AddPlanes(int branch, FieldGradients& other, bool clear_other);
 
   std::array<uint32_t, kNumBranches> num_texels_{};
   std::array<std::unique_ptr<PlaneGrad>, kNumBranches> planes_;
@@ -147,8 +174,13 @@ class FieldGradients {
 };
 
 // Adds every part into *out in the given order and clears the parts. `out` must not be one of
-// the parts. Deterministic: the result depends only on the parts and their order.
+// the parts. Deterministic: the result depends only on the parts and their order. Cost
+// O(touched texels of the parts); a part added to a branch where *out has no touched texels
+// (e.g. the first part after out->Clear()) costs O(1): the two swap their storage.
 void Reduce(absl::Span<FieldGradients* const> parts, FieldGradients* out);
+// The plain texel-by-texel version of Reduce (TouchTexel + add, then Clear), for tests: equal
+// to Reduce (the same sums, touched lists in the same order) up to the sign of zeros.
+void ReduceReference(absl::Span<FieldGradients* const> parts, FieldGradients* out);
 
 class NeuralGraspnessField {
  public:

@@ -23,6 +23,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -104,6 +105,11 @@ class SparseAdam {
 
   // One Adam step of every active group (lr > 0) from `grads`, updating `field` in place.
   void Step(const FieldGradients& grads, NeuralGraspnessField* field);
+  // The same as `total.Clear(); Reduce(parts, &total); Step(total, field);` (the same parameters
+  // bit for bit; a moment can differ only in the sign of a zero) and leaves the parts cleared,
+  // but in one pass over the touched texels: each part's accumulators are summed where they are
+  // read, and no total is written and read back.
+  void StepAndClear(absl::Span<FieldGradients* const> parts, NeuralGraspnessField* field);
   // Zero moments and step counters (ActiveNGF recreates Adam for every view).
   void Reset() { state_.Reset(); }
 
@@ -116,6 +122,7 @@ class SparseAdam {
       : options_(options), state_(field) {}
   AdamOptions options_;
   AdamState state_;
+  std::vector<uint32_t> sorted_texels_;  // Step's scratch
 };
 
 // Obviously-correct dense Adam: every parameter of an active group is updated each step, with
