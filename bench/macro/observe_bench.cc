@@ -93,7 +93,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   scene::SceneConfig config;
   config.mapper.num_slots = threads;
   NGF_ASSIGN_OR_RETURN(auto scene, scene::Scene::Create(config, nullptr));
-  std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, reduce, adam;
+  std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, optimizer;
   std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac;
   double first_total = 0;
   for (size_t k = 0; k < frames.size(); ++k) {
@@ -116,8 +116,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     embree.push_back(s.embree_ms);
     sampling.push_back((a.sampling_s + b.sampling_s) * 1e3);
     field.push_back((a.field_s + b.field_s) * 1e3);
-    reduce.push_back((a.reduce_s + b.reduce_s) * 1e3);
-    adam.push_back((a.adam_s + b.adam_s) * 1e3);
+    optimizer.push_back((a.optimizer_s + b.optimizer_s) * 1e3);
     head_frac.push_back(static_cast<double>(a.head_samples + b.head_samples) /
                         std::max<int64_t>(1, a.samples + b.samples));
     mc_ms.push_back(s.mesh.mc_ms);
@@ -139,8 +138,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   PrintResult(out, "observe_stages",
               {{"sampling_ms", Fixed(Median(sampling), 1)},
                {"field_fwd_bwd_ms", Fixed(Median(field), 1)},
-               {"reduce_ms", Fixed(Median(reduce), 1)},
-               {"adam_ms", Fixed(Median(adam), 1)},
+               {"reduce_adam_ms", Fixed(Median(optimizer), 1)},
                {"head_sample_fraction", Fixed(Median(head_frac), 3)},
                {"mesh_ms", Fixed(Median(mesh), 1)},
                {"embree_ms", Fixed(Median(embree), 1)}});

@@ -75,7 +75,6 @@ struct Slot {
 
 struct Mapper::TrainBuffers {
   std::vector<Slot> slots;
-  std::unique_ptr<FieldGradients> total;
 };
 
 Mapper::Mapper(const MapperConfig& config) : config_(config), rng_(config.seed) {}
@@ -206,10 +205,8 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
     train_ = std::make_unique<TrainBuffers>();
     train_->slots.resize(num_slots);
     for (Slot& s : train_->slots) s.grads = std::make_unique<FieldGradients>(*field_);
-    train_->total = std::make_unique<FieldGradients>(*field_);
   }
   std::vector<Slot>& slots = train_->slots;
-  FieldGradients& total = *train_->total;
   const Bounds3f& box = field_->bounds_W();
   const render::LossWeights& lw = config_.weights;
   Batch batch;
@@ -403,7 +400,7 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
 
     ps.field_s += stage.ElapsedSeconds();
     stage.Reset();
-    // 3. Ordered reduction and the Adam step.
+    // 3. Ordered reduction of the slot gradients and the Adam step, in one pass.
     std::vector<FieldGradients*> parts;
     render::LossTerms terms;
     for (Slot& s : slots) {
@@ -412,12 +409,8 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
       ps.samples += s.samples;
       ps.head_samples += s.head_samples;
     }
-    total.Clear();
-    field::Reduce(parts, &total);
-    ps.reduce_s += stage.ElapsedSeconds();
-    stage.Reset();
-    adam_->Step(total, field_.get());
-    ps.adam_s += stage.ElapsedSeconds();
+    adam_->StepAndClear(parts, field_.get());  // ordered reduction fused with the step
+    ps.optimizer_s += stage.ElapsedSeconds();
     const double loss = terms.Total(lw);
     if (ps.iterations == 0) ps.first_loss = loss;
     ps.last_loss = loss;

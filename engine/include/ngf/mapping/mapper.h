@@ -72,9 +72,9 @@ struct PhaseStats {
   render::LossTerms last_terms;
   double seconds = 0;
   // Split of `seconds`: ray drawing + sampling (incl. Embree guides), the fused
-  // field forward/render/loss/backward over tiles, the gradient reduction and
-  // the Adam step.
-  double sampling_s = 0, field_s = 0, reduce_s = 0, adam_s = 0;
+  // field forward/render/loss/backward over tiles, and the optimiser (ordered
+  // reduction of the slot gradients fused with the Adam step).
+  double sampling_s = 0, field_s = 0, optimizer_s = 0;
   // Samples through the geometry head, and through the phase's colour or
   // graspness head (those with weight ≥ head_weight_threshold).
   int64_t samples = 0, head_samples = 0;
