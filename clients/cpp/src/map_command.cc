@@ -13,20 +13,21 @@ namespace ngf::cli {
 int RunMapCommand(int argc, char** argv) {
   const Args args = Args::Parse(argc, argv, 2, {"help", "no-noise", "all", "no-eval"});
   if (args.GetBool("help")) {
-    std::cout << "usage: ngf map [scene flags] [--views LIST | --all | --walk START:STEPS]\n"
-                 "               [--out DIR] [--save FILE] [--graspness gt|none] [--no-eval]\n"
-                 "  Maps perception-space views of a simulated scene (default: view 0 and a\n"
-                 "  10-step random walk on the 9-11 cm ring, --walk-seed N; --even N: N views\n"
-                 "  evenly spread over the 256) into a Neural\n"
-                 "  Graspness Field, prints per-stage timings per view and the quality against\n"
-                 "  the simulator's truth, and writes DIR/mesh_graspness.ply, DIR/mesh_rgb.ply\n"
-                 "  and the rendered depth/colour/graspness PNGs of the mapped views.\n"
-                 "  --graspness gt: graspness targets from the simulator's labels (computed\n"
-                 "  once and cached, --cache DIR); none: geometry and colour only.\n"
-                 "  Mapper: --iterations-first N (100), --iterations N (50 per phase),\n"
-                 "  --rays N (1000), --mapper-seed N, --threads N, --voxel M (0.005).\n"
-                 "  Sensor: --downsample F (default 2), --no-noise, --sensor-seed N.\n"
-                 "  Evaluation: --eval-downsample F (default 4) of the 1280x720 camera.\n";
+    std::cout
+        << "usage: ngf map [scene flags] [--views LIST | --all | --even N | --walk START:STEPS]\n"
+           "               [--out DIR] [--save FILE] [--graspness gt|none] [--no-eval]\n"
+           "  Maps perception-space views of a simulated scene into a Neural Graspness\n"
+           "  Field: by default view 0 and a 10-step random walk on the 9-11 cm ring\n"
+           "  (--walk-seed N); --even N takes N views spread evenly over the 256. Prints\n"
+           "  per-stage timings per view and the quality against the simulator's truth,\n"
+           "  and writes DIR/mesh_graspness.ply, DIR/mesh_rgb.ply and the rendered\n"
+           "  depth/colour/graspness PNGs of the mapped views (default DIR ngf_map_out).\n"
+           "  --graspness gt: graspness targets from the simulator's labels (computed\n"
+           "  once and cached, --cache DIR); none: geometry and colour only.\n"
+           "  Mapper: --iterations-first N (100), --iterations N (50 per phase),\n"
+           "  --rays N (1000), --mapper-seed N, --threads N, --voxel M (0.005).\n"
+           "  Sensor: --downsample F (default 2), --no-noise, --sensor-seed N.\n"
+           "  Evaluation: --eval-downsample F (default 4) of the 1280x720 camera.\n";
     return 0;
   }
   std::set<std::string> known = {"scene", "split", "seed", "objects", "help", "out", "save"};
