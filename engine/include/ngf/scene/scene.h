@@ -16,9 +16,10 @@
 // a valid scene. The new mesh also becomes the mapper's surface guide for rays
 // without depth.
 //
-// Thread safety: Observe, Load-into and other mutations must not overlap each
-// other or Render / ExportMesh (one writer; the server serialises per scene).
-// ray_scene() and mesh() may be called from any thread at any time.
+// Thread safety: Observe, ObserveWithTarget and RefreshMesh mutate the scene
+// and must not overlap each other or Render / ExportMesh / Save (one writer;
+// a server serialises the calls per scene). ray_scene() and mesh() may be
+// called from any thread at any time: they return snapshots that stay valid.
 #ifndef NGF_SCENE_SCENE_H_
 #define NGF_SCENE_SCENE_H_
 
