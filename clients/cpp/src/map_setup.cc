@@ -1,6 +1,7 @@
 #include "ngf/cli/map_setup.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "absl/strings/numbers.h"
@@ -149,6 +150,17 @@ absl::Status WriteMappingOutputs(const std::string& dir, const scene::Scene& sce
     NGF_RETURN_IF_ERROR(io::WriteColorPng(stem + "_rgb.png", rgb));
     NGF_RETURN_IF_ERROR(
         io::WriteFloatColormapPng(stem + "_graspness.png", r.graspness, 0.0f, 1.0f));
+    if (i < result.truths.size()) {
+      // Signed rendered − true depth on object pixels, −2 cm (blue) … +2 cm (red); black elsewhere.
+      const RgbdFrame& truth = result.truths[i];
+      FloatImage err(r.depth_m.width(), r.depth_m.height(), 1, std::nanf(""));
+      for (size_t k = 0; k < err.num_pixels(); ++k) {
+        if (truth.label.data()[k] > 0 && truth.depth_m.data()[k] > 0) {
+          err.data()[k] = r.depth_m.data()[k] - truth.depth_m.data()[k];
+        }
+      }
+      NGF_RETURN_IF_ERROR(io::WriteFloatColormapPng(stem + "_depth_error.png", err, -0.02f, 0.02f));
+    }
   }
   return absl::OkStatus();
 }

@@ -44,6 +44,7 @@ absl::StatusOr<SimMappingResult> MapSimViews(const sim::SimWorld& world,
     NGF_ASSIGN_OR_RETURN(eval::ViewQuality q, eval::CompareView(r, truth, target));
     result.views.Add(q);
     result.renders.push_back(std::move(r));
+    result.truths.push_back(std::move(truth));
   }
   if (options.mesh_samples > 0) {
     const std::shared_ptr<const TriangleMesh> mesh = scene->mesh();

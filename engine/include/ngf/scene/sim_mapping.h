@@ -43,6 +43,7 @@ struct SimMappingResult {
   eval::ViewQuality views;               // summed over the observed views (if evaluated)
   std::optional<eval::MeshQuality> mesh;
   std::vector<mapping::RenderedView> renders;  // per view (if evaluated)
+  std::vector<RgbdFrame> truths;               // the noise-free frames they were compared with
   double map_s = 0, eval_s = 0;
 };
 
