@@ -248,3 +248,43 @@ TEST(SceneTest, CreateRejectsBadConfig) {
 
 }  // namespace
 }  // namespace ngf::scene
+
+namespace ngf::scene {
+namespace {
+
+// Render without a measured depth samples around the mesh hit (Embree
+// surface-guided sampling): the same image as rendering with the mesh's own
+// depth as the guide.
+TEST(SceneTest, SurfaceGuidedRenderEqualsRenderGuidedByTheMeshDepth) {
+  auto scene = Scene::Create(SmallConfig(), std::make_shared<LabelModel>());
+  ASSERT_TRUE(scene.ok());
+  SphereScene sphere;
+  ASSERT_TRUE((*scene)->Observe(sphere.Render(View(0), 8)).ok());
+  const CameraIntrinsics K = *CameraIntrinsics::RealSenseD435().Downsampled(16);
+  const SE3 pose = View(1);
+  auto guided = (*scene)->mapper().Render(K, pose);
+  ASSERT_TRUE(guided.ok());
+  geometry::RayHits hits;
+  (*scene)->ray_scene()->CastCamera(K, pose, &hits);
+  DepthImage mesh_depth(K.width, K.height, 1, 0.0f);
+  size_t n_hit = 0;
+  for (size_t i = 0; i < hits.size(); ++i) {
+    if (hits.hit(i)) {
+      mesh_depth.data()[i] = hits.t[i];
+      ++n_hit;
+    }
+  }
+  ASSERT_GT(n_hit, hits.size() / 4);
+  auto explicit_guide = (*scene)->mapper().Render(K, pose, &mesh_depth);
+  ASSERT_TRUE(explicit_guide.ok());
+  EXPECT_TRUE(guided->depth_m == explicit_guide->depth_m);
+  EXPECT_TRUE(guided->graspness == explicit_guide->graspness);
+  // Without the guide mesh the sampling differs (importance sampling).
+  (*scene)->mutable_mapper().set_surface_guide(nullptr);
+  auto unguided = (*scene)->mapper().Render(K, pose);
+  ASSERT_TRUE(unguided.ok());
+  EXPECT_FALSE(unguided->depth_m == guided->depth_m);
+}
+
+}  // namespace
+}  // namespace ngf::scene
