@@ -91,6 +91,11 @@ FieldWorkspace& FieldWorkspace::operator=(FieldWorkspace&&) noexcept = default;
 int FieldWorkspace::size() const { return impl_->n; }
 HeadMask FieldWorkspace::heads() const { return impl_->heads; }
 
+FieldWorkspace& ThreadLocalWorkspace() {
+  thread_local FieldWorkspace ws;
+  return ws;
+}
+
 // ---------------------------------------------------------------------------------------------
 // FieldGradients
 

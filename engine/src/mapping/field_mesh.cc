@@ -108,7 +108,7 @@ absl::StatusOr<TriangleMesh> ExtractFieldMesh(const field::NeuralGraspnessField&
   // 1. Near-surface marching cubes on the TSDF (tanh, units of τ: the default
   //    Lipschitz bound 25 /m of NearSurfaceOptions is 1/τ for τ = 0.04 m).
   const geometry::ScalarFieldFn tsdf = [&field](absl::Span<const Vec3f> p, absl::Span<float> s) {
-    field::FieldWorkspace ws;
+    field::FieldWorkspace& ws = field::ThreadLocalWorkspace();
     for (size_t lo = 0; lo < p.size(); lo += field::kMaxTile) {
       const size_t n = std::min<size_t>(field::kMaxTile, p.size() - lo);
       field.Forward(p.subspan(lo, n), field::kGeometry, ws, {s.subspan(lo, n), {}, {}});
@@ -133,7 +133,7 @@ absl::StatusOr<TriangleMesh> ExtractFieldMesh(const field::NeuralGraspnessField&
   const size_t nv = mesh.vertices.size();
   std::vector<float> grasp(nv), rgb(3 * nv);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4 * field::kMaxTile), [&](const auto& r) {
-    field::FieldWorkspace ws;
+    field::FieldWorkspace& ws = field::ThreadLocalWorkspace();
     for (size_t lo = r.begin(); lo < r.end(); lo += field::kMaxTile) {
       const size_t n = std::min<size_t>(field::kMaxTile, r.end() - lo);
       field.Forward(

@@ -443,7 +443,7 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
   if (surface_guide_ != nullptr) surface_guide_->CastCamera(K, T_W_C, &mesh_hits);
   tbb::parallel_for(
       tbb::blocked_range<int>(0, num_pixels, 64), [&](const tbb::blocked_range<int>& pr) {
-        FieldWorkspace ws;
+        FieldWorkspace& ws = field::ThreadLocalWorkspace();
         float t[kMaxTile], sdf[kMaxTile], rgb[3 * kMaxTile], grasp[kMaxTile], w[kMaxTile];
         Vec3f pts[kMaxTile];
         for (int p = pr.begin(); p != pr.end(); ++p) {

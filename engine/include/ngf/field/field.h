@@ -97,6 +97,14 @@ class FieldWorkspace {
   std::unique_ptr<Impl> impl_;
 };
 
+// A FieldWorkspace owned by the calling thread, created on first use and kept
+// for the thread's lifetime: for code that runs Forward from many short TBB
+// tasks (rendering, marching cubes) and would otherwise allocate ~210 KB per
+// task. Use it only between a Forward and its Backward inside one task, with
+// no TBB wait in between (a wait could run another task on this thread that
+// uses the same workspace).
+FieldWorkspace& ThreadLocalWorkspace();
+
 class NeuralGraspnessField;
 
 // Gradient accumulators with the field's shapes. Plane gradients are dense per set (texel-major
