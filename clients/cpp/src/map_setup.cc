@@ -16,15 +16,13 @@
 namespace ngf::cli {
 
 const std::set<std::string>& MapFlags() {
-  static const std::set<std::string> flags = {"views",       "all",
-                                              "walk",        "even",
-                                              "walk-seed",   "graspness",
-                                              "cache",       "iterations-first",
-                                              "iterations",  "rays",
-                                              "mapper-seed", "threads",
-                                              "voxel",       "downsample",
-                                              "no-noise",    "sensor-seed",
-                                              "no-eval",     "eval-downsample"};
+  static const std::set<std::string> flags = {
+      "views",          "all",         "walk",        "even",
+      "walk-seed",      "graspness",   "cache",       "iterations-first",
+      "iterations",     "rays",        "stratified",  "surface",
+      "beta-init",      "mapper-seed", "threads",     "voxel",
+      "downsample",     "no-noise",    "sensor-seed", "no-eval",
+      "eval-downsample"};
   return flags;
 }
 
@@ -90,6 +88,12 @@ absl::StatusOr<scene::SceneConfig> SceneConfigFromArgs(const Args& args) {
   NGF_ASSIGN_OR_RETURN(const int64_t seed, args.GetInt("mapper-seed", 0));
   NGF_ASSIGN_OR_RETURN(const int64_t threads, args.GetInt("threads", 0));
   NGF_ASSIGN_OR_RETURN(const double voxel, args.GetDouble("voxel", c.mesh.voxel_size_m));
+  NGF_ASSIGN_OR_RETURN(const int64_t strat, args.GetInt("stratified", m.n_stratified));
+  NGF_ASSIGN_OR_RETURN(const int64_t surf, args.GetInt("surface", m.n_surface));
+  NGF_ASSIGN_OR_RETURN(const double beta, args.GetDouble("beta-init", m.field.beta_init));
+  m.field.beta_init = static_cast<float>(beta);
+  m.n_stratified = static_cast<int>(strat);
+  m.n_surface = static_cast<int>(surf);
   m.first_view_iterations = static_cast<int>(first);
   m.iterations_per_phase = static_cast<int>(iters);
   m.rays_per_iteration = static_cast<int>(rays);
