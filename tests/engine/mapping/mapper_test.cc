@@ -86,15 +86,22 @@ TEST(MapperTest, LossDecreasesAndGraspnessIsLearned) {
 TEST(MapperTest, SameSeedSameResult) {
   SphereScene scene;
   const RgbdFrame f = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
-  double losses[2];
-  for (int k = 0; k < 2; ++k) {
-    auto mapper = Mapper::Create(SmallConfig());
-    ASSERT_TRUE(mapper.ok());
-    auto st = (*mapper)->Observe(f, {});
-    ASSERT_TRUE(st.ok());
-    losses[k] = st->phase_a.last_loss;
+  for (int slots : {1, 2}) {
+    double losses[2];
+    float beta[2];
+    for (int k = 0; k < 2; ++k) {
+      MapperConfig c = SmallConfig();
+      c.num_slots = slots;
+      auto mapper = Mapper::Create(c);
+      ASSERT_TRUE(mapper.ok());
+      auto st = (*mapper)->Observe(f, {});
+      ASSERT_TRUE(st.ok());
+      losses[k] = st->phase_a.last_loss;
+      beta[k] = (*mapper)->field().beta();
+    }
+    EXPECT_EQ(losses[0], losses[1]) << slots << " slots";
+    EXPECT_EQ(beta[0], beta[1]) << slots << " slots";
   }
-  EXPECT_EQ(losses[0], losses[1]);
 }
 
 // Several views of a single sphere: the rendered depth converges to the
