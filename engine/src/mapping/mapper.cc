@@ -424,6 +424,9 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
 absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3& T_W_C,
                                             const DepthImage* guide) const {
   NGF_RETURN_IF_ERROR(K.Validate());
+  if (auto pose = SE3::FromMatrix(T_W_C.matrix()); !pose.ok()) {
+    return Annotate(pose.status(), "render T_W_C");
+  }
   if (guide != nullptr && (guide->width() != K.width || guide->height() != K.height)) {
     return InvalidArgument("guide depth is ", guide->width(), "x", guide->height(),
                            ", intrinsics are ", K.width, "x", K.height);

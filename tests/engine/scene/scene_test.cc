@@ -122,6 +122,11 @@ TEST(SceneTest, RenderUsesTheMeshAndDownsamples) {
   ASSERT_GT(n, 50);
   EXPECT_LT(err / n, 0.02);
   EXPECT_FALSE((*scene)->Render(f.intrinsics, View(0), 0).ok());
+  SE3 bad = View(0);
+  bad.t().x() = std::nan("");
+  auto nan_pose = (*scene)->Render(f.intrinsics, bad, 1);
+  ASSERT_FALSE(nan_pose.ok());
+  EXPECT_NE(nan_pose.status().message().find("T_W_C"), std::string::npos) << nan_pose.status();
 }
 
 TEST(SceneTest, BadFramesAreRejectedAndLeaveTheSceneUnchanged) {

@@ -113,7 +113,9 @@ class Mapper {
   // `guide_depth` (same size) when > 0, else the hit of its ray on the surface
   // guide mesh — uses the training sampling (stratified + near-surface,
   // render::GuidedRaySamples, unperturbed); others use n_stratified samples,
-  // then n_surface importance samples from the TSDF weights.
+  // then n_surface importance samples from the TSDF weights. InvalidArgument
+  // for invalid intrinsics, a pose that is not finite and rigid, or a guide of
+  // the wrong size.
   absl::StatusOr<RenderedView> Render(const CameraIntrinsics& K, const SE3& T_W_C,
                                       const DepthImage* guide_depth = nullptr) const;
 
