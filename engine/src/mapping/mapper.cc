@@ -129,6 +129,14 @@ absl::Status Mapper::CheckFrame(const RgbdFrame& frame, const FloatImage& graspn
                            graspness.channels(), ", frame is ", frame.intrinsics.width, "x",
                            frame.intrinsics.height, "x1");
   }
+  for (int v = 0; v < graspness.height(); ++v) {
+    for (int u = 0; u < graspness.width(); ++u) {
+      if (!std::isfinite(graspness.at(u, v))) {
+        return InvalidArgument("graspness target at pixel (", u, ", ", v, ") is ",
+                               graspness.at(u, v), ": must be finite");
+      }
+    }
+  }
   size_t valid = 0, inside = 0, bad = 0;
   const Bounds3f& box = field_->bounds_W();
   for (int v = 0; v < frame.depth_m.height(); ++v) {

@@ -59,6 +59,11 @@ TEST(MapperTest, RejectsBadFramesAndKeepsState) {
   auto e = (*mapper)->Observe(good, FloatImage(3, 3, 1, 0.0f));
   ASSERT_FALSE(e.ok());
   EXPECT_NE(e.status().message().find("graspness"), std::string::npos);
+  FloatImage nan_target(good.depth_m.width(), good.depth_m.height(), 1, 0.5f);
+  nan_target.at(7, 5) = std::nanf("");
+  auto g = (*mapper)->Observe(good, nan_target);
+  ASSERT_FALSE(g.ok());
+  EXPECT_NE(g.status().message().find("pixel (7, 5)"), std::string::npos) << g.status();
 
   EXPECT_TRUE((*mapper)->keyframes().empty());
   EXPECT_EQ((*mapper)->adam().step(field::kGeometryPlanesGroup), 0);

@@ -3,7 +3,8 @@
 //
 // Observe(frame, graspness target):
 //  1. validates the frame (size vs intrinsics, finite rigid pose, some valid
-//     depth, some depth inside the field bounds) — on error nothing changes;
+//     depth, some depth inside the field bounds) and the graspness target
+//     (size, finite values) — on error nothing changes;
 //  2. appends it as a keyframe (without the frame's labels, which training
 //     does not use) and selects the window (keyframes.h);
 //  3. phase A (geometry + colour): iterations × rays_per_iteration rays drawn
