@@ -35,8 +35,8 @@ bool Sees(const CullCamera& c, const Vec3f& p_W) {
 int64_t CullUnseen(absl::Span<const Keyframe> keyframes, TriangleMesh* mesh) {
   std::vector<CullCamera> cams;
   for (const Keyframe& kf : keyframes) {
-    const SE3 T_C_W = kf.frame.T_W_C.inverse();
-    const CameraIntrinsics& K = kf.frame.intrinsics;
+    const SE3 T_C_W = kf.T_W_C.inverse();
+    const CameraIntrinsics& K = kf.intrinsics;
     cams.push_back({T_C_W.R().cast<float>(), T_C_W.t().cast<float>(), static_cast<float>(K.fx),
                     static_cast<float>(K.fy), static_cast<float>(K.cx), static_cast<float>(K.cy),
                     K.width, K.height});

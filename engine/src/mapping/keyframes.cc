@@ -1,24 +1,24 @@
 #include "ngf/mapping/keyframes.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace ngf::mapping {
 namespace {
 
 bool Overlaps(const Keyframe& cur, const Keyframe& other, Rng* rng) {
-  const RgbdFrame& f = cur.frame;
-  const CameraIntrinsics& K = f.intrinsics;
-  const SE3 T_O_W = other.frame.T_W_C.inverse();
-  const CameraIntrinsics& KO = other.frame.intrinsics;
+  const CameraIntrinsics& K = cur.intrinsics;
+  const SE3 T_O_W = other.T_W_C.inverse();
+  const CameraIntrinsics& KO = other.intrinsics;
   const double margin = 20.0 * KO.width / 1280.0;
   for (int r = 0; r < 50; ++r) {
     const int u = static_cast<int>(rng->UniformInt(K.width));
     const int v = static_cast<int>(rng->UniformInt(K.height));
-    const float D = f.depth_m.at(u, v);
+    const float D = cur.depth_m(u, v);
     if (!(D > 0)) continue;
     for (int k = 0; k < 8; ++k) {
       const double z = 0.8 * D + (0.2 * D + 0.5) * k / 7.0;
-      const Vec3d p_O = T_O_W * (f.T_W_C * K.Backproject(u, v, z));
+      const Vec3d p_O = T_O_W * (cur.T_W_C * K.Backproject(u, v, z));
       Vec2d uv;
       if (!KO.Project(p_O, &uv)) continue;
       if (uv.x() >= margin && uv.y() >= margin && uv.x() < KO.width - margin &&
@@ -31,6 +31,27 @@ bool Overlaps(const Keyframe& cur, const Keyframe& other, Rng* rng) {
 }
 
 }  // namespace
+
+Keyframe Keyframe::FromFrame(const RgbdFrame& frame, const FloatImage& graspness) {
+  Keyframe kf;
+  kf.intrinsics = frame.intrinsics;
+  kf.T_W_C = frame.T_W_C;
+  const int W = frame.depth_m.width(), H = frame.depth_m.height();
+  kf.depth_q = Image<uint16_t>(W, H, 1, 0);
+  for (size_t i = 0; i < kf.depth_q.num_pixels(); ++i) {
+    const float q = std::round(frame.depth_m.data()[i] / kKeyframeDepthUnit_m);
+    kf.depth_q.data()[i] = (q > 0 && q <= 65535.0f) ? static_cast<uint16_t>(q) : 0;
+  }
+  kf.rgb = frame.rgb;
+  if (!graspness.empty()) {
+    kf.graspness_q = Image<uint16_t>(W, H, 1, 0);
+    for (size_t i = 0; i < kf.graspness_q.num_pixels(); ++i) {
+      const float g = std::clamp(graspness.data()[i], 0.0f, 1.0f);
+      kf.graspness_q.data()[i] = static_cast<uint16_t>(std::lround(g * 65535.0f));
+    }
+  }
+  return kf;
+}
 
 std::vector<int> SelectWindow(const std::vector<Keyframe>& keyframes, int max_random, Rng* rng) {
   const int n = static_cast<int>(keyframes.size());

@@ -131,9 +131,10 @@ absl::Status Mapper::CheckFrame(const RgbdFrame& frame, const FloatImage& graspn
   }
   for (int v = 0; v < graspness.height(); ++v) {
     for (int u = 0; u < graspness.width(); ++u) {
-      if (!std::isfinite(graspness.at(u, v))) {
-        return InvalidArgument("graspness target at pixel (", u, ", ", v, ") is ",
-                               graspness.at(u, v), ": must be finite");
+      const float g = graspness.at(u, v);
+      if (!(g >= 0.0f && g <= 1.0f)) {
+        return InvalidArgument("graspness target at pixel (", u, ", ", v, ") is ", g,
+                               ": must be in [0, 1]");
       }
     }
   }
@@ -167,8 +168,7 @@ absl::Status Mapper::CheckFrame(const RgbdFrame& frame, const FloatImage& graspn
 absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const FloatImage& graspness) {
   NGF_RETURN_IF_ERROR(CheckFrame(frame, graspness));
   Timer total;
-  keyframes_.push_back({frame, graspness});
-  keyframes_.back().frame.label = LabelImage();  // simulation labels: not used for training
+  keyframes_.push_back(Keyframe::FromFrame(frame, graspness));
   ObserveStats stats;
   stats.keyframe = static_cast<int>(keyframes_.size()) - 1;
   const std::vector<int> window = SelectWindow(keyframes_, config_.max_window_random, &rng_);
@@ -187,7 +187,7 @@ absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const Float
   // Phase B: graspness with geometry frozen.
   if (config_.train_graspness) {
     bool any_target = false;
-    for (int k : window) any_target |= !keyframes_[k].graspness.empty();
+    for (int k : window) any_target |= keyframes_[k].has_graspness();
     if (any_target) {
       NGF_RETURN_IF_ERROR(adam_->set_lr(field::kGeometryPlanesGroup, 0.0f));
       NGF_RETURN_IF_ERROR(adam_->set_lr(field::kAppearancePlanesGroup, 0.0f));
@@ -229,14 +229,13 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
     const int per_frame = std::max(1, config_.rays_per_iteration / static_cast<int>(window.size()));
     for (int k : window) {
       const Keyframe& kf = keyframes_[k];
-      const RgbdFrame& fr = kf.frame;
       for (int r = 0; r < per_frame; ++r) {
-        const int u = static_cast<int>(rng_.UniformInt(fr.intrinsics.width));
-        const int v = static_cast<int>(rng_.UniformInt(fr.intrinsics.height));
-        const render::Ray ray = render::PixelRay(fr.intrinsics, fr.T_W_C, u, v);
+        const int u = static_cast<int>(rng_.UniformInt(kf.intrinsics.width));
+        const int v = static_cast<int>(rng_.UniformInt(kf.intrinsics.height));
+        const render::Ray ray = render::PixelRay(kf.intrinsics, kf.T_W_C, u, v);
         float t0, t1;
         if (!render::IntersectBox(ray.origin, ray.direction, box, &t0, &t1)) continue;
-        const float D = fr.depth_m.at(u, v);
+        const float D = kf.depth_m(u, v);
         if (D > 0 && t1 < D) continue;  // depth beyond the box
         TrainRay tr;
         tr.origin = ray.origin;
@@ -245,12 +244,12 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
         tr.t0 = t0;
         tr.t1 = t1;
         tr.guide = D;
-        if (!fr.rgb.empty()) {
-          for (int c = 0; c < 3; ++c) tr.rgb[c] = fr.rgb.at(u, v, c) / 255.0f;
+        if (!kf.rgb.empty()) {
+          for (int c = 0; c < 3; ++c) tr.rgb[c] = kf.rgb.at(u, v, c) / 255.0f;
           tr.has_rgb = true;
         }
-        if (!kf.graspness.empty()) {
-          tr.grasp = D > 0 ? kf.graspness.at(u, v) : 0.0f;
+        if (kf.has_graspness()) {
+          tr.grasp = D > 0 ? kf.graspness(u, v) : 0.0f;
           tr.has_grasp = true;
         }
         batch.rays.push_back(tr);

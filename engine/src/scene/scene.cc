@@ -124,10 +124,7 @@ SceneMemory Scene::memory() const {
   // never committed, see field/sparse_adam.h).
   m.adam = 2 * (m.planes + m.decoders);
   for (const mapping::Keyframe& kf : mapper_->keyframes()) {
-    const RgbdFrame& fr = kf.frame;
-    m.keyframes += static_cast<int64_t>(fr.depth_m.vector().size() * sizeof(float) +
-                                        fr.rgb.vector().size() + fr.label.vector().size() +
-                                        kf.graspness.vector().size() * sizeof(float));
+    m.keyframes += static_cast<int64_t>(kf.bytes());
   }
   if (const auto mesh = this->mesh(); mesh != nullptr) {
     m.mesh = static_cast<int64_t>(mesh->vertices.size() *

@@ -17,7 +17,7 @@ namespace {
 
 constexpr char kMagic[8] = {'N', 'G', 'F', 'S', 'C', 'E', 'N', 'E'};
 constexpr char kEnd[8] = {'N', 'G', 'F', 'S', 'E', 'N', 'D', '!'};
-constexpr uint8_t kHasRgb = 1, kHasLabel = 2, kHasGraspness = 4;
+constexpr uint8_t kHasRgb = 1, kHasGraspness = 4;  // bit 2 is reserved
 
 // Visits every SceneConfig value in file order with a (name, value&) callback,
 // so writing and reading cannot drift apart.
@@ -68,35 +68,32 @@ void VisitConfig(C& c, F&& f) {
 }
 
 void WriteKeyframe(const mapping::Keyframe& kf, io::BinaryWriter& w) {
-  const RgbdFrame& fr = kf.frame;
-  const CameraIntrinsics& K = fr.intrinsics;
+  const CameraIntrinsics& K = kf.intrinsics;
   w.Pod<int32_t>(K.width);
   w.Pod<int32_t>(K.height);
   for (double v : {K.fx, K.fy, K.cx, K.cy}) w.Pod(v);
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) w.Pod(fr.T_W_C.R()(r, c));
+    for (int c = 0; c < 3; ++c) w.Pod(kf.T_W_C.R()(r, c));
   }
-  for (int r = 0; r < 3; ++r) w.Pod(fr.T_W_C.t()(r));
-  w.Floats(fr.depth_m.vector());
-  const uint8_t flags = (fr.rgb.empty() ? 0 : kHasRgb) | (fr.label.empty() ? 0 : kHasLabel) |
-                        (kf.graspness.empty() ? 0 : kHasGraspness);
+  for (int r = 0; r < 3; ++r) w.Pod(kf.T_W_C.t()(r));
+  w.Array<uint16_t>(kf.depth_q.vector());
+  const uint8_t flags = (kf.rgb.empty() ? 0 : kHasRgb) | (kf.has_graspness() ? kHasGraspness : 0);
   w.Pod(flags);
-  if (flags & kHasRgb) w.Array<uint8_t>(fr.rgb.vector());
-  if (flags & kHasLabel) w.Array<uint8_t>(fr.label.vector());
-  if (flags & kHasGraspness) w.Floats(kf.graspness.vector());
+  if (flags & kHasRgb) w.Array<uint8_t>(kf.rgb.vector());
+  if (flags & kHasGraspness) w.Array<uint16_t>(kf.graspness_q.vector());
 }
 
 absl::Status ReadKeyframe(io::BinaryReader& r, int index, mapping::Keyframe* kf) {
   const std::string what = absl::StrCat("keyframe ", index);
-  RgbdFrame& fr = kf->frame;
-  CameraIntrinsics& K = fr.intrinsics;
+  CameraIntrinsics& K = kf->intrinsics;
   int32_t w = 0, h = 0;
   NGF_RETURN_IF_ERROR(r.Pod(&w, what + " width"));
   NGF_RETURN_IF_ERROR(r.Pod(&h, what + " height"));
   K.width = w;
   K.height = h;
-  for (double* v : {&K.fx, &K.fy, &K.cx, &K.cy})
+  for (double* v : {&K.fx, &K.fy, &K.cx, &K.cy}) {
     NGF_RETURN_IF_ERROR(r.Pod(v, what + " intrinsics"));
+  }
   if (!K.Validate().ok() || int64_t{w} * h > (int64_t{1} << 26)) {
     return DataLoss(r.context(), ": ", what, " has invalid intrinsics ", w, "x", h);
   }
@@ -106,26 +103,22 @@ absl::Status ReadKeyframe(io::BinaryReader& r, int index, mapping::Keyframe* kf)
     for (int j = 0; j < 3; ++j) NGF_RETURN_IF_ERROR(r.Pod(&R(i, j), what + " pose"));
   }
   for (int i = 0; i < 3; ++i) NGF_RETURN_IF_ERROR(r.Pod(&t(i), what + " pose"));
-  fr.T_W_C = SE3(R, t);
+  kf->T_W_C = SE3(R, t);
   const size_t n = static_cast<size_t>(w) * h;
-  fr.depth_m = DepthImage(w, h, 1, 0.0f);
-  NGF_RETURN_IF_ERROR(r.Bytes(fr.depth_m.data(), n * sizeof(float), what + " depth"));
+  kf->depth_q = Image<uint16_t>(w, h, 1, 0);
+  NGF_RETURN_IF_ERROR(r.Bytes(kf->depth_q.data(), n * sizeof(uint16_t), what + " depth"));
   uint8_t flags = 0;
   NGF_RETURN_IF_ERROR(r.Pod(&flags, what + " flags"));
-  if (flags & ~(kHasRgb | kHasLabel | kHasGraspness)) {
+  if (flags & ~(kHasRgb | kHasGraspness)) {
     return DataLoss(r.context(), ": ", what, " flags ", int{flags}, " invalid");
   }
   if (flags & kHasRgb) {
-    fr.rgb = ColorImage(w, h, 3, 0);
-    NGF_RETURN_IF_ERROR(r.Bytes(fr.rgb.data(), 3 * n, what + " colour"));
-  }
-  if (flags & kHasLabel) {
-    fr.label = LabelImage(w, h, 1, 0);
-    NGF_RETURN_IF_ERROR(r.Bytes(fr.label.data(), n, what + " labels"));
+    kf->rgb = ColorImage(w, h, 3, 0);
+    NGF_RETURN_IF_ERROR(r.Bytes(kf->rgb.data(), 3 * n, what + " colour"));
   }
   if (flags & kHasGraspness) {
-    kf->graspness = FloatImage(w, h, 1, 0.0f);
-    NGF_RETURN_IF_ERROR(r.Bytes(kf->graspness.data(), n * sizeof(float), what + " graspness"));
+    kf->graspness_q = Image<uint16_t>(w, h, 1, 0);
+    NGF_RETURN_IF_ERROR(r.Bytes(kf->graspness_q.data(), n * sizeof(uint16_t), what + " graspness"));
   }
   return absl::OkStatus();
 }

@@ -89,7 +89,7 @@ TEST_F(FieldMeshTest, CullingKeepsOnlyObservedFaces) {
   // One camera 20 cm above the sphere looking down sees only the middle of
   // the 30 cm box.
   std::vector<Keyframe> top = {mapper_->keyframes()[0]};
-  top[0].frame.T_W_C = LookAt(Vec3d(0, 0, 0.2), Vec3d(0, 0, 0), Vec3d::UnitY());
+  top[0].T_W_C = LookAt(Vec3d(0, 0, 0.2), Vec3d(0, 0, 0), Vec3d::UnitY());
   auto full = ExtractFieldMesh(mapper_->field(), top, all, &st_all);
   auto culled = ExtractFieldMesh(mapper_->field(), top, {}, &st_cull);
   ASSERT_TRUE(full.ok() && culled.ok());
@@ -101,10 +101,9 @@ TEST_F(FieldMeshTest, CullingKeepsOnlyObservedFaces) {
     bool seen = false;
     for (const Keyframe& kf : top) {
       Vec2d uv;
-      const Vec3d p_C = kf.frame.T_W_C.inverse() * culled->vertices[i].cast<double>();
-      if (kf.frame.intrinsics.Project(p_C, &uv) && uv.x() >= -0.5 &&
-          uv.x() < kf.frame.intrinsics.width - 0.5 && uv.y() >= -0.5 &&
-          uv.y() < kf.frame.intrinsics.height - 0.5) {
+      const Vec3d p_C = kf.T_W_C.inverse() * culled->vertices[i].cast<double>();
+      if (kf.intrinsics.Project(p_C, &uv) && uv.x() >= -0.5 && uv.x() < kf.intrinsics.width - 0.5 &&
+          uv.y() >= -0.5 && uv.y() < kf.intrinsics.height - 0.5) {
         seen = true;
       }
     }

@@ -64,6 +64,10 @@ TEST(MapperTest, RejectsBadFramesAndKeepsState) {
   auto g = (*mapper)->Observe(good, nan_target);
   ASSERT_FALSE(g.ok());
   EXPECT_NE(g.status().message().find("pixel (7, 5)"), std::string::npos) << g.status();
+  nan_target.at(7, 5) = 1.5f;
+  auto big = (*mapper)->Observe(good, nan_target);
+  ASSERT_FALSE(big.ok());
+  EXPECT_NE(big.status().message().find("[0, 1]"), std::string::npos) << big.status();
 
   EXPECT_TRUE((*mapper)->keyframes().empty());
   EXPECT_EQ((*mapper)->adam().step(field::kGeometryPlanesGroup), 0);

@@ -1,8 +1,8 @@
 // Keyframes of the online mapper and the training-window selection
 // (ActiveNGF `keyframe_selection_overlap`, activengf_eslam.md §2).
 //
-// Every observed view becomes a keyframe holding its frame and its graspness
-// target. The window of an iteration block is: the current frame, the last two
+// Every observed view becomes a keyframe holding its depth, colour, pose and
+// graspness target. The window of an iteration block is: the current frame, the last two
 // keyframes before it, and up to `max_random` earlier keyframes chosen at
 // random among those that overlap the current view — a keyframe overlaps when
 // at least one of 50 random current-frame points (8 per ray on
@@ -13,14 +13,38 @@
 #include <vector>
 
 #include "ngf/core/image.h"
+#include "ngf/core/intrinsics.h"
 #include "ngf/core/random.h"
 #include "ngf/core/rgbd_frame.h"
+#include "ngf/core/se3.h"
 
 namespace ngf::mapping {
 
+// Unit of the stored keyframe depth: 0.25 mm, so uint16 covers 0–16.38 m with
+// a rounding error of at most 0.125 mm (well below sensor noise).
+inline constexpr float kKeyframeDepthUnit_m = 0.00025f;
+
+// What training reads from an observed view, stored compactly: 7 bytes per
+// pixel (depth and graspness target as uint16, colour as RGB8) instead of the
+// frame's 12, e.g. 1.6 MB per 640×360 view.
 struct Keyframe {
-  RgbdFrame frame;
-  FloatImage graspness;  // target, same size as the depth (empty = no graspness training)
+  CameraIntrinsics intrinsics;
+  SE3 T_W_C;
+  Image<uint16_t> depth_q;      // round(z-depth / kKeyframeDepthUnit_m); 0 = no depth
+  ColorImage rgb;               // may be empty (no colour training)
+  Image<uint16_t> graspness_q;  // round(target · 65535); empty = no graspness training
+
+  // Compacts a frame (already validated) and its graspness target (empty, or
+  // the frame's size with values in [0, 1]). Depth beyond 16.38 m, far outside
+  // any field box, is stored as "no depth"; labels are not kept.
+  static Keyframe FromFrame(const RgbdFrame& frame, const FloatImage& graspness);
+
+  float depth_m(int u, int v) const { return depth_q.at(u, v) * kKeyframeDepthUnit_m; }
+  float graspness(int u, int v) const { return graspness_q.at(u, v) * (1.0f / 65535.0f); }
+  bool has_graspness() const { return !graspness_q.empty(); }
+  size_t bytes() const {
+    return 2 * depth_q.vector().size() + rgb.vector().size() + 2 * graspness_q.vector().size();
+  }
 };
 
 // Indices into `keyframes` (the current frame is keyframes.back()).

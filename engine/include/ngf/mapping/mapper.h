@@ -4,9 +4,9 @@
 // Observe(frame, graspness target):
 //  1. validates the frame (size vs intrinsics, finite rigid pose, some valid
 //     depth, some depth inside the field bounds) and the graspness target
-//     (size, finite values) — on error nothing changes;
-//  2. appends it as a keyframe (without the frame's labels, which training
-//     does not use) and selects the window (keyframes.h);
+//     (size, values in [0, 1]) — on error nothing changes;
+//  2. appends it as a compact keyframe (keyframes.h: uint16 depth and target,
+//     no labels) and selects the window;
 //  3. phase A (geometry + colour): iterations × rays_per_iteration rays drawn
 //     evenly from the window's frames (pixels uniform with replacement; rays
 //     whose measured depth lies beyond the box are dropped). A ray with depth D

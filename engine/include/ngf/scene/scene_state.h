@@ -7,10 +7,10 @@
 //     FieldMeshConfig, refresh_mesh and surface_guided, in declaration order;
 //   the graspness model's name (u64 length + bytes; empty = no model);
 //   the mapper's RNG state (4 × u64, f64 cached normal, u8 flag);
-//   u32 keyframe count, then per keyframe: i32 width, height; f64 fx, fy, cx,
-//     cy; f64 R (row-major 9) and t (3) of T_W_C; width·height f32 depth; u8
-//     flags (1 colour, 2 labels, 4 graspness target) and the present images
-//     (u8 RGB, u8 labels, f32 graspness);
+//   u32 keyframe count, then per keyframe (mapping/keyframes.h): i32 width,
+//     height; f64 fx, fy, cx, cy; f64 R (row-major 9) and t (3) of T_W_C;
+//     width·height u16 depth (0.25 mm units); u8 flags (1 colour, 4 graspness
+//     target) and the present images (u8 RGB, u16 graspness · 65535);
 //   the field state with the Adam moments (field/field_io.h);
 //   "NGFSEND!".
 // The mesh is not stored: Load re-extracts it, which is deterministic, so a
