@@ -221,7 +221,7 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
   batch.samples_per_ray = spr;
 
   for (int it = 0; it < iterations; ++it) {
-    // 1. Rays and samples (serial: cheap, and keeps the RNG stream deterministic).
+    // 1. Rays (serial: cheap, and keeps the RNG stream deterministic), then samples.
     Timer stage;
     batch.rays.clear();
     batch.t.clear();
@@ -257,12 +257,22 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
     }
     // Rays without depth sample around the current mesh (Embree), if any.
     if (surface_guide_ != nullptr) GuideRaysWithoutDepth(*surface_guide_, &batch.rays);
-    for (TrainRay& tr : batch.rays) {
-      tr.first_sample = static_cast<uint32_t>(batch.t.size());
-      batch.t.resize(batch.t.size() + spr);
-      absl::Span<float> ts = absl::MakeSpan(batch.t).subspan(tr.first_sample, spr);
-      render::GuidedRaySamples(tr.t0, tr.t1, tr.guide, config_.n_stratified, config_.n_surface, tau,
-                               &rng_, ts);
+    // Samples in parallel; ray i perturbs with its own stream derived from one
+    // draw of the mapper's RNG, so the result does not depend on threads.
+    const uint64_t sample_seed = rng_.NextU64();
+    batch.t.resize(batch.rays.size() * spr);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, batch.rays.size(), 64), [&](const auto& rr) {
+      for (size_t i = rr.begin(); i != rr.end(); ++i) {
+        TrainRay& tr = batch.rays[i];
+        tr.first_sample = static_cast<uint32_t>(i * spr);
+        Rng ray_rng(DeriveSeed(sample_seed, i));
+        render::GuidedRaySamples(tr.t0, tr.t1, tr.guide, config_.n_stratified, config_.n_surface,
+                                 tau, &ray_rng,
+                                 absl::MakeSpan(batch.t).subspan(tr.first_sample, spr));
+      }
+    });
+    for (const TrainRay& tr : batch.rays) {
+      absl::Span<const float> ts = absl::MakeConstSpan(batch.t).subspan(tr.first_sample, spr);
       if (tr.depth > 0) {
         batch.counts.AddSamples(ts, tr.depth, tau);
         ++batch.counts.depth_rays;
