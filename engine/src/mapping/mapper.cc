@@ -361,8 +361,9 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                 absl::Span<const float> g_ray = grasp_phase
                                                     ? absl::Span<const float>(grasp + o, spr)
                                                     : absl::Span<const float>();
-                const render::RayRender rr = render::RenderRay(
-                    ts, s_ray, rgb_ray, g_ray, field_->beta(), absl::MakeSpan(w + o, spr));
+                // The weights from the selection pass; only the composite is new.
+                const render::RayRender rr =
+                    render::CompositeRay(ts, absl::MakeConstSpan(w + o, spr), rgb_ray, g_ray);
                 render::RayRenderGrad g;
                 if (grasp_phase) {
                   if (tr.has_grasp) {

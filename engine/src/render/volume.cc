@@ -11,18 +11,11 @@ inline float Sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
 }  // namespace
 
-RayRender RenderRay(absl::Span<const float> t, absl::Span<const float> sdf,
-                    absl::Span<const float> rgb, absl::Span<const float> grasp, float beta,
-                    absl::Span<float> weights) {
+RayRender CompositeRay(absl::Span<const float> t, absl::Span<const float> weights,
+                       absl::Span<const float> rgb, absl::Span<const float> grasp) {
   RayRender r;
-  const size_t n = t.size();
-  float T = 1.0f;
-  for (size_t i = 0; i < n; ++i) {
-    const float sigma = beta * Sigmoid(-beta * sdf[i]);
-    const float alpha = 1.0f - std::exp(-sigma);
-    const float w = alpha * T;
-    weights[i] = w;
-    T *= 1.0f - alpha + kEps;
+  for (size_t i = 0; i < t.size(); ++i) {
+    const float w = weights[i];
     r.depth += w * t[i];
     r.weight_sum += w;
     if (!rgb.empty()) {
@@ -31,6 +24,19 @@ RayRender RenderRay(absl::Span<const float> t, absl::Span<const float> sdf,
     if (!grasp.empty()) r.graspness += w * grasp[i];
   }
   return r;
+}
+
+RayRender RenderRay(absl::Span<const float> t, absl::Span<const float> sdf,
+                    absl::Span<const float> rgb, absl::Span<const float> grasp, float beta,
+                    absl::Span<float> weights) {
+  float T = 1.0f;
+  for (size_t i = 0; i < t.size(); ++i) {
+    const float sigma = beta * Sigmoid(-beta * sdf[i]);
+    const float alpha = 1.0f - std::exp(-sigma);
+    weights[i] = alpha * T;
+    T *= 1.0f - alpha + kEps;
+  }
+  return CompositeRay(t, weights.first(t.size()), rgb, grasp);
 }
 
 float RenderRayBackward(absl::Span<const float> t, absl::Span<const float> sdf,

@@ -23,8 +23,14 @@ struct RayRender {
   float weight_sum = 0;
 };
 
-// Computes weights w (size n) and the composite. `rgb` (3n, may be empty) and
-// `grasp` (n, may be empty) are optional per-sample values.
+// The composite of given weights: depth = Σ w_i t_i etc., summed in sample
+// order. `rgb` (3n) and `grasp` (n) may be empty.
+RayRender CompositeRay(absl::Span<const float> t, absl::Span<const float> weights,
+                       absl::Span<const float> rgb, absl::Span<const float> grasp);
+
+// Computes weights w (size n) and the composite (CompositeRay of them, so the
+// two give bit-identical results). `rgb` (3n, may be empty) and `grasp` (n,
+// may be empty) are optional per-sample values.
 RayRender RenderRay(absl::Span<const float> t, absl::Span<const float> sdf,
                     absl::Span<const float> rgb, absl::Span<const float> grasp, float beta,
                     absl::Span<float> weights);
