@@ -123,14 +123,7 @@ TEST_F(FieldMeshTest, NearSurfaceEqualsDenseOnTheTrainedField) {
   auto fast = ExtractFieldMesh(mapper_->field(), {}, cfg, nullptr);
   ASSERT_TRUE(fast.ok());
   const field::NeuralGraspnessField& f = mapper_->field();
-  const geometry::ScalarFieldFn tsdf = [&f](absl::Span<const Vec3f> p, absl::Span<float> s) {
-    field::FieldWorkspace ws;
-    for (size_t lo = 0; lo < p.size(); lo += field::kMaxTile) {
-      const size_t n = std::min<size_t>(field::kMaxTile, p.size() - lo);
-      f.Forward(p.subspan(lo, n), field::kGeometry, ws, {s.subspan(lo, n), {}, {}});
-    }
-  };
-  auto dense = geometry::MarchingCubesDense(tsdf, f.bounds_W(), cfg.voxel_size_m);
+  auto dense = geometry::MarchingCubesDense(FieldTsdfFn(f), f.bounds_W(), cfg.voxel_size_m);
   ASSERT_TRUE(dense.ok());
   ASSERT_EQ(dense->num_vertices(), fast->num_vertices());
   ASSERT_EQ(dense->num_faces(), fast->num_faces());

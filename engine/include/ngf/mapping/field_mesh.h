@@ -48,6 +48,10 @@ struct FieldMeshStats {
   double mc_ms = 0, cull_ms = 0, attributes_ms = 0, total_ms = 0;
 };
 
+// The field's TSDF (geometry head, tanh, units of τ) as a marching-cubes field
+// callback. `field` must outlive the callback.
+geometry::ScalarFieldFn FieldTsdfFn(const field::NeuralGraspnessField& field);
+
 absl::StatusOr<TriangleMesh> ExtractFieldMesh(const field::NeuralGraspnessField& field,
                                               absl::Span<const Keyframe> keyframes,
                                               const FieldMeshConfig& config,
