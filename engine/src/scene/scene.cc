@@ -47,17 +47,17 @@ absl::StatusOr<SceneObserveStats> Scene::ObserveWithTarget(const RgbdFrame& fram
   NGF_ASSIGN_OR_RETURN(stats.mapping, mapper_->Observe(frame, graspness));
   stats.mapping_ms = stats.mapping.total_s * 1e3;
   if (config_.refresh_mesh) {
-    NGF_ASSIGN_OR_RETURN(TriangleMesh mesh,
-                         mapping::ExtractFieldMesh(mapper_->field(), mapper_->keyframes(),
-                                                   config_.mesh, &stats.mesh));
+    NGF_RETURN_IF_ERROR(ExtractAndSwapMesh(&stats.mesh, &stats.embree_ms));
     stats.mesh_ms = stats.mesh.total_ms;
-    NGF_RETURN_IF_ERROR(SwapInMesh(std::move(mesh), &stats));
   }
   stats.total_ms = total.ElapsedMs();
   return stats;
 }
 
-absl::Status Scene::SwapInMesh(TriangleMesh mesh, SceneObserveStats* stats) {
+absl::Status Scene::ExtractAndSwapMesh(mapping::FieldMeshStats* mesh_stats, double* embree_ms) {
+  NGF_ASSIGN_OR_RETURN(
+      TriangleMesh mesh,
+      mapping::ExtractFieldMesh(mapper_->field(), mapper_->keyframes(), config_.mesh, mesh_stats));
   Timer t;
   auto shared = std::make_shared<const TriangleMesh>(std::move(mesh));
   // A field without a zero crossing yet gives an empty mesh: an empty scene
@@ -74,16 +74,14 @@ absl::Status Scene::SwapInMesh(TriangleMesh mesh, SceneObserveStats* stats) {
   }
   ray_scene_.Set(rs);
   mapper_->set_surface_guide(config_.surface_guided ? rs : nullptr);
-  if (stats != nullptr) stats->embree_ms = t.ElapsedMs();
+  *embree_ms = t.ElapsedMs();
   return absl::OkStatus();
 }
 
 absl::StatusOr<mapping::FieldMeshStats> Scene::RefreshMesh() {
   mapping::FieldMeshStats st;
-  NGF_ASSIGN_OR_RETURN(
-      TriangleMesh mesh,
-      mapping::ExtractFieldMesh(mapper_->field(), mapper_->keyframes(), config_.mesh, &st));
-  NGF_RETURN_IF_ERROR(SwapInMesh(std::move(mesh), nullptr));
+  double embree_ms = 0;
+  NGF_RETURN_IF_ERROR(ExtractAndSwapMesh(&st, &embree_ms));
   return st;
 }
 

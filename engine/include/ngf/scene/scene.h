@@ -114,7 +114,8 @@ class Scene {
 
  private:
   Scene() = default;
-  absl::Status SwapInMesh(TriangleMesh mesh, SceneObserveStats* stats);
+  // Mesh refresh from the current field, then the Embree build and the swap.
+  absl::Status ExtractAndSwapMesh(mapping::FieldMeshStats* mesh_stats, double* embree_ms);
 
   SceneConfig config_;
   std::shared_ptr<const graspness::GraspnessModel> model_;
