@@ -39,34 +39,31 @@ int RunDemoCommand(int argc, char** argv) {
   };
   if (auto st = args.CheckKnown(known); !st.ok()) return fail(st);
   Timer total;
-  auto setup = SetUpScene(args);
-  if (!setup.ok()) return fail(setup.status());
-  auto space = sim::PerceptionSpace::Create();
-  if (!space.ok()) return fail(space.status());
-  auto views = MapViewsFromArgs(args, *space, {0, 3});
-  if (!views.ok()) return fail(views.status());
+  auto in = MapInputsFromArgs(args, {0, 3});
+  if (!in.ok()) return fail(in.status());
+  const SimSetup& setup = in->setup;
   const std::string out = args.GetString("out", "ngf_demo_out");
   std::filesystem::create_directories(out);
 
-  const auto& sc = setup->scene;
+  const auto& sc = setup.scene;
   std::cout << absl::StrFormat("ngf demo: scene %d (%s objects), %d objects placed in %.3f s\n",
                                sc.scene_id, sim::SplitName(sc.split), sc.objects.size(),
-                               setup->generate_s);
+                               setup.generate_s);
   for (const auto& o : sc.objects) {
-    auto info = setup->library->Info(o.object_id);
+    auto info = setup.library->Info(o.object_id);
     std::cout << absl::StrFormat("  object %2d %-22s at [%+.3f %+.3f %+.3f] m\n", o.object_id,
                                  info.ok() ? (*info)->name : "?", o.T_W_O.t().x(), o.T_W_O.t().y(),
                                  o.T_W_O.t().z());
   }
   std::cout << "  grasp ground truth (labels are computed once, then cached) and mapping...\n"
             << std::flush;
-  auto session = RunMapping("demo", args, *setup, *space, *views, std::cout);
+  auto session = RunMapping("demo", args, *in, std::cout);
   if (!session.ok()) return fail(session.status());
   const std::unique_ptr<scene::Scene>& scene = session->scene;
   // Sensor frames of the trajectory as PNGs (what a RealSense would deliver).
   const sim::RgbdSensor sensor_model(session->sensor);
-  for (int v : *views) {
-    auto frame = sensor_model.Render(*setup->world, space->pose(v), static_cast<uint64_t>(v));
+  for (int v : in->views) {
+    auto frame = sensor_model.Render(*setup.world, in->space.pose(v), static_cast<uint64_t>(v));
     if (!frame.ok()) return fail(frame.status());
     const std::string stem = absl::StrFormat("%s/sensor_%04d", out, v);
     for (auto st : {io::WriteDepthPng(stem + "_depth.png", frame->depth_m),
@@ -75,9 +72,9 @@ int RunDemoCommand(int argc, char** argv) {
       if (!st.ok()) return fail(st);
     }
   }
-  if (auto st = WriteMappingOutputs(out, *scene, *views, session->result); !st.ok())
+  if (auto st = WriteMappingOutputs(out, *scene, in->views, session->result); !st.ok())
     return fail(st);
-  if (auto st = io::WritePly(out + "/scene.ply", setup->world->SceneMesh(true)); !st.ok()) {
+  if (auto st = io::WritePly(out + "/scene.ply", setup.world->SceneMesh(true)); !st.ok()) {
     return fail(st);
   }
   if (auto st = scene->Save(out + "/scene.ngfscene"); !st.ok()) return fail(st);

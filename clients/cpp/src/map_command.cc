@@ -43,13 +43,9 @@ int RunMapCommand(int argc, char** argv) {
   };
   if (auto st = args.CheckKnown(known); !st.ok()) return fail(st);
   Timer total;
-  auto setup = SetUpScene(args);
-  if (!setup.ok()) return fail(setup.status());
-  auto space = sim::PerceptionSpace::Create();
-  if (!space.ok()) return fail(space.status());
-  auto views = MapViewsFromArgs(args, *space, {0, 10});
-  if (!views.ok()) return fail(views.status());
-  auto session = RunMapping("map", args, *setup, *space, *views, std::cout);
+  auto in = MapInputsFromArgs(args, {0, 10});
+  if (!in.ok()) return fail(in.status());
+  auto session = RunMapping("map", args, *in, std::cout);
   if (!session.ok()) return fail(session.status());
   const std::unique_ptr<scene::Scene>& scene = session->scene;
   const scene::SceneMemory mem = scene->memory();
@@ -57,7 +53,7 @@ int RunMapCommand(int argc, char** argv) {
       "  memory: planes %.1f MB, Adam ≤ %.1f MB, keyframes %.1f MB, mesh %.1f MB\n",
       mem.planes / 1e6, mem.adam / 1e6, mem.keyframes / 1e6, mem.mesh / 1e6);
   const std::string out = args.GetString("out", "ngf_map_out");
-  if (auto st = WriteMappingOutputs(out, *scene, *views, session->result); !st.ok())
+  if (auto st = WriteMappingOutputs(out, *scene, in->views, session->result); !st.ok())
     return fail(st);
   if (args.Has("save")) {
     const std::string path = args.GetString("save", "scene.ngfscene");

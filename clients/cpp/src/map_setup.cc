@@ -66,6 +66,14 @@ absl::StatusOr<std::vector<int>> MapViewsFromArgs(const Args& args,
   return v;
 }
 
+absl::StatusOr<MapInputs> MapInputsFromArgs(const Args& args, std::pair<int, int> fallback_walk) {
+  MapInputs in;
+  NGF_ASSIGN_OR_RETURN(in.setup, SetUpScene(args));
+  NGF_ASSIGN_OR_RETURN(in.space, sim::PerceptionSpace::Create());
+  NGF_ASSIGN_OR_RETURN(in.views, MapViewsFromArgs(args, in.space, fallback_walk));
+  return in;
+}
+
 absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::SimWorld& world) {
   const std::string kind = args.GetString("graspness", "gt");
   GraspnessSetup g;
@@ -170,8 +178,9 @@ absl::Status WriteMappingOutputs(const std::string& dir, const scene::Scene& sce
 }
 
 absl::StatusOr<MappingSession> RunMapping(const std::string& command, const Args& args,
-                                          const SimSetup& setup, const sim::PerceptionSpace& space,
-                                          const std::vector<int>& views, std::ostream& out) {
+                                          const MapInputs& in, std::ostream& out) {
+  const SimSetup& setup = in.setup;
+  const std::vector<int>& views = in.views;
   MappingSession m;
   NGF_ASSIGN_OR_RETURN(m.sensor, SensorConfigFromArgs(args, /*default_downsample=*/2));
   NGF_ASSIGN_OR_RETURN(const scene::SceneConfig config, SceneConfigFromArgs(args));
@@ -193,7 +202,7 @@ absl::StatusOr<MappingSession> RunMapping(const std::string& command, const Args
     out.flush();
   };
   NGF_ASSIGN_OR_RETURN(
-      m.result, scene::MapSimViews(*setup.world, space, views, m.grasp.ground_truth.get(), opt,
+      m.result, scene::MapSimViews(*setup.world, in.space, views, m.grasp.ground_truth.get(), opt,
                                    m.scene.get()));
   out << absl::StrFormat("ngf %s: mapped %d views in %.2f s (%.3f s per view)\n", command,
                          views.size(), m.result.map_s, m.result.map_s / views.size());

@@ -16,11 +16,20 @@
 
 namespace ngf::cli {
 
-// --views LIST | --all | --walk START:STEPS (random ring walk, --walk-seed N);
-// `fallback_walk` {start, steps} when none is given.
+// --views LIST | --all | --even N | --walk START:STEPS (random ring walk,
+// --walk-seed N); `fallback_walk` {start, steps} when none is given.
 absl::StatusOr<std::vector<int>> MapViewsFromArgs(const Args& args,
                                                   const sim::PerceptionSpace& space,
                                                   std::pair<int, int> fallback_walk);
+
+// What a mapping command maps: the simulated scene (SetUpScene), the
+// perception space and the views (MapViewsFromArgs).
+struct MapInputs {
+  SimSetup setup;
+  sim::PerceptionSpace space;
+  std::vector<int> views;
+};
+absl::StatusOr<MapInputs> MapInputsFromArgs(const Args& args, std::pair<int, int> fallback_walk);
 
 // --graspness gt|none (default gt): the simulator's ground truth (labels are
 // computed once and cached, --cache DIR) or no graspness training.
@@ -48,8 +57,7 @@ struct MappingSession {
   scene::SimMappingResult result;
 };
 absl::StatusOr<MappingSession> RunMapping(const std::string& command, const Args& args,
-                                          const SimSetup& setup, const sim::PerceptionSpace& space,
-                                          const std::vector<int>& views, std::ostream& out);
+                                          const MapInputs& in, std::ostream& out);
 
 // Per-view line, printed by the on_view callback.
 void PrintObserveLine(std::ostream& out, int step, int view, const scene::SceneObserveStats& s);
