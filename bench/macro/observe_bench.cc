@@ -53,10 +53,13 @@ int64_t ResidentBytes() {
   return 0;
 }
 
-int IntFlag(const BenchOptions& o, const std::string& key, int fallback) {
+absl::StatusOr<int> IntFlag(const BenchOptions& o, const std::string& key, int fallback) {
   auto it = o.extra.find(key);
-  int v = fallback;
-  if (it != o.extra.end() && !absl::SimpleAtoi(it->second, &v)) return fallback;
+  if (it == o.extra.end()) return fallback;
+  int v = 0;
+  if (!absl::SimpleAtoi(it->second, &v)) {
+    return InvalidArgument("--", key, " must be an integer, got '", it->second, "'");
+  }
   return v;
 }
 
@@ -65,8 +68,8 @@ int IntFlag(const BenchOptions& o, const std::string& key, int fallback) {
 absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-  const int later = IntFlag(options, "views", options.quick ? 3 : 10);
-  const int downsample = IntFlag(options, "downsample", 2);
+  NGF_ASSIGN_OR_RETURN(const int later, IntFlag(options, "views", options.quick ? 3 : 10));
+  NGF_ASSIGN_OR_RETURN(const int downsample, IntFlag(options, "downsample", 2));
   if (later < 1) return InvalidArgument("--views must be >= 1, got ", later);
 
   NGF_ASSIGN_OR_RETURN(auto library, sim::ObjectLibrary::Load(options.objects_dir));
