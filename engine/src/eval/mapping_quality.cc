@@ -11,9 +11,12 @@ namespace ngf::eval {
 void ViewQuality::Add(const ViewQuality& o) {
   object_pixels += o.object_pixels;
   depth_abs_sum_m += o.depth_abs_sum_m;
+  depth_signed_sum_m += o.depth_signed_sum_m;
   surface_abs_sum_m += o.surface_abs_sum_m;
   interior_pixels += o.interior_pixels;
   interior_abs_sum_m += o.interior_abs_sum_m;
+  interior_signed_sum_m += o.interior_signed_sum_m;
+  interior_surface_abs_sum_m += o.interior_surface_abs_sum_m;
   grasp_pixels += o.grasp_pixels;
   grasp_abs_sum += o.grasp_abs_sum;
   targets.insert(targets.end(), o.targets.begin(), o.targets.end());
@@ -47,9 +50,11 @@ absl::StatusOr<ViewQuality> CompareView(const mapping::RenderedView& r, const Rg
       const float d = truth.depth_m.at(u, v);
       if (!(d > 0)) continue;
       if (truth.label.at(u, v) > 0) {
-        q.depth_abs_sum_m += std::abs(r.depth_m.at(u, v) - d);
-        if (!r.surface_depth_m.empty())
-          q.surface_abs_sum_m += std::abs(r.surface_depth_m.at(u, v) - d);
+        const double e = r.depth_m.at(u, v) - d;
+        const double es = r.surface_depth_m.empty() ? 0.0 : r.surface_depth_m.at(u, v) - d;
+        q.depth_abs_sum_m += std::abs(e);
+        q.depth_signed_sum_m += e;
+        q.surface_abs_sum_m += std::abs(es);
         ++q.object_pixels;
         bool interior = u > 0 && v > 0 && u + 1 < W && v + 1 < H;
         for (int dv = -1; dv <= 1 && interior; ++dv) {
@@ -59,7 +64,9 @@ absl::StatusOr<ViewQuality> CompareView(const mapping::RenderedView& r, const Rg
           }
         }
         if (interior) {
-          q.interior_abs_sum_m += std::abs(r.depth_m.at(u, v) - d);
+          q.interior_abs_sum_m += std::abs(e);
+          q.interior_signed_sum_m += e;
+          q.interior_surface_abs_sum_m += std::abs(es);
           ++q.interior_pixels;
         }
       }

@@ -19,21 +19,32 @@ namespace ngf::eval {
 // Sums over the pixels of one or more views; Add() merges.
 struct ViewQuality {
   int64_t object_pixels = 0;
-  double depth_abs_sum_m = 0;  // Σ |rendered − true| depth on object pixels
-  double surface_abs_sum_m = 0;
+  double depth_abs_sum_m = 0;     // Σ |rendered − true| depth on object pixels
+  double depth_signed_sum_m = 0;  // Σ (rendered − true): < 0 is towards the camera
+  double surface_abs_sum_m = 0;   // Σ |TSDF zero crossing − true| depth on object pixels
   // Interior object pixels: all 8 neighbours are object pixels within 1 cm of
   // its true depth (no silhouette, where rendered depth mixes two surfaces).
   int64_t interior_pixels = 0;
-  double interior_abs_sum_m = 0;  // Σ |TSDF zero crossing − true| depth on the same pixels
-  int64_t grasp_pixels = 0;       // pixels with a graspness target (true depth > 0)
-  double grasp_abs_sum = 0;       // Σ |rendered − target| graspness
-  std::vector<float> targets;     // the targets, for the constant baseline
+  double interior_abs_sum_m = 0;          // Σ |rendered − true| on interior pixels
+  double interior_signed_sum_m = 0;       // Σ (rendered − true) on interior pixels
+  double interior_surface_abs_sum_m = 0;  // Σ |zero crossing − true| on interior pixels
+  int64_t grasp_pixels = 0;               // pixels with a graspness target (true depth > 0)
+  double grasp_abs_sum = 0;               // Σ |rendered − target| graspness
+  std::vector<float> targets;             // the targets, for the constant baseline
   void Add(const ViewQuality& o);
   double depth_l1_m() const { return object_pixels ? depth_abs_sum_m / object_pixels : 0; }
   double interior_l1_m() const {
     return interior_pixels ? interior_abs_sum_m / interior_pixels : 0;
   }
   double surface_l1_m() const { return object_pixels ? surface_abs_sum_m / object_pixels : 0; }
+  // Mean signed error (bias) of the rendered depth; negative = too near.
+  double depth_bias_m() const { return object_pixels ? depth_signed_sum_m / object_pixels : 0; }
+  double interior_bias_m() const {
+    return interior_pixels ? interior_signed_sum_m / interior_pixels : 0;
+  }
+  double interior_surface_l1_m() const {
+    return interior_pixels ? interior_surface_abs_sum_m / interior_pixels : 0;
+  }
   double graspness_mae() const { return grasp_pixels ? grasp_abs_sum / grasp_pixels : 0; }
   // MAE of the best constant predictor (the median target).
   double constant_mae() const;
