@@ -91,6 +91,36 @@ FieldWorkspace& FieldWorkspace::operator=(FieldWorkspace&&) noexcept = default;
 int FieldWorkspace::size() const { return impl_->n; }
 HeadMask FieldWorkspace::heads() const { return impl_->heads; }
 
+void FieldWorkspace::Compact(absl::Span<const int> keep) {
+  Impl& ws = *impl_;
+  const int m = static_cast<int>(keep.size());
+  assert(m <= ws.n);
+  // keep[j] ≥ j, so moving forwards never overwrites a sample still to move.
+  for (int j = 0; j < m; ++j) {
+    const int i = keep[j];
+    assert(i >= j && i < ws.n && (j == 0 || i > keep[j - 1]));
+    if (i == j) continue;
+    for (int a = 0; a < 3; ++a) ws.coord[a][j] = ws.coord[a][i];
+    for (int b = 0; b < kNumBranches; ++b) {
+      if (!(ws.heads & (1u << b))) continue;
+      if (ws.corner_src[b] == b) {
+        Impl::Corners& c = ws.corners[b];
+        for (int p = 0; p < kPlanesPerSet; ++p) {
+          c.base[p][j] = c.base[p][i];
+          for (int k = 0; k < 4; ++k) c.w[k][p][j] = c.w[k][p][i];
+        }
+      }
+      Impl::BranchTile& t = ws.branch[b];
+      const int k = HeadDim(b);
+      std::memcpy(t.features + j * kF, t.features + i * kF, sizeof(float) * kF);
+      std::memcpy(t.h1 + j * kH, t.h1 + i * kH, sizeof(float) * kH);
+      std::memcpy(t.h2 + j * kH, t.h2 + i * kH, sizeof(float) * kH);
+      std::memcpy(t.out + j * k, t.out + i * k, sizeof(float) * k);
+    }
+  }
+  ws.n = m;
+}
+
 FieldWorkspace& ThreadLocalWorkspace() {
   thread_local FieldWorkspace ws;
   return ws;

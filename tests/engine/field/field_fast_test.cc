@@ -412,6 +412,51 @@ TEST(FieldGradientsTest, ReusedAccumulatorsEqualFreshOnes) {
   }
 }
 
+// Forward on a tile, Compact to a subset, Backward == Forward + Backward on the subset alone
+// (bit-identical gradients), for every head combination and subsets of every density.
+TEST(FieldWorkspaceTest, CompactEqualsForwardOnTheKeptSamples) {
+  const NeuralGraspnessField field = MakeField(SmallConfig(0.3f));
+  Rng rng(41);
+  FieldWorkspace ws, ws_ref;
+  for (int cycle = 0; cycle < 60; ++cycle) {
+    const int n = 1 + static_cast<int>(rng.UniformInt(kMaxTile));
+    Batch batch(rng, n, field.bounds_W());
+    const HeadMask heads = cycle % 2 == 0 ? kAllHeads : (1u << (cycle % kNumBranches));
+    const double keep_p = (cycle % 5) / 4.0;  // 0, ¼, ½, ¾, all
+    std::vector<int> keep;
+    for (int i = 0; i < n; ++i) {
+      if (rng.UniformF() < keep_p) keep.push_back(i);
+    }
+    Batch kept = batch;
+    kept.points.clear();
+    kept.gsdf.clear();
+    kept.grgb.clear();
+    kept.ggrasp.clear();
+    for (int i : keep) {
+      kept.points.push_back(batch.points[i]);
+      kept.gsdf.push_back(batch.gsdf[i]);
+      for (int c = 0; c < 3; ++c) kept.grgb.push_back(batch.grgb[3 * i + c]);
+      kept.ggrasp.push_back(batch.ggrasp[i]);
+    }
+    FieldGradients compacted(field), reference(field);
+    field.Forward(batch.points, heads, ws, {});
+    ws.Compact(keep);
+    ASSERT_EQ(ws.size(), static_cast<int>(keep.size()));
+    field.Backward(ws, kept.grads(), &compacted);
+    field.Forward(kept.points, heads, ws_ref, {});
+    field.Backward(ws_ref, kept.grads(), &reference);
+    for (int b = 0; b < kNumBranches; ++b) {
+      SCOPED_TRACE(::testing::Message() << "cycle " << cycle << " " << BranchName(b));
+      ASSERT_TRUE(BitEqual(DensePlaneGrad(compacted, b), DensePlaneGrad(reference, b)));
+      ASSERT_TRUE(BitEqual(compacted.decoder_grad(b), reference.decoder_grad(b)));
+      std::vector<uint32_t> a, r;
+      compacted.SortedTouchedTexels(b, &a);
+      reference.SortedTouchedTexels(b, &r);
+      ASSERT_EQ(a, r);
+    }
+  }
+}
+
 // Reduce (storage swap into an empty branch, fused add + clear otherwise) against the plain
 // texel-by-texel ReduceReference, into an empty and into a non-empty total.
 TEST(FieldGradientsTest, ReduceEqualsReduceReference) {

@@ -89,6 +89,12 @@ class FieldWorkspace {
   int size() const;        // samples of the last Forward
   HeadMask heads() const;  // heads of the last Forward
 
+  // Keeps only the samples `keep` (strictly increasing indices < size()) of the
+  // last Forward, renumbered 0..keep.size()−1 in that order: a Backward then
+  // gives exactly what Forward + Backward on those points alone would. Lets a
+  // caller skip the backward of samples whose output gradient is negligible.
+  void Compact(absl::Span<const int> keep);
+
   struct Impl;
   Impl& impl() { return *impl_; }
   const Impl& impl() const { return *impl_; }
