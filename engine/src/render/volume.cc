@@ -1,5 +1,6 @@
 #include "ngf/render/volume.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace ngf::render {
@@ -8,6 +9,19 @@ namespace {
 constexpr float kEps = 1e-10f;
 
 inline float Sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
+
+// δ_i of sample i: 1 for ESLAM's unit spacing, else the length of the cell
+// between the midpoints to its neighbours (a midpoint rule: sample i stands for
+// the absorption around t_i; the end samples take the full gap to their one
+// neighbour), in units of `spacing_unit`.
+inline float Spacing(absl::Span<const float> t, size_t i, float spacing_unit) {
+  if (spacing_unit <= 0 || t.size() < 2) return 1.0f;
+  const size_t n = t.size();
+  const float d = i == 0       ? t[1] - t[0]
+                  : i + 1 == n ? t[i] - t[i - 1]
+                               : 0.5f * (t[i + 1] - t[i - 1]);
+  return std::max(d, 0.0f) / spacing_unit;
+}
 
 }  // namespace
 
@@ -28,11 +42,11 @@ RayRender CompositeRay(absl::Span<const float> t, absl::Span<const float> weight
 
 RayRender RenderRay(absl::Span<const float> t, absl::Span<const float> sdf,
                     absl::Span<const float> rgb, absl::Span<const float> grasp, float beta,
-                    absl::Span<float> weights) {
+                    float spacing_unit, absl::Span<float> weights) {
   float T = 1.0f;
   for (size_t i = 0; i < t.size(); ++i) {
     const float sigma = beta * Sigmoid(-beta * sdf[i]);
-    const float alpha = 1.0f - std::exp(-sigma);
+    const float alpha = 1.0f - std::exp(-sigma * Spacing(t, i, spacing_unit));
     weights[i] = alpha * T;
     T *= 1.0f - alpha + kEps;
   }
@@ -41,15 +55,16 @@ RayRender RenderRay(absl::Span<const float> t, absl::Span<const float> sdf,
 
 float RenderRayBackward(absl::Span<const float> t, absl::Span<const float> sdf,
                         absl::Span<const float> rgb, absl::Span<const float> grasp, float beta,
-                        absl::Span<const float> weights, const RayRenderGrad& g,
+                        float spacing_unit, absl::Span<const float> weights, const RayRenderGrad& g,
                         absl::Span<float> d_sdf, absl::Span<float> d_rgb,
                         absl::Span<float> d_grasp) {
   const int n = static_cast<int>(t.size());
   // Recompute α and T forward (n ≤ kMaxRaySamples).
-  float alpha_buf[kMaxRaySamples], T_buf[kMaxRaySamples];
+  float alpha_buf[kMaxRaySamples], T_buf[kMaxRaySamples], delta_buf[kMaxRaySamples];
   float T_run = 1.0f;
   for (int i = 0; i < n; ++i) {
-    alpha_buf[i] = 1.0f - std::exp(-beta * Sigmoid(-beta * sdf[i]));
+    delta_buf[i] = Spacing(t, i, spacing_unit);
+    alpha_buf[i] = 1.0f - std::exp(-beta * Sigmoid(-beta * sdf[i]) * delta_buf[i]);
     T_buf[i] = T_run;
     T_run *= 1.0f - alpha_buf[i] + kEps;
   }
@@ -74,7 +89,7 @@ float RenderRayBackward(absl::Span<const float> t, absl::Span<const float> sdf,
     const float T = T_buf[k];
     const float d_alpha = e * T - suffix / q;
     suffix += e * weights[k];
-    const float d_sigma = d_alpha * (1.0f - alpha);
+    const float d_sigma = d_alpha * (1.0f - alpha) * delta_buf[k];
     const float dsig = sig * (1.0f - sig);
     d_sdf[k] = d_sigma * (-beta * beta * dsig);
     d_beta += d_sigma * (sig - beta * dsig * sdf[k]);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -14,13 +15,15 @@ namespace {
 struct RayCase {
   std::vector<float> t, s, rgb, g;
   float beta = 10;
+  float spacing = 0;  // RenderRay's spacing_unit
 };
 
-RayCase MakeRay(uint64_t seed, int n = 40) {
+// Ascending samples 1 cm apart, jittered by up to ±`jitter` cm.
+RayCase MakeRay(uint64_t seed, int n = 40, float jitter = 0) {
   Rng rng(seed);
   RayCase r;
   for (int i = 0; i < n; ++i) {
-    r.t.push_back(0.3f + 0.01f * i);
+    r.t.push_back(0.3f + 0.01f * (i + jitter * (2 * rng.UniformF() - 1)));
     // A surface crossing near the middle of the ray.
     r.s.push_back(std::tanh((0.5f - r.t.back()) / 0.04f) +
                   0.05f * static_cast<float>(rng.Normal()));
@@ -34,7 +37,7 @@ RayCase MakeRay(uint64_t seed, int n = 40) {
 // A scalar loss of the rendered values with fixed random coefficients.
 double Loss(const RayCase& r, const RayRenderGrad& k) {
   std::vector<float> w(r.t.size());
-  const RayRender out = RenderRay(r.t, r.s, r.rgb, r.g, r.beta, absl::MakeSpan(w));
+  const RayRender out = RenderRay(r.t, r.s, r.rgb, r.g, r.beta, r.spacing, absl::MakeSpan(w));
   double l = k.depth * out.depth + k.graspness * out.graspness;
   for (int c = 0; c < 3; ++c) l += k.rgb[c] * out.rgb[c];
   return l;
@@ -43,16 +46,46 @@ double Loss(const RayCase& r, const RayRenderGrad& k) {
 TEST(VolumeRenderTest, WeightsAreATerminationDistribution) {
   const RayCase r = MakeRay(1);
   std::vector<float> w(r.t.size());
-  const RayRender out = RenderRay(r.t, r.s, {}, {}, r.beta, absl::MakeSpan(w));
+  const RayRender out = RenderRay(r.t, r.s, {}, {}, r.beta, 0, absl::MakeSpan(w));
   EXPECT_GT(out.weight_sum, 0.9f);
   EXPECT_LE(out.weight_sum, 1.0f + 1e-5f);
   // The surface at t = 0.5 dominates the depth.
   EXPECT_NEAR(out.depth / out.weight_sum, 0.5f, 0.03f);
 }
 
+// A linear TSDF s = (0.5 − t)/τ at β = 10, sampled every 2 mm: ESLAM's α
+// (unit spacing) stops the ray ≈ τ·ln(β)/β ≈ 9 mm in front of the surface;
+// the spacing-aware α (δ in units of τ) makes the termination density the
+// logistic one centred on it, so the depth is within 1 mm.
+TEST(VolumeRenderTest, SpacingAwareAlphaIsUnbiasedOnALinearSdf) {
+  const float tau = 0.04f, beta = 10;
+  std::vector<float> t, s;
+  for (float z = 0.30f; z < 0.70f; z += 0.002f) {
+    t.push_back(z);
+    s.push_back(std::clamp((0.5f - z) / tau, -1.0f, 1.0f));
+  }
+  std::vector<float> w(t.size());
+  const RayRender eslam = RenderRay(t, s, {}, {}, beta, 0, absl::MakeSpan(w));
+  const RayRender spaced = RenderRay(t, s, {}, {}, beta, tau, absl::MakeSpan(w));
+  EXPECT_LT(eslam.depth / eslam.weight_sum, 0.5f - 0.006f);
+  EXPECT_NEAR(spaced.depth / spaced.weight_sum, 0.5f, 0.001f);
+  EXPECT_GT(spaced.weight_sum, 0.99f);
+}
+
+// With samples exactly one spacing unit apart, both α agree.
+TEST(VolumeRenderTest, SpacingAwareAlphaAtUnitSpacingIsEslam) {
+  RayCase r = MakeRay(7);
+  std::vector<float> w0(r.t.size()), w1(r.t.size());
+  RenderRay(r.t, r.s, {}, {}, r.beta, 0, absl::MakeSpan(w0));
+  RenderRay(r.t, r.s, {}, {}, r.beta, 0.01f, absl::MakeSpan(w1));
+  for (size_t i = 0; i < r.t.size(); ++i) EXPECT_NEAR(w0[i], w1[i], 1e-4f) << i;
+}
+
 TEST(VolumeRenderTest, BackwardMatchesFiniteDifferences) {
-  for (uint64_t seed : {2, 3, 4}) {
-    RayCase r = MakeRay(seed);
+  for (uint64_t seed : {2, 3, 4, 12, 13}) {
+    // Seeds ≥ 10: jittered samples and the spacing-aware α.
+    RayCase r = MakeRay(seed, 40, seed >= 10 ? 0.4f : 0.0f);
+    if (seed >= 10) r.spacing = 0.04f;
     RayRenderGrad k;
     k.depth = 0.7f;
     k.rgb[0] = -0.3f;
@@ -60,9 +93,10 @@ TEST(VolumeRenderTest, BackwardMatchesFiniteDifferences) {
     k.rgb[2] = 0.2f;
     k.graspness = -1.1f;
     std::vector<float> w(r.t.size()), ds(r.t.size()), drgb(3 * r.t.size()), dg(r.t.size());
-    RenderRay(r.t, r.s, r.rgb, r.g, r.beta, absl::MakeSpan(w));
-    const float dbeta = RenderRayBackward(r.t, r.s, r.rgb, r.g, r.beta, w, k, absl::MakeSpan(ds),
-                                          absl::MakeSpan(drgb), absl::MakeSpan(dg));
+    RenderRay(r.t, r.s, r.rgb, r.g, r.beta, r.spacing, absl::MakeSpan(w));
+    const float dbeta =
+        RenderRayBackward(r.t, r.s, r.rgb, r.g, r.beta, r.spacing, w, k, absl::MakeSpan(ds),
+                          absl::MakeSpan(drgb), absl::MakeSpan(dg));
     const float h = 1e-3f;
     auto fd = [&](float* x) {
       const float x0 = *x;

@@ -1,6 +1,8 @@
 // Volume rendering of one ray from decoded samples (ESLAM, DESIGN §4):
 //   σ_i = β·sigmoid(−β·s_i)   (s = TSDF in units of τ, positive in free space)
-//   α_i = 1 − exp(−σ_i)       (sample spacing not used, as the reference)
+//   α_i = 1 − exp(−σ_i·δ_i)   δ_i = 1 with spacing_unit 0 (ESLAM: the sample
+//                             spacing is not used), else the distance to the
+//                             next sample (previous for the last) / spacing_unit
 //   T_i = Π_{j<i} (1 − α_j + 1e−10),  w_i = α_i·T_i
 //   depth = Σ w_i t_i,  colour = Σ w_i c_i,  graspness = Σ w_i g_i
 // No weight normalisation and no background term. The backward pass takes
@@ -30,10 +32,11 @@ RayRender CompositeRay(absl::Span<const float> t, absl::Span<const float> weight
 
 // Computes weights w (size n) and the composite (CompositeRay of them, so the
 // two give bit-identical results). `rgb` (3n, may be empty) and `grasp` (n,
-// may be empty) are optional per-sample values.
+// may be empty) are optional per-sample values. `t` must be ascending when
+// spacing_unit > 0 (a negative spacing counts as 0).
 RayRender RenderRay(absl::Span<const float> t, absl::Span<const float> sdf,
                     absl::Span<const float> rgb, absl::Span<const float> grasp, float beta,
-                    absl::Span<float> weights);
+                    float spacing_unit, absl::Span<float> weights);
 
 struct RayRenderGrad {
   float depth = 0;
@@ -46,8 +49,8 @@ struct RayRenderGrad {
 // values RenderRay wrote.
 float RenderRayBackward(absl::Span<const float> t, absl::Span<const float> sdf,
                         absl::Span<const float> rgb, absl::Span<const float> grasp, float beta,
-                        absl::Span<const float> weights, const RayRenderGrad& grad,
-                        absl::Span<float> d_sdf, absl::Span<float> d_rgb,
+                        float spacing_unit, absl::Span<const float> weights,
+                        const RayRenderGrad& grad, absl::Span<float> d_sdf, absl::Span<float> d_rgb,
                         absl::Span<float> d_grasp);
 
 }  // namespace ngf::render
