@@ -63,6 +63,16 @@ absl::StatusOr<int> IntFlag(const BenchOptions& o, const std::string& key, int f
   return v;
 }
 
+absl::StatusOr<double> DoubleFlag(const BenchOptions& o, const std::string& key, double fallback) {
+  auto it = o.extra.find(key);
+  if (it == o.extra.end()) return fallback;
+  double v = 0;
+  if (!absl::SimpleAtod(it->second, &v)) {
+    return InvalidArgument("--", key, " must be a number, got '", it->second, "'");
+  }
+  return v;
+}
+
 }  // namespace
 
 absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
@@ -95,9 +105,18 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   const int64_t rss_before = ResidentBytes();
   scene::SceneConfig config;
   config.mapper.num_slots = threads;
+  NGF_ASSIGN_OR_RETURN(const double skip,
+                       DoubleFlag(options, "backward-skip", config.mapper.geometry_backward_skip));
+  config.mapper.geometry_backward_skip = static_cast<float>(skip);
+  if (auto it = options.extra.find("alpha"); it != options.extra.end()) {
+    if (it->second != "eslam" && it->second != "spacing") {
+      return InvalidArgument("--alpha must be eslam or spacing, got '", it->second, "'");
+    }
+    config.mapper.spacing_aware_alpha = it->second == "spacing";
+  }
   NGF_ASSIGN_OR_RETURN(auto scene, scene::Scene::Create(config, nullptr));
   std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, optimizer;
-  std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac;
+  std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac, backward_frac;
   double first_total = 0;
   for (size_t k = 0; k < frames.size(); ++k) {
     NGF_ASSIGN_OR_RETURN(const scene::SceneObserveStats s,
@@ -122,6 +141,8 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     optimizer.push_back((a.optimizer_s + b.optimizer_s) * 1e3);
     head_frac.push_back(static_cast<double>(a.head_samples + b.head_samples) /
                         std::max<int64_t>(1, a.samples + b.samples));
+    backward_frac.push_back(static_cast<double>(a.backward_samples) /
+                            std::max<int64_t>(1, a.samples));
     mc_ms.push_back(s.mesh.mc_ms);
     cull_ms.push_back(s.mesh.cull_ms);
     attr_ms.push_back(s.mesh.attributes_ms);
@@ -143,6 +164,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
                {"field_fwd_bwd_ms", Fixed(Median(field), 1)},
                {"reduce_adam_ms", Fixed(Median(optimizer), 1)},
                {"head_sample_fraction", Fixed(Median(head_frac), 3)},
+               {"phase_a_backward_fraction", Fixed(Median(backward_frac), 3)},
                {"mesh_ms", Fixed(Median(mesh), 1)},
                {"embree_ms", Fixed(Median(embree), 1)}});
   PrintResult(out, "observe_mesh",

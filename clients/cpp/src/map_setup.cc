@@ -17,12 +17,12 @@ namespace ngf::cli {
 
 const std::set<std::string>& MapFlags() {
   static const std::set<std::string> flags = {
-      "views",          "all",         "walk",        "even",
-      "walk-seed",      "graspness",   "cache",       "iterations-first",
-      "iterations",     "rays",        "stratified",  "surface",
-      "beta-init",      "mapper-seed", "threads",     "voxel",
-      "downsample",     "no-noise",    "sensor-seed", "no-eval",
-      "eval-downsample"};
+      "views",           "all",         "walk",         "even",
+      "walk-seed",       "graspness",   "cache",        "iterations-first",
+      "iterations",      "rays",        "stratified",   "surface",
+      "beta-init",       "mapper-seed", "threads",      "voxel",
+      "downsample",      "no-noise",    "sensor-seed",  "no-eval",
+      "eval-downsample", "alpha",       "backward-skip"};
   return flags;
 }
 
@@ -100,6 +100,14 @@ absl::StatusOr<scene::SceneConfig> SceneConfigFromArgs(const Args& args) {
   NGF_ASSIGN_OR_RETURN(const int64_t surf, args.GetInt("surface", m.n_surface));
   NGF_ASSIGN_OR_RETURN(const double beta, args.GetDouble("beta-init", m.field.beta_init));
   m.field.beta_init = static_cast<float>(beta);
+  const std::string alpha = args.GetString("alpha", m.spacing_aware_alpha ? "spacing" : "eslam");
+  if (alpha != "eslam" && alpha != "spacing") {
+    return InvalidArgument("--alpha must be eslam or spacing, got '", alpha, "'");
+  }
+  m.spacing_aware_alpha = alpha == "spacing";
+  NGF_ASSIGN_OR_RETURN(const double skip,
+                       args.GetDouble("backward-skip", m.geometry_backward_skip));
+  m.geometry_backward_skip = static_cast<float>(skip);
   m.n_stratified = static_cast<int>(strat);
   m.n_surface = static_cast<int>(surf);
   m.first_view_iterations = static_cast<int>(first);
@@ -126,9 +134,11 @@ void PrintObserveLine(std::ostream& out, int step, int view, const scene::SceneO
 void PrintQuality(std::ostream& out, const scene::SimMappingResult& r) {
   const eval::ViewQuality& q = r.views;
   out << absl::StrFormat(
-      "  rendered depth L1 on object pixels: %.2f mm (TSDF zero crossing %.2f mm, %d pixels); "
-      "interior object pixels %.2f mm (%d pixels)\n",
-      q.depth_l1_m() * 1e3, q.surface_l1_m() * 1e3, q.object_pixels, q.interior_l1_m() * 1e3,
+      "  rendered depth L1 on object pixels: %.2f mm (bias %+.2f mm; TSDF zero crossing %.2f mm, "
+      "%d pixels); interior object pixels %.2f mm (bias %+.2f mm; zero crossing %.2f mm, %d "
+      "pixels)\n",
+      q.depth_l1_m() * 1e3, q.depth_bias_m() * 1e3, q.surface_l1_m() * 1e3, q.object_pixels,
+      q.interior_l1_m() * 1e3, q.interior_bias_m() * 1e3, q.interior_surface_l1_m() * 1e3,
       q.interior_pixels);
   if (q.grasp_pixels > 0) {
     out << absl::StrFormat(

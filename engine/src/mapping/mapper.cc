@@ -68,7 +68,7 @@ struct Slot {
   FieldWorkspace ws_aux;  // colour or graspness at the selected samples
   std::unique_ptr<FieldGradients> grads;
   render::LossTerms terms;
-  int64_t samples = 0, head_samples = 0;
+  int64_t samples = 0, head_samples = 0, backward_samples = 0;
 };
 
 }  // namespace
@@ -103,6 +103,10 @@ absl::Status MapperConfig::Validate() const {
   if (!(head_weight_threshold >= 0) || !(head_weight_threshold < 1)) {
     return InvalidArgument("mapper head_weight_threshold must be in [0, 1), got ",
                            head_weight_threshold);
+  }
+  if (!(geometry_backward_skip >= 0) || !(geometry_backward_skip < 1)) {
+    return InvalidArgument("mapper geometry_backward_skip must be in [0, 1), got ",
+                           geometry_backward_skip);
   }
   if (max_window_random < 0) {
     return InvalidArgument("mapper max_window_random must be >= 0, got ", max_window_random);
@@ -289,13 +293,15 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
     // 2. Fused forward → render → loss → backward per tile, static slot partition.
     const field::HeadMask aux_head = grasp_phase ? field::kGraspness : field::kColor;
     const float thr = config_.head_weight_threshold;
+    const float spacing = config_.spacing_unit();
+    const double skip = grasp_phase ? 0.0 : config_.geometry_backward_skip;
     tbb::parallel_for(
         tbb::blocked_range<int>(0, num_slots, 1),
         [&](const tbb::blocked_range<int>& sr) {
           for (int s = sr.begin(); s != sr.end(); ++s) {
             Slot& slot = slots[s];
             slot.terms = render::LossTerms();
-            slot.samples = slot.head_samples = 0;
+            slot.samples = slot.head_samples = slot.backward_samples = 0;
             const int tile_lo = static_cast<int>(static_cast<int64_t>(num_tiles) * s / num_slots);
             const int tile_hi =
                 static_cast<int>(static_cast<int64_t>(num_tiles) * (s + 1) / num_slots);
@@ -303,7 +309,7 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
             float sdf[kMaxTile], rgb[3 * kMaxTile], grasp[kMaxTile], w[kMaxTile];
             float d_sdf[kMaxTile], d_rgb[3 * kMaxTile], d_grasp[kMaxTile];
             float aux[3 * kMaxTile], d_aux[3 * kMaxTile];
-            int sel[kMaxTile];
+            int sel[kMaxTile], keep[kMaxTile];
             const int aux_dim = grasp_phase ? 1 : 3;
             float* aux_full = grasp_phase ? grasp : rgb;
             float* d_aux_full = grasp_phase ? d_grasp : d_rgb;
@@ -328,7 +334,7 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                 const int o = (r - r_lo) * spr;
                 render::RenderRay(absl::MakeConstSpan(batch.t).subspan(tr.first_sample, spr),
                                   absl::MakeConstSpan(sdf + o, spr), {}, {}, field_->beta(),
-                                  absl::MakeSpan(w + o, spr));
+                                  spacing, absl::MakeSpan(w + o, spr));
                 for (int i = 0; i < spr; ++i) {
                   if (thr <= 0 || w[o + i] >= thr) sel[m++] = o + i;
                 }
@@ -388,8 +394,8 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                 }
                 float ds_render[kMaxTile];
                 d_beta += render::RenderRayBackward(
-                    ts, s_ray, rgb_ray, g_ray, field_->beta(), absl::MakeConstSpan(w + o, spr), g,
-                    absl::MakeSpan(ds_render, spr),
+                    ts, s_ray, rgb_ray, g_ray, field_->beta(), spacing,
+                    absl::MakeConstSpan(w + o, spr), g, absl::MakeSpan(ds_render, spr),
                     grasp_phase ? absl::Span<float>() : absl::MakeSpan(d_rgb + 3 * o, 3 * spr),
                     grasp_phase ? absl::MakeSpan(d_grasp + o, spr) : absl::Span<float>());
                 if (!grasp_phase) {
@@ -397,7 +403,28 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                 }
               }
               if (!grasp_phase) {
-                field_->Backward(slot.ws, {absl::MakeConstSpan(d_sdf, n), {}, {}},
+                // Skip the backward of samples whose pre-tanh gradient is below
+                // skip × the tile's mean (MapperConfig::geometry_backward_skip).
+                int nb = n;
+                if (skip > 0) {
+                  float g[kMaxTile];
+                  double mass = 0;
+                  for (int i = 0; i < n; ++i) {
+                    g[i] = std::abs(d_sdf[i]) * (1.0f - sdf[i] * sdf[i]);
+                    mass += g[i];
+                  }
+                  const float cut = static_cast<float>(skip * mass / n);
+                  nb = 0;
+                  for (int i = 0; i < n; ++i) {
+                    if (g[i] >= cut && g[i] > 0) {
+                      keep[nb] = i;
+                      d_sdf[nb++] = d_sdf[i];
+                    }
+                  }
+                  if (nb < n) slot.ws.Compact(absl::MakeConstSpan(keep, nb));
+                }
+                slot.backward_samples += nb;
+                field_->Backward(slot.ws, {absl::MakeConstSpan(d_sdf, nb), {}, {}},
                                  slot.grads.get());
                 slot.grads->beta_grad() += d_beta;
               }
@@ -426,6 +453,7 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
       terms.Add(s.terms);
       ps.samples += s.samples;
       ps.head_samples += s.head_samples;
+      ps.backward_samples += s.backward_samples;
     }
     adam_->StepAndClear(parts, field_.get());  // ordered reduction fused with the step
     ps.optimizer_s += stage.ElapsedSeconds();
@@ -457,6 +485,7 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
   out.surface_depth_m = DepthImage(K.width, K.height, 1, 0.0f);
   const int ns = config_.n_stratified, nf = config_.n_surface, spr = ns + nf;
   const float tau = config_.truncation_m;
+  const float spacing = config_.spacing_unit();
   const Bounds3f& box = field_->bounds_W();
   const int num_pixels = K.width * K.height;
   // Pixels without a guide depth sample around the current mesh (Embree).
@@ -487,7 +516,7 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
             field_->Forward(absl::MakeConstSpan(pts, ns), field::kGeometry, ws,
                             {absl::MakeSpan(sdf, ns), {}, {}});
             render::RenderRay(absl::MakeConstSpan(coarse, ns), absl::MakeConstSpan(sdf, ns), {}, {},
-                              field_->beta(), absl::MakeSpan(w, ns));
+                              field_->beta(), spacing, absl::MakeSpan(w, ns));
             float fine[kMaxTile];
             render::ImportanceSamples(absl::MakeConstSpan(coarse, ns), absl::MakeConstSpan(w, ns),
                                       nullptr, absl::MakeSpan(fine, nf));
@@ -501,7 +530,7 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
           const render::RayRender rr =
               render::RenderRay(absl::MakeConstSpan(t, spr), absl::MakeConstSpan(sdf, spr),
                                 absl::MakeConstSpan(rgb, 3 * spr), absl::MakeConstSpan(grasp, spr),
-                                field_->beta(), absl::MakeSpan(w, spr));
+                                field_->beta(), spacing, absl::MakeSpan(w, spr));
           out.depth_m.at(u, v) = rr.depth;
           for (int c = 0; c < 3; ++c) out.rgb.at(u, v, c) = rr.rgb[c];
           out.graspness.at(u, v) = rr.graspness;

@@ -57,6 +57,8 @@ void VisitConfig(C& c, F&& f) {
   f("weights.graspness", m.weights.graspness);
   f("max_window_random", m.max_window_random);
   f("head_weight_threshold", m.head_weight_threshold);
+  f("spacing_aware_alpha", m.spacing_aware_alpha);
+  f("geometry_backward_skip", m.geometry_backward_skip);
   f("train_graspness", m.train_graspness);
   f("seed", m.seed);
   f("num_slots", m.num_slots);

@@ -134,7 +134,7 @@ TEST(MapperTest, SingleSphereOverfitsDepth) {
   }
   // Object pixels away from the silhouette (all 8 neighbours on the sphere):
   // at a depth discontinuity the rendered depth legitimately mixes surfaces.
-  double err = 0, surf_err = 0;
+  double err = 0, surf_err = 0, signed_err = 0;
   size_t n = 0;
   for (const RgbdFrame& f : frames) {
     auto view = (*mapper)->Render(f.intrinsics, f.T_W_C, &f.depth_m);
@@ -148,6 +148,7 @@ TEST(MapperTest, SingleSphereOverfitsDepth) {
         }
         if (!interior) continue;
         err += std::abs(view->depth_m.at(u, v) - f.depth_m.at(u, v));
+        signed_err += view->depth_m.at(u, v) - f.depth_m.at(u, v);
         surf_err += std::abs(view->surface_depth_m.at(u, v) - f.depth_m.at(u, v));
         ++n;
       }
@@ -156,8 +157,8 @@ TEST(MapperTest, SingleSphereOverfitsDepth) {
   ASSERT_GT(n, 100u);
   const double mean_err = err / n, mean_surf = surf_err / n;
   std::cout << "beta " << (*mapper)->field().beta() << " sphere depth L1 " << mean_err * 1000
-            << " mm, surface depth L1 " << mean_surf * 1000 << " mm over " << n
-            << " interior pixels\n";
+            << " mm (bias " << signed_err / n * 1000 << " mm), surface depth L1 "
+            << mean_surf * 1000 << " mm over " << n << " interior pixels\n";
   EXPECT_LT(mean_surf, 0.005);
   EXPECT_LT(mean_err, 0.005);
 }
@@ -196,6 +197,48 @@ TEST(MapperTest, HeadWeightThresholdIsANearlyExactShortcut) {
   auto m = Mapper::Create(bad);
   ASSERT_FALSE(m.ok());
   EXPECT_NE(m.status().message().find("head_weight_threshold"), std::string::npos);
+}
+
+// Skipping the geometry backward of samples with a negligible gradient skips
+// most samples after the first view and changes the training only slightly;
+// 0 back-propagates every sample.
+TEST(MapperTest, GeometryBackwardSkipIsANearlyExactShortcut) {
+  SphereScene scene;
+  const RgbdFrame f0 = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
+  const RgbdFrame f1 = scene.Render(LookAt(Vec3d(0.05, 0.25, 0.3), Vec3d(0, 0, 0.03)), 8);
+  double sdf[2], depth[2];
+  int64_t backward[2], samples[2];
+  for (int k = 0; k < 2; ++k) {
+    MapperConfig c = SmallConfig();
+    c.first_view_iterations = 60;
+    c.iterations_per_phase = 30;
+    c.train_graspness = false;
+    c.geometry_backward_skip = k == 0 ? 0.0f : 0.05f;
+    auto mapper = Mapper::Create(c);
+    ASSERT_TRUE(mapper.ok());
+    ASSERT_TRUE((*mapper)->Observe(f0, {}).ok());
+    auto st = (*mapper)->Observe(f1, {});
+    ASSERT_TRUE(st.ok());
+    const render::LossTerms& t = st->phase_a.last_terms;
+    const render::LossWeights& w = c.weights;
+    sdf[k] = w.free_space * t.free_space + w.sdf_center * t.center + w.sdf_tail * t.tail;
+    depth[k] = t.depth;
+    backward[k] = st->phase_a.backward_samples;
+    samples[k] = st->phase_a.samples;
+  }
+  std::cout << "second view, last iteration: SDF loss terms exact " << sdf[0] << " skip " << sdf[1]
+            << "; depth " << depth[0] << " / " << depth[1] << "; backward fraction "
+            << static_cast<double>(backward[1]) / samples[1] << "\n";
+  EXPECT_EQ(backward[0], samples[0]);
+  EXPECT_LT(backward[1], samples[1] / 2);
+  EXPECT_NEAR(sdf[1], sdf[0], 0.2 * sdf[0]);
+  EXPECT_NEAR(depth[1], depth[0], 0.2 * depth[0]);
+  MapperConfig bad = SmallConfig();
+  bad.geometry_backward_skip = 1.5f;
+  auto m = Mapper::Create(bad);
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.status().message().find("geometry_backward_skip"), std::string::npos);
+  EXPECT_NE(m.status().message().find("1.5"), std::string::npos);
 }
 
 }  // namespace

@@ -61,6 +61,19 @@ struct MapperConfig {
   // by the threshold per sample. Geometry and the SDF losses always use every
   // sample. 0 = evaluate every sample (exact).
   float head_weight_threshold = 1e-3f;
+  // Rendering α: false = ESLAM's α_i = 1 − exp(−σ_i), which ignores the sample
+  // spacing and so stops rays ≈ τ·ln(β)/β (≈ 9 mm at β = 10) in front of the
+  // surface; true = α_i = 1 − exp(−σ_i·δ_i/τ) with δ_i the distance to the next
+  // sample, whose termination density is centred on the TSDF zero level.
+  bool spacing_aware_alpha = false;
+  // Phase A skips the geometry backward of a sample when its gradient at the
+  // TSDF head's pre-tanh output, |dL/ds|·(1 − s²), is below this fraction of
+  // the mean over its tile (≈ 1000 samples): the skipped samples together carry
+  // less than this fraction of the tile's gradient L1 mass. Most skipped
+  // samples are saturated free-space ones (s ≈ 1). 0 = exact.
+  float geometry_backward_skip = 0.05f;
+  // RenderRay's spacing_unit for this config: τ, or 0 for ESLAM's α.
+  float spacing_unit() const { return spacing_aware_alpha ? truncation_m : 0.0f; }
   bool train_graspness = true;
   uint64_t seed = 0;
   int num_slots = 0;  // parallel task slots; 0 = TBB's concurrency
@@ -79,6 +92,8 @@ struct PhaseStats {
   // Samples through the geometry head, and through the phase's colour or
   // graspness head (those with weight ≥ head_weight_threshold).
   int64_t samples = 0, head_samples = 0;
+  // Samples through the geometry backward (phase A; see geometry_backward_skip).
+  int64_t backward_samples = 0;
 };
 
 struct ObserveStats {
