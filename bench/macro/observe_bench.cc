@@ -15,12 +15,17 @@
 // after the last view, and the scene's own accounting (planes, Adam moments
 // upper bound, keyframes, mesh).
 //
-// Flags: --views N (later views, default 10; --quick 3), --downsample F.
+// Flags: --views N (later views, default 10; --quick 3), --downsample F,
+// --backward-skip F (MapperConfig::geometry_backward_skip), --alpha eslam|spacing,
+// --twin-skip F: a second scene with geometry_backward_skip F observes every
+// view right after the first (interleaved, so machine noise hits both alike)
+// and the ratio of the two medians is reported (memory then counts both).
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
 #include <algorithm>
 #include <fstream>
+#include <memory>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -115,12 +120,25 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     config.mapper.spacing_aware_alpha = it->second == "spacing";
   }
   NGF_ASSIGN_OR_RETURN(auto scene, scene::Scene::Create(config, nullptr));
+  std::unique_ptr<scene::Scene> twin;
+  if (options.extra.count("twin-skip")) {
+    NGF_ASSIGN_OR_RETURN(const double twin_skip, DoubleFlag(options, "twin-skip", 0));
+    scene::SceneConfig tc = config;
+    tc.mapper.geometry_backward_skip = static_cast<float>(twin_skip);
+    NGF_ASSIGN_OR_RETURN(twin, scene::Scene::Create(tc, nullptr));
+  }
+  std::vector<double> twin_total;
   std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, optimizer;
   std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac, backward_frac;
   double first_total = 0;
   for (size_t k = 0; k < frames.size(); ++k) {
     NGF_ASSIGN_OR_RETURN(const scene::SceneObserveStats s,
                          scene->ObserveWithTarget(frames[k], targets[k]));
+    if (twin != nullptr) {
+      NGF_ASSIGN_OR_RETURN(const scene::SceneObserveStats ts,
+                           twin->ObserveWithTarget(frames[k], targets[k]));
+      if (k > 0) twin_total.push_back(ts.total_ms);
+    }
     const mapping::PhaseStats& a = s.mapping.phase_a;
     const mapping::PhaseStats& b = s.mapping.phase_b;
     out << "  view " << views[k] << " (window " << s.mapping.window_size << "): total "
@@ -159,6 +177,14 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
                {"first_view_ms", Fixed(first_total, 1)},
                {"views", std::to_string(total.size())},
                {"threads", std::to_string(threads)}});
+  if (twin != nullptr) {
+    PrintResult(out, "observe_twin",
+                {{"median_ms", Fixed(Median(total), 1)},
+                 {"twin_median_ms", Fixed(Median(twin_total), 1)},
+                 {"ratio_twin_over_this", Fixed(Median(twin_total) / Median(total), 3)},
+                 {"backward_skip", Fixed(config.mapper.geometry_backward_skip, 3)},
+                 {"twin_backward_skip", options.extra.at("twin-skip")}});
+  }
   PrintResult(out, "observe_stages",
               {{"sampling_ms", Fixed(Median(sampling), 1)},
                {"field_fwd_bwd_ms", Fixed(Median(field), 1)},

@@ -392,15 +392,18 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                     }
                   }
                 }
+                if (grasp_phase) {
+                  // Geometry and β are frozen: only dL/dg_i = dL/dĝ·w_i is needed
+                  // (what RenderRayBackward would give for the graspness).
+                  for (int i = 0; i < spr; ++i) d_grasp[o + i] = g.graspness * w[o + i];
+                  continue;
+                }
                 float ds_render[kMaxTile];
                 d_beta += render::RenderRayBackward(
                     ts, s_ray, rgb_ray, g_ray, field_->beta(), spacing,
                     absl::MakeConstSpan(w + o, spr), g, absl::MakeSpan(ds_render, spr),
-                    grasp_phase ? absl::Span<float>() : absl::MakeSpan(d_rgb + 3 * o, 3 * spr),
-                    grasp_phase ? absl::MakeSpan(d_grasp + o, spr) : absl::Span<float>());
-                if (!grasp_phase) {
-                  for (int i = 0; i < spr; ++i) d_sdf[o + i] += ds_render[i];
-                }
+                    absl::MakeSpan(d_rgb + 3 * o, 3 * spr), absl::Span<float>());
+                for (int i = 0; i < spr; ++i) d_sdf[o + i] += ds_render[i];
               }
               if (!grasp_phase) {
                 // Skip the backward of samples whose pre-tanh gradient is below
