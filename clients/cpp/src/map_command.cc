@@ -26,9 +26,9 @@ int RunMapCommand(int argc, char** argv) {
            "  once and cached, --cache DIR); none: geometry and colour only.\n"
            "  Mapper: --iterations-first N (100), --iterations N (50 per phase),\n"
            "  --rays N (1000), --stratified N (32), --surface N (8 near-surface\n"
-           "  samples per ray), --beta-init B (10), --alpha eslam|spacing (eslam), --backward-skip "
-           "F (0), --mapper-seed N, --threads N,\n"
-           "  --voxel M (0.005).\n"
+           "  samples per ray), --beta-init B (10), --alpha spacing|eslam (spacing),\n"
+           "  --backward-skip F (0.05), --sdf-center W (20000), --sdf-tail W (10),\n"
+           "  --free-space W (5), --mapper-seed N, --threads N, --voxel M (0.005).\n"
            "  Sensor: --downsample F (default 2), --no-noise, --sensor-seed N.\n"
            "  Evaluation: --eval-downsample F (default 4) of the 1280x720 camera.\n";
     return 0;

@@ -17,12 +17,13 @@ namespace ngf::cli {
 
 const std::set<std::string>& MapFlags() {
   static const std::set<std::string> flags = {
-      "views",           "all",         "walk",         "even",
-      "walk-seed",       "graspness",   "cache",        "iterations-first",
-      "iterations",      "rays",        "stratified",   "surface",
-      "beta-init",       "mapper-seed", "threads",      "voxel",
-      "downsample",      "no-noise",    "sensor-seed",  "no-eval",
-      "eval-downsample", "alpha",       "backward-skip"};
+      "views",           "all",         "walk",          "even",
+      "walk-seed",       "graspness",   "cache",         "iterations-first",
+      "iterations",      "rays",        "stratified",    "surface",
+      "beta-init",       "mapper-seed", "threads",       "voxel",
+      "downsample",      "no-noise",    "sensor-seed",   "no-eval",
+      "eval-downsample", "alpha",       "backward-skip", "sdf-center",
+      "sdf-tail",        "free-space"};
   return flags;
 }
 
@@ -108,6 +109,12 @@ absl::StatusOr<scene::SceneConfig> SceneConfigFromArgs(const Args& args) {
   NGF_ASSIGN_OR_RETURN(const double skip,
                        args.GetDouble("backward-skip", m.geometry_backward_skip));
   m.geometry_backward_skip = static_cast<float>(skip);
+  NGF_ASSIGN_OR_RETURN(const double w_center, args.GetDouble("sdf-center", m.weights.sdf_center));
+  NGF_ASSIGN_OR_RETURN(const double w_tail, args.GetDouble("sdf-tail", m.weights.sdf_tail));
+  NGF_ASSIGN_OR_RETURN(const double w_fs, args.GetDouble("free-space", m.weights.free_space));
+  m.weights.sdf_center = static_cast<float>(w_center);
+  m.weights.sdf_tail = static_cast<float>(w_tail);
+  m.weights.free_space = static_cast<float>(w_fs);
   m.n_stratified = static_cast<int>(strat);
   m.n_surface = static_cast<int>(surf);
   m.first_view_iterations = static_cast<int>(first);

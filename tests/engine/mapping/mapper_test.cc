@@ -114,8 +114,9 @@ TEST(MapperTest, SameSeedSameResult) {
 }
 
 // Several views of a single sphere: the rendered depth converges to the
-// measured one. The target is < 2 mm; the mapper reaches ≈ 3 mm today
-// (interior pixels, 160×90 views), so this guards 5 mm until that is closed.
+// measured one, < 2 mm on interior pixels of the 160×90 views (≈ 1.4 mm with
+// the defaults; ESLAM's α and centre weight give ≈ 3.5 mm), and so does the
+// TSDF zero crossing.
 TEST(MapperTest, SingleSphereOverfitsDepth) {
   MapperConfig cfg = SmallConfig();
   cfg.first_view_iterations = 300;
@@ -134,7 +135,7 @@ TEST(MapperTest, SingleSphereOverfitsDepth) {
   }
   // Object pixels away from the silhouette (all 8 neighbours on the sphere):
   // at a depth discontinuity the rendered depth legitimately mixes surfaces.
-  double err = 0, surf_err = 0, signed_err = 0;
+  double err = 0, surf_err = 0, signed_err = 0, surf_signed = 0;
   size_t n = 0;
   for (const RgbdFrame& f : frames) {
     auto view = (*mapper)->Render(f.intrinsics, f.T_W_C, &f.depth_m);
@@ -150,6 +151,7 @@ TEST(MapperTest, SingleSphereOverfitsDepth) {
         err += std::abs(view->depth_m.at(u, v) - f.depth_m.at(u, v));
         signed_err += view->depth_m.at(u, v) - f.depth_m.at(u, v);
         surf_err += std::abs(view->surface_depth_m.at(u, v) - f.depth_m.at(u, v));
+        surf_signed += view->surface_depth_m.at(u, v) - f.depth_m.at(u, v);
         ++n;
       }
     }
@@ -158,9 +160,10 @@ TEST(MapperTest, SingleSphereOverfitsDepth) {
   const double mean_err = err / n, mean_surf = surf_err / n;
   std::cout << "beta " << (*mapper)->field().beta() << " sphere depth L1 " << mean_err * 1000
             << " mm (bias " << signed_err / n * 1000 << " mm), surface depth L1 "
-            << mean_surf * 1000 << " mm over " << n << " interior pixels\n";
-  EXPECT_LT(mean_surf, 0.005);
-  EXPECT_LT(mean_err, 0.005);
+            << mean_surf * 1000 << " mm (bias " << surf_signed / n * 1000 << " mm) over " << n
+            << " interior pixels\n";
+  EXPECT_LT(mean_surf, 0.002);
+  EXPECT_LT(mean_err, 0.002);
 }
 
 }  // namespace

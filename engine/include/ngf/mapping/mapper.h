@@ -61,11 +61,12 @@ struct MapperConfig {
   // by the threshold per sample. Geometry and the SDF losses always use every
   // sample. 0 = evaluate every sample (exact).
   float head_weight_threshold = 1e-3f;
-  // Rendering α: false = ESLAM's α_i = 1 − exp(−σ_i), which ignores the sample
-  // spacing and so stops rays ≈ τ·ln(β)/β (≈ 9 mm at β = 10) in front of the
-  // surface; true = α_i = 1 − exp(−σ_i·δ_i/τ) with δ_i the distance to the next
-  // sample, whose termination density is centred on the TSDF zero level.
-  bool spacing_aware_alpha = false;
+  // Rendering α: true (default) = α_i = 1 − exp(−σ_i·δ_i/τ) with δ_i the
+  // sample's cell length (render::RenderRay), whose termination density on a
+  // linear TSDF is the logistic one centred on the zero level; false = ESLAM's
+  // α_i = 1 − exp(−σ_i), which ignores the spacing and so stops rays
+  // ≈ τ·ln(β)/β (≈ 9 mm at β = 10) in front of the surface.
+  bool spacing_aware_alpha = true;
   // Phase A skips the geometry backward of a sample when its gradient at the
   // TSDF head's pre-tanh output, |dL/ds|·(1 − s²), is below this fraction of
   // the mean over its tile (≈ 1000 samples): the skipped samples together carry

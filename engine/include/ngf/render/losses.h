@@ -19,9 +19,13 @@
 
 namespace ngf::render {
 
+// ESLAM's mapping weights, except sdf_center: ESLAM's 200 (the centre term is
+// in metres², so 200·τ² = 0.32 in units of τ², against free space 5) lets the
+// free-space term push the zero level 3–4 mm into convex objects; 20000
+// (32 in units of τ²) holds it within ≈ 1 mm (docs/FIELD.md, "Defaults").
 struct LossWeights {
   float free_space = 5.0f;
-  float sdf_center = 200.0f;
+  float sdf_center = 20000.0f;
   float sdf_tail = 10.0f;
   float depth = 0.1f;
   float color = 5.0f;
