@@ -155,9 +155,13 @@ void PrintQuality(std::ostream& out, const scene::SimMappingResult& r) {
   }
   if (r.mesh) {
     out << absl::StrFormat(
-        "  mesh accuracy %.2f mm (%.1f%% within 5 mm), completion %.2f mm (%.1f%% within 5 mm)\n",
+        "  mesh accuracy %.2f mm (%.1f%% within 5 mm), completion %.2f mm (%.1f%% within 5 mm); "
+        "completion of the surface the views saw %.2f mm (%.1f%% within 5 mm, %.0f%% of the "
+        "samples)\n",
         r.mesh->accuracy_mean_m * 1e3, 100 * r.mesh->accuracy_ratio_5mm,
-        r.mesh->completion_mean_m * 1e3, 100 * r.mesh->completion_ratio_5mm);
+        r.mesh->completion_mean_m * 1e3, 100 * r.mesh->completion_ratio_5mm,
+        r.mesh->visible_completion_mean_m * 1e3, 100 * r.mesh->visible_completion_ratio_5mm,
+        r.mesh->samples ? 100.0 * r.mesh->visible_samples / r.mesh->samples : 0.0);
   }
 }
 

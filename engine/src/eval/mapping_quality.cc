@@ -82,36 +82,99 @@ absl::StatusOr<ViewQuality> CompareView(const mapping::RenderedView& r, const Rg
 
 namespace {
 
-// Mean distance and 5 mm ratio of surface samples of `from` to the scene `to`.
-void Distances(const TriangleMesh& from, const geometry::RayScene& to, size_t n, Rng* rng,
-               double* mean, double* ratio) {
-  const std::vector<geometry::SurfaceSample> s = geometry::SampleSurface(from, n, rng);
-  std::vector<Vec3f> p(s.size());
-  for (size_t i = 0; i < s.size(); ++i) p[i] = s[i].point;
+// Distances (≤ 1 m, a miss counts 1 m) of points to the scene `to`.
+std::vector<float> PointDistances(absl::Span<const Vec3f> p, const geometry::RayScene& to) {
   geometry::ClosestPoints cp;
   to.ComputeClosestPoints(p, &cp, 1.0f);
+  std::vector<float> d(p.size());
+  for (size_t i = 0; i < p.size(); ++i)
+    d[i] = std::isfinite(cp.distance[i]) ? cp.distance[i] : 1.0f;
+  return d;
+}
+
+// Mean and 5 mm ratio of the distances d[i] with keep[i] (all if keep is empty).
+void Summarise(const std::vector<float>& d, const std::vector<bool>& keep, double* mean,
+               double* ratio, int64_t* count = nullptr) {
   double sum = 0;
-  size_t within = 0;
-  for (float d : cp.distance) {
-    const float dd = std::isfinite(d) ? d : 1.0f;
-    sum += dd;
-    within += dd <= 0.005f;
+  size_t within = 0, n = 0;
+  for (size_t i = 0; i < d.size(); ++i) {
+    if (!keep.empty() && !keep[i]) continue;
+    sum += d[i];
+    within += d[i] <= 0.005f;
+    ++n;
   }
-  *mean = p.empty() ? 0 : sum / static_cast<double>(p.size());
-  *ratio = p.empty() ? 0 : static_cast<double>(within) / static_cast<double>(p.size());
+  *mean = n ? sum / static_cast<double>(n) : 0;
+  *ratio = n ? static_cast<double>(within) / static_cast<double>(n) : 0;
+  if (count != nullptr) *count = static_cast<int64_t>(n);
 }
 
 }  // namespace
 
+std::vector<bool> VisibleFromCameras(absl::Span<const Vec3f> points,
+                                     absl::Span<const Vec3f> normals,
+                                     const geometry::RayScene& scene,
+                                     absl::Span<const ObservingCamera> cameras) {
+  std::vector<bool> seen(points.size(), false);
+  std::vector<size_t> idx;
+  std::vector<Vec3f> o, d;
+  geometry::RayHits hits;
+  for (const ObservingCamera& cam : cameras) {
+    const SE3 T_C_W = cam.T_W_C.inverse();
+    const Vec3d c = cam.T_W_C.t();
+    const CameraIntrinsics& K = cam.intrinsics;
+    idx.clear();
+    o.clear();
+    d.clear();
+    for (size_t i = 0; i < points.size(); ++i) {
+      if (seen[i]) continue;
+      const Vec3d p = points[i].cast<double>();
+      const Vec3d to_cam = c - p;
+      if (normals[i].cast<double>().dot(to_cam) <= 0) continue;  // back-facing
+      const Vec3d pc = T_C_W * p;
+      if (!(pc.z() > 0)) continue;
+      const double u = K.fx * pc.x() / pc.z() + K.cx, v = K.fy * pc.y() / pc.z() + K.cy;
+      if (u < -0.5 || v < -0.5 || u >= K.width - 0.5 || v >= K.height - 0.5) continue;
+      // From 0.5 mm off the surface towards the camera (t in units of the full segment).
+      idx.push_back(i);
+      o.push_back(points[i] + 5e-4f * normals[i]);
+      d.push_back(to_cam.cast<float>());
+    }
+    if (idx.empty()) continue;
+    scene.CastRays(o, d, &hits, 0.0f, 0.999f);
+    for (size_t k = 0; k < idx.size(); ++k) {
+      if (!hits.hit(k)) seen[idx[k]] = true;
+    }
+  }
+  return seen;
+}
+
 absl::StatusOr<MeshQuality> CompareMeshes(const TriangleMesh& mesh, const geometry::RayScene& truth,
-                                          const TriangleMesh& truth_objects, size_t n, Rng* rng) {
+                                          const TriangleMesh& truth_objects, size_t n, Rng* rng,
+                                          absl::Span<const ObservingCamera> cameras) {
   if (mesh.num_faces() == 0) return InvalidArgument("reconstructed mesh has no faces");
   if (truth_objects.num_faces() == 0) return InvalidArgument("true object mesh has no faces");
   MeshQuality q;
-  Distances(mesh, truth, n, rng, &q.accuracy_mean_m, &q.accuracy_ratio_5mm);
+  std::vector<Vec3f> p, nrm;
+  auto sample = [&](const TriangleMesh& m) {
+    const std::vector<geometry::SurfaceSample> s = geometry::SampleSurface(m, n, rng);
+    p.resize(s.size());
+    nrm.resize(s.size());
+    for (size_t i = 0; i < s.size(); ++i) {
+      p[i] = s[i].point;
+      nrm[i] = s[i].normal;
+    }
+  };
+  sample(mesh);
+  Summarise(PointDistances(p, truth), {}, &q.accuracy_mean_m, &q.accuracy_ratio_5mm);
   auto shared = std::make_shared<const TriangleMesh>(mesh);
   NGF_ASSIGN_OR_RETURN(auto rec, geometry::RayScene::FromMesh(shared));
-  Distances(truth_objects, *rec, n, rng, &q.completion_mean_m, &q.completion_ratio_5mm);
+  sample(truth_objects);
+  const std::vector<float> completion = PointDistances(p, *rec);
+  Summarise(completion, {}, &q.completion_mean_m, &q.completion_ratio_5mm);
+  if (!cameras.empty()) {
+    Summarise(completion, VisibleFromCameras(p, nrm, truth, cameras), &q.visible_completion_mean_m,
+              &q.visible_completion_ratio_5mm, &q.visible_samples);
+  }
   q.samples = static_cast<int64_t>(n);
   return q;
 }

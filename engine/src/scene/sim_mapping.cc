@@ -50,9 +50,11 @@ absl::StatusOr<SimMappingResult> MapSimViews(const sim::SimWorld& world,
     const std::shared_ptr<const TriangleMesh> mesh = scene->mesh();
     if (mesh != nullptr && mesh->num_faces() > 0) {
       Rng rng(options.seed);
+      std::vector<eval::ObservingCamera> cameras;
+      for (int v : views) cameras.push_back({options.sensor.intrinsics, space.pose(v)});
       NGF_ASSIGN_OR_RETURN(result.mesh,
                            eval::CompareMeshes(*mesh, world.ray_scene(), world.SceneMesh(false),
-                                               options.mesh_samples, &rng));
+                                               options.mesh_samples, &rng, cameras));
     }
   }
   result.eval_s = eval_timer.ElapsedSeconds();

@@ -54,5 +54,38 @@ TEST(MappingQualityTest, MeshAgainstItselfAndAShiftedCopy) {
   EXPECT_FALSE(CompareMeshes(TriangleMesh(), *scene, box, 10, &rng).ok());
 }
 
+// A camera on +x looking at a box: it sees the +x face only; a second box in
+// front of the lower half of that face hides it; a mesh of just the +x face
+// completes everything the camera saw and only that.
+TEST(MappingQualityTest, VisibleCompletionCountsWhatTheCamerasSaw) {
+  const TriangleMesh box = geometry::MakeBox(Vec3f(-0.05f, -0.05f, 0), Vec3f(0.05f, 0.05f, 0.1f));
+  const TriangleMesh blocker =
+      geometry::MakeBox(Vec3f(0.1f, -0.2f, -0.1f), Vec3f(0.12f, 0.2f, 0.05f));
+  const TriangleMesh both = geometry::Merge({&box, &blocker});
+  auto scene = *geometry::RayScene::FromMesh(std::make_shared<const TriangleMesh>(both));
+  ObservingCamera cam;
+  cam.intrinsics = CameraIntrinsics::RealSenseD435();
+  cam.T_W_C = LookAt(Vec3d(0.5, 0, 0.05), Vec3d(0, 0, 0.05));
+  const std::vector<Vec3f> p = {Vec3f(0.05f, 0, 0.08f), Vec3f(0.05f, 0, 0.02f),
+                                Vec3f(-0.05f, 0, 0.08f), Vec3f(0, 0.05f, 0.08f)};
+  const std::vector<Vec3f> n = {Vec3f::UnitX(), Vec3f::UnitX(), -Vec3f::UnitX(), Vec3f::UnitY()};
+  const std::vector<bool> seen = VisibleFromCameras(p, n, *scene, {&cam, 1});
+  EXPECT_EQ(seen, (std::vector<bool>{true, false, false, false}));
+  EXPECT_EQ(VisibleFromCameras(p, n, *scene, {}), std::vector<bool>(4, false));
+
+  TriangleMesh face;  // the box's +x face
+  face.vertices = {Vec3f(0.05f, -0.05f, 0), Vec3f(0.05f, 0.05f, 0), Vec3f(0.05f, 0.05f, 0.1f),
+                   Vec3f(0.05f, -0.05f, 0.1f)};
+  face.faces = {{0, 1, 2}, {0, 2, 3}};
+  auto box_scene = *geometry::RayScene::FromMesh(std::make_shared<const TriangleMesh>(box));
+  Rng rng(2);
+  auto q = CompareMeshes(face, *box_scene, box, 4000, &rng, {&cam, 1});
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_GT(q->visible_samples, 0);
+  EXPECT_LT(q->visible_samples, q->samples / 4);  // at most the +x face: < ¼ of the area
+  EXPECT_LT(q->visible_completion_mean_m, 1e-5);
+  EXPECT_GT(q->completion_mean_m, 0.02);
+}
+
 }  // namespace
 }  // namespace ngf::eval

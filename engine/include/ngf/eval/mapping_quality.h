@@ -9,7 +9,9 @@
 
 #include "absl/status/statusor.h"
 #include "ngf/core/image.h"
+#include "ngf/core/intrinsics.h"
 #include "ngf/core/random.h"
+#include "ngf/core/se3.h"
 #include "ngf/core/triangle_mesh.h"
 #include "ngf/geometry/ray_caster.h"
 #include "ngf/mapping/mapper.h"
@@ -61,13 +63,33 @@ struct MeshQuality {
   double completion_mean_m = 0;  // true object surface samples → nearest mesh point
   double accuracy_ratio_5mm = 0, completion_ratio_5mm = 0;  // fraction within 5 mm
   int64_t samples = 0;
+  // Completion over the true object surface that some observing camera saw
+  // (in its image, facing it, unoccluded in the true scene): what mapping can
+  // be asked to complete. Zero with no cameras.
+  double visible_completion_mean_m = 0, visible_completion_ratio_5mm = 0;
+  int64_t visible_samples = 0;  // of the `samples` completion samples
+};
+
+// A camera that observed the scene: intrinsics and pose T_W_C (z forward).
+struct ObservingCamera {
+  CameraIntrinsics intrinsics;
+  SE3 T_W_C;
 };
 
 // `truth` is the full true scene (objects and table) for accuracy;
 // `truth_objects` the object surfaces sampled for completion. `n` samples per
-// side. InvalidArgument if a mesh is empty.
+// side. `cameras` (may be empty) give the visible completion. InvalidArgument
+// if a mesh is empty.
 absl::StatusOr<MeshQuality> CompareMeshes(const TriangleMesh& mesh, const geometry::RayScene& truth,
-                                          const TriangleMesh& truth_objects, size_t n, Rng* rng);
+                                          const TriangleMesh& truth_objects, size_t n, Rng* rng,
+                                          absl::Span<const ObservingCamera> cameras = {});
+
+// Which `points` (with outward unit `normals`) some camera sees: inside its
+// image, facing it, and with nothing of `scene` between point and camera.
+std::vector<bool> VisibleFromCameras(absl::Span<const Vec3f> points,
+                                     absl::Span<const Vec3f> normals,
+                                     const geometry::RayScene& scene,
+                                     absl::Span<const ObservingCamera> cameras);
 
 }  // namespace ngf::eval
 
