@@ -302,9 +302,6 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
             Slot& slot = slots[s];
             slot.terms = render::LossTerms();
             slot.samples = slot.head_samples = slot.backward_samples = 0;
-            const int tile_lo = static_cast<int>(static_cast<int64_t>(num_tiles) * s / num_slots);
-            const int tile_hi =
-                static_cast<int>(static_cast<int64_t>(num_tiles) * (s + 1) / num_slots);
             Vec3f pts[kMaxTile], sel_pts[kMaxTile];
             float sdf[kMaxTile], rgb[3 * kMaxTile], grasp[kMaxTile], w[kMaxTile];
             float d_sdf[kMaxTile], d_rgb[3 * kMaxTile], d_grasp[kMaxTile];
@@ -313,7 +310,10 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
             const int aux_dim = grasp_phase ? 1 : 3;
             float* aux_full = grasp_phase ? grasp : rgb;
             float* d_aux_full = grasp_phase ? d_grasp : d_rgb;
-            for (int tile = tile_lo; tile < tile_hi; ++tile) {
+            // Tiles round-robin over the slots (rays are grouped by keyframe,
+            // so contiguous halves would give the slots unequal work); a
+            // fixed assignment keeps the result independent of scheduling.
+            for (int tile = s; tile < num_tiles; tile += num_slots) {
               const int r_lo = tile * rays_per_tile;
               const int r_hi = std::min(num_rays, r_lo + rays_per_tile);
               const int n = (r_hi - r_lo) * spr;
