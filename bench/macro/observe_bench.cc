@@ -12,14 +12,17 @@
 // reported apart; the headline is the median over the later views.
 //
 // Memory: the process's resident set (VmRSS) before the scene is created and
-// after the last view, and the scene's own accounting (planes, Adam moments
-// upper bound, keyframes, mesh).
+// after the last view (the idle scene), its peak (VmHWM, an upper bound on the
+// scene's peak during Observe), and the scene's own accounting (planes, Adam
+// moments upper bound, keyframes, mesh).
 //
 // Flags: --views N (later views, default 10; --quick 3), --downsample F,
 // --backward-skip F (MapperConfig::geometry_backward_skip), --alpha eslam|spacing,
-// --twin-skip F: a second scene with geometry_backward_skip F observes every
+// --twin KEY=VALUE: a second scene with one setting changed observes every
 // view right after the first (interleaved, so machine noise hits both alike)
-// and the ratio of the two medians is reported (memory then counts both).
+// and the ratio of the two medians is reported (memory then counts both);
+// KEY is backward-skip (a number), alpha (spacing|eslam) or release-scratch
+// (0|1).
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
@@ -43,12 +46,13 @@
 namespace ngf::bench {
 namespace {
 
-// Resident set size of this process in bytes (0 if /proc is unavailable).
-int64_t ResidentBytes() {
+// Resident set size (VmRSS), or its peak so far (VmHWM), of this process in
+// bytes (0 if /proc is unavailable).
+int64_t ResidentBytes(const char* field = "VmRSS:") {
   std::ifstream in("/proc/self/status");
   std::string key;
   while (in >> key) {
-    if (key == "VmRSS:") {
+    if (key == field) {
       int64_t kb = 0;
       in >> kb;
       return kb * 1024;
@@ -76,6 +80,30 @@ absl::StatusOr<double> DoubleFlag(const BenchOptions& o, const std::string& key,
     return InvalidArgument("--", key, " must be a number, got '", it->second, "'");
   }
   return v;
+}
+
+// `config` with the one setting of a --twin KEY=VALUE changed.
+absl::StatusOr<scene::SceneConfig> TwinConfig(const scene::SceneConfig& config,
+                                              const std::string& spec) {
+  const size_t eq = spec.find('=');
+  if (eq == std::string::npos) {
+    return InvalidArgument("--twin must be KEY=VALUE, got '", spec, "'");
+  }
+  const std::string key = spec.substr(0, eq), value = spec.substr(eq + 1);
+  scene::SceneConfig c = config;
+  double x = 0;
+  if (key == "backward-skip" && absl::SimpleAtod(value, &x)) {
+    c.mapper.geometry_backward_skip = static_cast<float>(x);
+  } else if (key == "alpha" && (value == "spacing" || value == "eslam")) {
+    c.mapper.spacing_aware_alpha = value == "spacing";
+  } else if (key == "release-scratch" && (value == "0" || value == "1")) {
+    c.mapper.release_scratch = value == "1";
+  } else {
+    return InvalidArgument("--twin: unknown setting or bad value '", spec,
+                           "' (backward-skip=F, alpha=spacing|eslam, release-scratch=0|1)");
+  }
+  NGF_RETURN_IF_ERROR(c.Validate());
+  return c;
 }
 
 }  // namespace
@@ -121,10 +149,10 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   }
   NGF_ASSIGN_OR_RETURN(auto scene, scene::Scene::Create(config, nullptr));
   std::unique_ptr<scene::Scene> twin;
-  if (options.extra.count("twin-skip")) {
-    NGF_ASSIGN_OR_RETURN(const double twin_skip, DoubleFlag(options, "twin-skip", 0));
-    scene::SceneConfig tc = config;
-    tc.mapper.geometry_backward_skip = static_cast<float>(twin_skip);
+  std::string twin_spec;
+  if (auto it = options.extra.find("twin"); it != options.extra.end()) {
+    twin_spec = it->second;
+    NGF_ASSIGN_OR_RETURN(const scene::SceneConfig tc, TwinConfig(config, twin_spec));
     NGF_ASSIGN_OR_RETURN(twin, scene::Scene::Create(tc, nullptr));
   }
   std::vector<double> twin_total;
@@ -167,6 +195,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     mc_evals.push_back(static_cast<double>(s.mesh.mc.field_evaluations));
   }
   const int64_t rss_after = ResidentBytes();
+  const int64_t rss_peak = ResidentBytes("VmHWM:");
   const scene::SceneMemory mem = scene->memory();
   PrintResult(out, "observe",
               {{"median_ms", Fixed(Median(total), 1)},
@@ -182,8 +211,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
                 {{"median_ms", Fixed(Median(total), 1)},
                  {"twin_median_ms", Fixed(Median(twin_total), 1)},
                  {"ratio_twin_over_this", Fixed(Median(twin_total) / Median(total), 3)},
-                 {"backward_skip", Fixed(config.mapper.geometry_backward_skip, 3)},
-                 {"twin_backward_skip", options.extra.at("twin-skip")}});
+                 {"twin", twin_spec}});
   }
   PrintResult(out, "observe_stages",
               {{"sampling_ms", Fixed(Median(sampling), 1)},
@@ -201,6 +229,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   PrintResult(out, "observe_memory",
               {{"rss_delta_mb", Fixed((rss_after - rss_before) / 1e6, 1)},
                {"rss_mb", Fixed(rss_after / 1e6, 1)},
+               {"peak_rss_delta_mb", Fixed((rss_peak - rss_before) / 1e6, 1)},
                {"planes_mb", Fixed(mem.planes / 1e6, 1)},
                {"adam_max_mb", Fixed(mem.adam / 1e6, 1)},
                {"keyframes_mb", Fixed(mem.keyframes / 1e6, 1)},

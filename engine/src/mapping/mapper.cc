@@ -201,6 +201,7 @@ absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const Float
       stats.phase_b = RunPhase(window, iters, true);
     }
   }
+  if (config_.release_scratch) train_.reset();  // MapperConfig::release_scratch
   stats.total_s = total.ElapsedSeconds();
   return stats;
 }

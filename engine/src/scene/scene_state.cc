@@ -60,6 +60,7 @@ void VisitConfig(C& c, F&& f) {
   f("spacing_aware_alpha", m.spacing_aware_alpha);
   f("geometry_backward_skip", m.geometry_backward_skip);
   f("train_graspness", m.train_graspness);
+  f("release_scratch", m.release_scratch);
   f("seed", m.seed);
   f("num_slots", m.num_slots);
   f("mesh.voxel_size_m", c.mesh.voxel_size_m);

@@ -76,6 +76,11 @@ struct MapperConfig {
   // RenderRay's spacing_unit for this config: τ, or 0 for ESLAM's α.
   float spacing_unit() const { return spacing_aware_alpha ? truncation_m : 0.0f; }
   bool train_graspness = true;
+  // Free the per-slot gradient buffers at the end of every Observe: they are
+  // scratch but keep every page they touched committed (up to 3 sets × 9.4 MB
+  // per slot on the GraspNet bounds), so an idle scene holds ≈ 50–60 MB less;
+  // the next Observe commits the pages again (page faults).
+  bool release_scratch = true;
   uint64_t seed = 0;
   int num_slots = 0;  // parallel task slots; 0 = TBB's concurrency
   absl::Status Validate() const;
