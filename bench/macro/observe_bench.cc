@@ -31,6 +31,7 @@
 #include <memory>
 #include <ostream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "absl/strings/numbers.h"
@@ -62,22 +63,22 @@ int64_t ResidentBytes(const char* field = "VmRSS:") {
   return 0;
 }
 
-absl::StatusOr<int> IntFlag(const BenchOptions& o, const std::string& key, int fallback) {
+// A numeric --key of the benchmark (int or double), or `fallback` when absent.
+template <typename T>
+absl::StatusOr<T> NumberFlag(const BenchOptions& o, const std::string& key, T fallback) {
   auto it = o.extra.find(key);
   if (it == o.extra.end()) return fallback;
-  int v = 0;
-  if (!absl::SimpleAtoi(it->second, &v)) {
-    return InvalidArgument("--", key, " must be an integer, got '", it->second, "'");
+  T v = 0;
+  bool ok = false;
+  if constexpr (std::is_integral_v<T>) {
+    ok = absl::SimpleAtoi(it->second, &v);
+  } else {
+    ok = absl::SimpleAtod(it->second, &v);
   }
-  return v;
-}
-
-absl::StatusOr<double> DoubleFlag(const BenchOptions& o, const std::string& key, double fallback) {
-  auto it = o.extra.find(key);
-  if (it == o.extra.end()) return fallback;
-  double v = 0;
-  if (!absl::SimpleAtod(it->second, &v)) {
-    return InvalidArgument("--", key, " must be a number, got '", it->second, "'");
+  if (!ok) {
+    return InvalidArgument("--", key, " must be ",
+                           std::is_integral_v<T> ? "an integer" : "a number", ", got '", it->second,
+                           "'");
   }
   return v;
 }
@@ -111,8 +112,8 @@ absl::StatusOr<scene::SceneConfig> TwinConfig(const scene::SceneConfig& config,
 absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-  NGF_ASSIGN_OR_RETURN(const int later, IntFlag(options, "views", options.quick ? 3 : 10));
-  NGF_ASSIGN_OR_RETURN(const int downsample, IntFlag(options, "downsample", 2));
+  NGF_ASSIGN_OR_RETURN(const int later, NumberFlag<int>(options, "views", options.quick ? 3 : 10));
+  NGF_ASSIGN_OR_RETURN(const int downsample, NumberFlag<int>(options, "downsample", 2));
   if (later < 1) return InvalidArgument("--views must be >= 1, got ", later);
 
   NGF_ASSIGN_OR_RETURN(auto library, sim::ObjectLibrary::Load(options.objects_dir));
@@ -138,8 +139,8 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   const int64_t rss_before = ResidentBytes();
   scene::SceneConfig config;
   config.mapper.num_slots = threads;
-  NGF_ASSIGN_OR_RETURN(const double skip,
-                       DoubleFlag(options, "backward-skip", config.mapper.geometry_backward_skip));
+  NGF_ASSIGN_OR_RETURN(const double skip, NumberFlag<double>(options, "backward-skip",
+                                                             config.mapper.geometry_backward_skip));
   config.mapper.geometry_backward_skip = static_cast<float>(skip);
   if (auto it = options.extra.find("alpha"); it != options.extra.end()) {
     if (it->second != "eslam" && it->second != "spacing") {

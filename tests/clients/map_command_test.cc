@@ -58,6 +58,18 @@ TEST(MapCommandTest, BadFlagsAreUsageErrors) {
   r = RunMap({"--itertions", "3"});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("itertions"), std::string::npos) << r.err;
+  r = RunMap({"--alpha", "nerf", "--views", "0"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("nerf"), std::string::npos) << r.err;
+  r = RunMap({"--backward-skip", "2", "--views", "0"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("geometry_backward_skip"), std::string::npos) << r.err;
+  r = RunMap({"--sdf-tail", "-1", "--views", "0"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("weights.sdf_tail"), std::string::npos) << r.err;
+  r = RunMap({"--sdf-center", "many", "--views", "0"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("sdf-center"), std::string::npos) << r.err;
 }
 
 }  // namespace

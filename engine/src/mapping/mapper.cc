@@ -108,6 +108,18 @@ absl::Status MapperConfig::Validate() const {
     return InvalidArgument("mapper geometry_backward_skip must be in [0, 1), got ",
                            geometry_backward_skip);
   }
+  const render::LossWeights& w = weights;
+  for (const auto& [name, value] : {std::pair<const char*, float>{"free_space", w.free_space},
+                                    {"sdf_center", w.sdf_center},
+                                    {"sdf_tail", w.sdf_tail},
+                                    {"depth", w.depth},
+                                    {"color", w.color},
+                                    {"graspness", w.graspness}}) {
+    if (!(value >= 0) || !std::isfinite(value)) {
+      return InvalidArgument("mapper loss weight weights.", name, " must be finite and >= 0, got ",
+                             value);
+    }
+  }
   if (max_window_random < 0) {
     return InvalidArgument("mapper max_window_random must be >= 0, got ", max_window_random);
   }
