@@ -165,9 +165,14 @@ absl::StatusOr<MeshQuality> CompareMeshes(const TriangleMesh& mesh, const geomet
     }
   };
   sample(mesh);
-  Summarise(PointDistances(p, truth), {}, &q.accuracy_mean_m, &q.accuracy_ratio_5mm);
+  const std::vector<float> accuracy = PointDistances(p, truth);
+  Summarise(accuracy, {}, &q.accuracy_mean_m, &q.accuracy_ratio_5mm);
   auto shared = std::make_shared<const TriangleMesh>(mesh);
   NGF_ASSIGN_OR_RETURN(auto rec, geometry::RayScene::FromMesh(shared));
+  if (!cameras.empty()) {
+    Summarise(accuracy, VisibleFromCameras(p, nrm, *rec, cameras), &q.visible_accuracy_mean_m,
+              &q.visible_accuracy_ratio_5mm, &q.visible_accuracy_samples);
+  }
   sample(truth_objects);
   const std::vector<float> completion = PointDistances(p, *rec);
   Summarise(completion, {}, &q.completion_mean_m, &q.completion_ratio_5mm);

@@ -85,6 +85,9 @@ TEST(MappingQualityTest, VisibleCompletionCountsWhatTheCamerasSaw) {
   EXPECT_LT(q->visible_samples, q->samples / 4);  // at most the +x face: < ¼ of the area
   EXPECT_LT(q->visible_completion_mean_m, 1e-5);
   EXPECT_GT(q->completion_mean_m, 0.02);
+  // The face is all visible and on the true surface.
+  EXPECT_EQ(q->visible_accuracy_samples, q->samples);
+  EXPECT_LT(q->visible_accuracy_mean_m, 1e-5);
 }
 
 }  // namespace

@@ -68,6 +68,10 @@ struct MeshQuality {
   // be asked to complete. Zero with no cameras.
   double visible_completion_mean_m = 0, visible_completion_ratio_5mm = 0;
   int64_t visible_samples = 0;  // of the `samples` completion samples
+  // Accuracy over the reconstructed surface some camera sees (same test, the
+  // reconstruction occluding itself): the part a renderer or planner shows.
+  double visible_accuracy_mean_m = 0, visible_accuracy_ratio_5mm = 0;
+  int64_t visible_accuracy_samples = 0;  // of the `samples` accuracy samples
 };
 
 // A camera that observed the scene: intrinsics and pose T_W_C (z forward).
