@@ -19,7 +19,8 @@
 // Flags: --views N (later views, default 10; --quick 3), --downsample F,
 // --backward-skip F (MapperConfig::geometry_backward_skip), --alpha eslam|spacing,
 // --twin KEY=VALUE: a second scene with one setting changed observes every
-// view right after the first (interleaved, so machine noise hits both alike)
+// view just before or after the first, in turns (interleaved, so machine noise
+// hits both alike)
 // and the ratio of the two medians is reported (memory then counts both);
 // KEY is backward-skip (a number), alpha (spacing|eslam) or release-scratch
 // (0|1).
@@ -161,13 +162,20 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac, backward_frac;
   double first_total = 0;
   for (size_t k = 0; k < frames.size(); ++k) {
-    NGF_ASSIGN_OR_RETURN(const scene::SceneObserveStats s,
-                         scene->ObserveWithTarget(frames[k], targets[k]));
-    if (twin != nullptr) {
+    // With a twin, the two scenes take turns going first, so a bias of the
+    // second slot (caches, clocks) does not land on one of them.
+    const bool twin_first = twin != nullptr && k % 2 == 1;
+    auto observe_twin = [&]() -> absl::Status {
+      if (twin == nullptr) return absl::OkStatus();
       NGF_ASSIGN_OR_RETURN(const scene::SceneObserveStats ts,
                            twin->ObserveWithTarget(frames[k], targets[k]));
       if (k > 0) twin_total.push_back(ts.total_ms);
-    }
+      return absl::OkStatus();
+    };
+    if (twin_first) NGF_RETURN_IF_ERROR(observe_twin());
+    NGF_ASSIGN_OR_RETURN(const scene::SceneObserveStats s,
+                         scene->ObserveWithTarget(frames[k], targets[k]));
+    if (!twin_first) NGF_RETURN_IF_ERROR(observe_twin());
     const mapping::PhaseStats& a = s.mapping.phase_a;
     const mapping::PhaseStats& b = s.mapping.phase_b;
     out << "  view " << views[k] << " (window " << s.mapping.window_size << "): total "

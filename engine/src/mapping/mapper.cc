@@ -429,15 +429,19 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                     g[i] = std::abs(d_sdf[i]) * (1.0f - sdf[i] * sdf[i]);
                     mass += g[i];
                   }
-                  const float cut = static_cast<float>(skip * mass / n);
-                  nb = 0;
-                  for (int i = 0; i < n; ++i) {
-                    if (g[i] >= cut && g[i] > 0) {
-                      keep[nb] = i;
-                      d_sdf[nb++] = d_sdf[i];
+                  // A non-finite gradient keeps every sample (it must not
+                  // vanish silently into a skip).
+                  if (std::isfinite(mass)) {
+                    const float cut = static_cast<float>(skip * mass / n);
+                    nb = 0;
+                    for (int i = 0; i < n; ++i) {
+                      if (g[i] >= cut && g[i] > 0) {
+                        keep[nb] = i;
+                        d_sdf[nb++] = d_sdf[i];
+                      }
                     }
+                    if (nb < n) slot.ws.Compact(absl::MakeConstSpan(keep, nb));
                   }
-                  if (nb < n) slot.ws.Compact(absl::MakeConstSpan(keep, nb));
                 }
                 slot.backward_samples += nb;
                 field_->Backward(slot.ws, {absl::MakeConstSpan(d_sdf, nb), {}, {}},

@@ -195,6 +195,32 @@ TEST(SceneTest, SaveLoadIsBitExactAndTrainingContinuesIdentically) {
   EXPECT_TRUE(SameField((*scene)->mapper().field(), (*loaded)->mapper().field()));
 }
 
+// Every non-default mapper setting comes back from the file.
+TEST(SceneTest, SaveLoadKeepsNonDefaultMapperSettings) {
+  SceneConfig c = SmallConfig();
+  c.mapper.first_view_iterations = 5;
+  c.mapper.spacing_aware_alpha = false;
+  c.mapper.geometry_backward_skip = 0.1f;
+  c.mapper.release_scratch = false;
+  c.mapper.head_weight_threshold = 0.0f;
+  c.mapper.weights.sdf_center = 300.0f;
+  auto scene = Scene::Create(c, nullptr);
+  ASSERT_TRUE(scene.ok());
+  SphereScene sphere;
+  ASSERT_TRUE((*scene)->Observe(sphere.Render(View(0), 8)).ok());
+  const std::string path = ::ngf::testing::MakeTempDir() + "/c.ngfscene";
+  ASSERT_TRUE((*scene)->Save(path).ok());
+  auto loaded = Scene::Load(path, nullptr);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  const mapping::MapperConfig& m = (*loaded)->config().mapper;
+  EXPECT_FALSE(m.spacing_aware_alpha);
+  EXPECT_EQ(m.geometry_backward_skip, 0.1f);
+  EXPECT_FALSE(m.release_scratch);
+  EXPECT_EQ(m.head_weight_threshold, 0.0f);
+  EXPECT_EQ(m.weights.sdf_center, 300.0f);
+  EXPECT_EQ(m.first_view_iterations, 5);
+}
+
 TEST(SceneTest, LoadRejectsBadFiles) {
   auto model = std::make_shared<LabelModel>();
   auto scene = Scene::Create(SmallConfig(), model);

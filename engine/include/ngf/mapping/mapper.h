@@ -58,8 +58,9 @@ struct MapperConfig {
   // only at samples whose rendering weight w_i is ≥ this; the others count as
   // 0. A skipped sample changes the rendered colour / graspness by at most
   // w_i·|value| and its own gradient is w_i·dL/dvalue, so the error is bounded
-  // by the threshold per sample. Geometry and the SDF losses always use every
-  // sample. 0 = evaluate every sample (exact).
+  // by the threshold per sample. Geometry and the SDF losses are evaluated at
+  // every sample (their backward may be skipped, see geometry_backward_skip).
+  // 0 = evaluate every sample (exact).
   float head_weight_threshold = 1e-3f;
   // Rendering α: true (default) = α_i = 1 − exp(−σ_i·δ_i/τ) with δ_i the
   // sample's cell length (render::RenderRay), whose termination density on a

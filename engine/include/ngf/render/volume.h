@@ -1,8 +1,10 @@
 // Volume rendering of one ray from decoded samples (ESLAM, DESIGN §4):
 //   σ_i = β·sigmoid(−β·s_i)   (s = TSDF in units of τ, positive in free space)
 //   α_i = 1 − exp(−σ_i·δ_i)   δ_i = 1 with spacing_unit 0 (ESLAM: the sample
-//                             spacing is not used), else the distance to the
-//                             next sample (previous for the last) / spacing_unit
+//                             spacing is not used), else the length of sample
+//                             i's cell, ½(t_{i+1} − t_{i−1}) (the full gap to
+//                             the one neighbour at either end), / spacing_unit;
+//                             a ray of one sample takes δ = 1
 //   T_i = Π_{j<i} (1 − α_j + 1e−10),  w_i = α_i·T_i
 //   depth = Σ w_i t_i,  colour = Σ w_i c_i,  graspness = Σ w_i g_i
 // No weight normalisation and no background term. The backward pass takes

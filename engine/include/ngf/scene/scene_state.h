@@ -22,7 +22,7 @@
 
 namespace ngf::scene {
 
-inline constexpr uint32_t kSceneStateVersion = 2;
+inline constexpr uint32_t kSceneStateVersion = 3;
 
 }  // namespace ngf::scene
 
