@@ -22,8 +22,8 @@
 // view just before or after the first, in turns (interleaved, so machine noise
 // hits both alike)
 // and the ratio of the two medians is reported (memory then counts both);
-// KEY is backward-skip (a number), alpha (spacing|eslam) or release-scratch
-// (0|1).
+// KEY is backward-skip (a number), alpha (spacing|eslam), release-scratch
+// (0|1) or early-termination (0|1).
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
@@ -55,6 +55,24 @@ int64_t ResidentBytes(const char* field = "VmRSS:") {
   std::string key;
   while (in >> key) {
     if (key == field) {
+      int64_t kb = 0;
+      in >> kb;
+      return kb * 1024;
+    }
+    std::getline(in, key);
+  }
+  return 0;
+}
+
+// Anonymous memory of this process backed by transparent huge pages, bytes
+// (AnonHugePages of /proc/self/smaps_rollup; 0 if unavailable). The field's
+// large arrays ask for them (MADV_HUGEPAGE); whether the kernel grants them
+// depends on fragmentation, and the plane gathers are much faster with them.
+int64_t HugePageBytes() {
+  std::ifstream in("/proc/self/smaps_rollup");
+  std::string key;
+  while (in >> key) {
+    if (key == "AnonHugePages:") {
       int64_t kb = 0;
       in >> kb;
       return kb * 1024;
@@ -100,9 +118,12 @@ absl::StatusOr<scene::SceneConfig> TwinConfig(const scene::SceneConfig& config,
     c.mapper.spacing_aware_alpha = value == "spacing";
   } else if (key == "release-scratch" && (value == "0" || value == "1")) {
     c.mapper.release_scratch = value == "1";
+  } else if (key == "early-termination" && (value == "0" || value == "1")) {
+    c.mapper.phase_b_early_termination = value == "1";
   } else {
-    return InvalidArgument("--twin: unknown setting or bad value '", spec,
-                           "' (backward-skip=F, alpha=spacing|eslam, release-scratch=0|1)");
+    return InvalidArgument(
+        "--twin: unknown setting or bad value '", spec,
+        "' (backward-skip=F, alpha=spacing|eslam, release-scratch=0|1, early-termination=0|1)");
   }
   NGF_RETURN_IF_ERROR(c.Validate());
   return c;
@@ -159,7 +180,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   }
   std::vector<double> twin_total;
   std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, optimizer;
-  std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac, backward_frac;
+  std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac, backward_frac, b_geometry_frac;
   double first_total = 0;
   for (size_t k = 0; k < frames.size(); ++k) {
     // With a twin, the two scenes take turns going first, so a bias of the
@@ -198,6 +219,9 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
                         std::max<int64_t>(1, a.samples + b.samples));
     backward_frac.push_back(static_cast<double>(a.backward_samples) /
                             std::max<int64_t>(1, a.samples));
+    // Phase A evaluates the geometry at every sample; phase B skips the
+    // samples past opacity (MapperConfig::phase_b_early_termination).
+    b_geometry_frac.push_back(static_cast<double>(b.samples) / std::max<int64_t>(1, a.samples));
     mc_ms.push_back(s.mesh.mc_ms);
     cull_ms.push_back(s.mesh.cull_ms);
     attr_ms.push_back(s.mesh.attributes_ms);
@@ -205,6 +229,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   }
   const int64_t rss_after = ResidentBytes();
   const int64_t rss_peak = ResidentBytes("VmHWM:");
+  const int64_t huge = HugePageBytes();
   const scene::SceneMemory mem = scene->memory();
   PrintResult(out, "observe",
               {{"median_ms", Fixed(Median(total), 1)},
@@ -228,6 +253,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
                {"reduce_adam_ms", Fixed(Median(optimizer), 1)},
                {"head_sample_fraction", Fixed(Median(head_frac), 3)},
                {"phase_a_backward_fraction", Fixed(Median(backward_frac), 3)},
+               {"phase_b_geometry_fraction", Fixed(Median(b_geometry_frac), 3)},
                {"mesh_ms", Fixed(Median(mesh), 1)},
                {"embree_ms", Fixed(Median(embree), 1)}});
   PrintResult(out, "observe_mesh",
@@ -239,6 +265,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
               {{"rss_delta_mb", Fixed((rss_after - rss_before) / 1e6, 1)},
                {"rss_mb", Fixed(rss_after / 1e6, 1)},
                {"peak_rss_delta_mb", Fixed((rss_peak - rss_before) / 1e6, 1)},
+               {"anon_huge_mb", Fixed(huge / 1e6, 1)},
                {"planes_mb", Fixed(mem.planes / 1e6, 1)},
                {"adam_max_mb", Fixed(mem.adam / 1e6, 1)},
                {"keyframes_mb", Fixed(mem.keyframes / 1e6, 1)},

@@ -308,6 +308,7 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
     const float thr = config_.head_weight_threshold;
     const float spacing = config_.spacing_unit();
     const double skip = grasp_phase ? 0.0 : config_.geometry_backward_skip;
+    const bool early_stop = grasp_phase && thr > 0 && config_.phase_b_early_termination;
     tbb::parallel_for(
         tbb::blocked_range<int>(0, num_slots, 1),
         [&](const tbb::blocked_range<int>& sr) {
@@ -337,22 +338,80 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                       tr.origin + batch.t[tr.first_sample + i] * tr.direction;
                 }
               }
-              // Geometry at every sample; the weights pick the samples whose
-              // colour / graspness can matter (MapperConfig::head_weight_threshold).
-              field_->Forward(absl::MakeConstSpan(pts, n), field::kGeometry, slot.ws,
-                              {absl::MakeSpan(sdf, n), {}, {}});
-              int m = 0;
-              for (int r = r_lo; r < r_hi; ++r) {
+              auto weights = [&](int r) {
                 const TrainRay& tr = batch.rays[r];
                 const int o = (r - r_lo) * spr;
                 render::RenderRay(absl::MakeConstSpan(batch.t).subspan(tr.first_sample, spr),
                                   absl::MakeConstSpan(sdf + o, spr), {}, {}, field_->beta(),
                                   spacing, absl::MakeSpan(w + o, spr));
-                for (int i = 0; i < spr; ++i) {
-                  if (thr <= 0 || w[o + i] >= thr) sel[m++] = o + i;
+              };
+              // Geometry at the samples that can matter; the weights then pick
+              // those whose colour / graspness can (head_weight_threshold).
+              int evaluated = n;
+              if (!early_stop) {
+                field_->Forward(absl::MakeConstSpan(pts, n), field::kGeometry, slot.ws,
+                                {absl::MakeSpan(sdf, n), {}, {}});
+                for (int r = r_lo; r < r_hi; ++r) weights(r);
+              } else {
+                // Phase B (MapperConfig::phase_b_early_termination): first the
+                // samples up to τ behind each ray's guide, then the rest only of
+                // rays whose transmittance there is still ≥ thr. Past that point
+                // every weight is < thr, so those samples never reach the
+                // graspness head: the result is the same. Geometry is frozen,
+                // so the workspace is not kept for a backward.
+                float part[kMaxTile];
+                int prefix[kMaxTile];
+                int np = 0;
+                for (int r = r_lo; r < r_hi; ++r) {
+                  const TrainRay& tr = batch.rays[r];
+                  const int o = (r - r_lo) * spr;
+                  const float* ts = batch.t.data() + tr.first_sample;
+                  const int pr =
+                      tr.guide > 0
+                          ? static_cast<int>(std::upper_bound(ts, ts + spr, tr.guide + tau) - ts)
+                          : spr;
+                  prefix[r - r_lo] = pr;
+                  for (int i = 0; i < spr; ++i) {
+                    if (i < pr) {
+                      sel_pts[np] = pts[o + i];
+                      keep[np++] = o + i;
+                    } else {
+                      sdf[o + i] = 1.0f;  // placeholder: free space
+                    }
+                  }
                 }
+                field_->Forward(absl::MakeConstSpan(sel_pts, np), field::kGeometry, slot.ws,
+                                {absl::MakeSpan(part, np), {}, {}});
+                for (int j = 0; j < np; ++j) sdf[keep[j]] = part[j];
+                int ns = 0;
+                bool more[kMaxTile];
+                for (int r = r_lo; r < r_hi; ++r) {
+                  const int o = (r - r_lo) * spr, pr = prefix[r - r_lo];
+                  weights(r);
+                  double absorbed = 0;
+                  for (int i = 0; i < pr; ++i) absorbed += w[o + i];
+                  more[r - r_lo] = pr < spr && 1.0 - absorbed >= thr;
+                  if (!more[r - r_lo]) continue;
+                  for (int i = pr; i < spr; ++i) {
+                    sel_pts[ns] = pts[o + i];
+                    keep[ns++] = o + i;
+                  }
+                }
+                if (ns > 0) {
+                  field_->Forward(absl::MakeConstSpan(sel_pts, ns), field::kGeometry, slot.ws,
+                                  {absl::MakeSpan(part, ns), {}, {}});
+                  for (int j = 0; j < ns; ++j) sdf[keep[j]] = part[j];
+                  for (int r = r_lo; r < r_hi; ++r) {
+                    if (more[r - r_lo]) weights(r);
+                  }
+                }
+                evaluated = np + ns;
               }
-              slot.samples += n;
+              int m = 0;
+              for (int i = 0; i < n; ++i) {
+                if (thr <= 0 || w[i] >= thr) sel[m++] = i;
+              }
+              slot.samples += evaluated;
               slot.head_samples += m;
               std::fill(aux_full, aux_full + aux_dim * n, 0.0f);
               if (m > 0) {

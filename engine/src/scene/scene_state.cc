@@ -61,6 +61,7 @@ void VisitConfig(C& c, F&& f) {
   f("geometry_backward_skip", m.geometry_backward_skip);
   f("train_graspness", m.train_graspness);
   f("release_scratch", m.release_scratch);
+  f("phase_b_early_termination", m.phase_b_early_termination);
   f("seed", m.seed);
   f("num_slots", m.num_slots);
   f("mesh.voxel_size_m", c.mesh.voxel_size_m);

@@ -202,6 +202,41 @@ TEST(MapperTest, HeadWeightThresholdIsANearlyExactShortcut) {
   EXPECT_NE(m.status().message().find("head_weight_threshold"), std::string::npos);
 }
 
+// Phase B's early termination skips geometry past the point where a ray is
+// opaque, and changes nothing the graspness head sees.
+TEST(MapperTest, PhaseBEarlyTerminationChangesNothing) {
+  SphereScene scene;
+  const RgbdFrame f0 = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
+  const RgbdFrame f1 = scene.Render(LookAt(Vec3d(0.05, 0.25, 0.3), Vec3d(0, 0, 0.03)), 8);
+  FloatImage target(f0.depth_m.width(), f0.depth_m.height(), 1, 0.0f);
+  for (size_t i = 0; i < target.num_pixels(); ++i)
+    target.data()[i] = f0.label.data()[i] ? 0.7f : 0.0f;
+  double loss[2];
+  int64_t samples[2];
+  float g[2];
+  for (int k = 0; k < 2; ++k) {
+    MapperConfig c = SmallConfig();
+    c.first_view_iterations = 40;
+    c.iterations_per_phase = 20;
+    c.phase_b_early_termination = k == 1;
+    auto mapper = Mapper::Create(c);
+    ASSERT_TRUE(mapper.ok());
+    ASSERT_TRUE((*mapper)->Observe(f0, target).ok());
+    auto st = (*mapper)->Observe(f1, target);
+    ASSERT_TRUE(st.ok());
+    loss[k] = st->phase_b.last_terms.graspness;
+    samples[k] = st->phase_b.samples;
+    auto view = (*mapper)->Render(f0.intrinsics, f0.T_W_C, &f0.depth_m);
+    ASSERT_TRUE(view.ok());
+    g[k] = view->graspness.at(f0.depth_m.width() / 2, f0.depth_m.height() / 2);
+  }
+  std::cout << "phase B graspness loss " << loss[0] << " / " << loss[1] << ", geometry samples "
+            << samples[0] << " / " << samples[1] << "\n";
+  EXPECT_LT(samples[1], samples[0]);
+  EXPECT_NEAR(loss[1], loss[0], 1e-4 * loss[0]);
+  EXPECT_NEAR(g[1], g[0], 1e-4f);
+}
+
 // Skipping the geometry backward of samples with a negligible gradient skips
 // most samples after the first view and changes the training only slightly;
 // 0 back-propagates every sample.

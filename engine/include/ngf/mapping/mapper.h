@@ -82,6 +82,12 @@ struct MapperConfig {
   // per slot on the GraspNet bounds), so an idle scene holds ≈ 50–60 MB less;
   // the next Observe commits the pages again (page faults).
   bool release_scratch = true;
+  // Phase B evaluates the geometry first up to τ behind each ray's guide depth
+  // and the samples beyond only where the ray's transmittance there is still
+  // ≥ head_weight_threshold: past that, no sample can reach the graspness head,
+  // so the result is unchanged (tested) and ≈ 10 % of phase B's geometry
+  // evaluations are saved. Only with head_weight_threshold > 0.
+  bool phase_b_early_termination = true;
   uint64_t seed = 0;
   int num_slots = 0;  // parallel task slots; 0 = TBB's concurrency
   absl::Status Validate() const;
@@ -96,7 +102,8 @@ struct PhaseStats {
   // field forward/render/loss/backward over tiles, and the optimiser (ordered
   // reduction of the slot gradients fused with the Adam step).
   double sampling_s = 0, field_s = 0, optimizer_s = 0;
-  // Samples through the geometry head, and through the phase's colour or
+  // Samples through the geometry head (fewer than rays × samples per ray in
+  // phase B with phase_b_early_termination), and through the phase's colour or
   // graspness head (those with weight ≥ head_weight_threshold).
   int64_t samples = 0, head_samples = 0;
   // Samples through the geometry backward (phase A; see geometry_backward_skip).
