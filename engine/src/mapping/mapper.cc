@@ -33,6 +33,7 @@ struct TrainRay {
   float t0 = 0, t1 = 0;  // box interval
   float guide = 0;       // sampling guide: the depth, or the mesh hit (0 = none)
   uint32_t first_sample = 0;
+  uint16_t n_free_space = 0, n_center = 0, n_tail = 0;  // samples per SDF-loss kind
 };
 
 // Sets the guide of every ray without depth to its mesh hit (0 on a miss).
@@ -286,14 +287,21 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
         render::GuidedRaySamples(tr.t0, tr.t1, tr.guide, config_.n_stratified, config_.n_surface,
                                  tau, &ray_rng,
                                  absl::MakeSpan(batch.t).subspan(tr.first_sample, spr));
+        // This ray's share of the SDF-loss normalisers (phase A only).
+        if (!grasp_phase && tr.depth > 0) {
+          render::LossCounts c;
+          c.AddSamples(absl::MakeConstSpan(batch.t).subspan(tr.first_sample, spr), tr.depth, tau);
+          tr.n_free_space = static_cast<uint16_t>(c.free_space);
+          tr.n_center = static_cast<uint16_t>(c.center);
+          tr.n_tail = static_cast<uint16_t>(c.tail);
+        }
       }
     });
     for (const TrainRay& tr : batch.rays) {
-      absl::Span<const float> ts = absl::MakeConstSpan(batch.t).subspan(tr.first_sample, spr);
-      if (tr.depth > 0) {
-        batch.counts.AddSamples(ts, tr.depth, tau);
-        ++batch.counts.depth_rays;
-      }
+      batch.counts.free_space += tr.n_free_space;
+      batch.counts.center += tr.n_center;
+      batch.counts.tail += tr.n_tail;
+      batch.counts.depth_rays += tr.depth > 0;
       batch.counts.color_rays += tr.has_rgb;
       batch.counts.grasp_rays += tr.has_grasp;
     }
