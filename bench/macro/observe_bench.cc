@@ -48,36 +48,21 @@
 namespace ngf::bench {
 namespace {
 
-// Resident set size (VmRSS), or its peak so far (VmHWM), of this process in
-// bytes (0 if /proc is unavailable).
-int64_t ResidentBytes(const char* field = "VmRSS:") {
-  std::ifstream in("/proc/self/status");
-  std::string key;
-  while (in >> key) {
-    if (key == field) {
+// The "<key> <n> kB" entry of a /proc file of this process, in bytes (0 if
+// the file or the key is missing). Used for VmRSS / VmHWM (resident set and
+// its peak, /proc/self/status) and AnonHugePages (/proc/self/smaps_rollup:
+// memory on transparent huge pages; the field's large arrays ask for them
+// with MADV_HUGEPAGE, the kernel grants them depending on fragmentation).
+int64_t ProcBytes(const char* path, const char* key) {
+  std::ifstream in(path);
+  std::string word;
+  while (in >> word) {
+    if (word == key) {
       int64_t kb = 0;
       in >> kb;
       return kb * 1024;
     }
-    std::getline(in, key);
-  }
-  return 0;
-}
-
-// Anonymous memory of this process backed by transparent huge pages, bytes
-// (AnonHugePages of /proc/self/smaps_rollup; 0 if unavailable). The field's
-// large arrays ask for them (MADV_HUGEPAGE); whether the kernel grants them
-// depends on fragmentation, and the plane gathers are much faster with them.
-int64_t HugePageBytes() {
-  std::ifstream in("/proc/self/smaps_rollup");
-  std::string key;
-  while (in >> key) {
-    if (key == "AnonHugePages:") {
-      int64_t kb = 0;
-      in >> kb;
-      return kb * 1024;
-    }
-    std::getline(in, key);
+    std::getline(in, word);
   }
   return 0;
 }
@@ -158,7 +143,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   out << "observe: scene 100, " << views.size() << " views at " << sc.intrinsics.width << "x"
       << sc.intrinsics.height << ", " << threads << " threads\n";
 
-  const int64_t rss_before = ResidentBytes();
+  const int64_t rss_before = ProcBytes("/proc/self/status", "VmRSS:");
   scene::SceneConfig config;
   config.mapper.num_slots = threads;
   NGF_ASSIGN_OR_RETURN(const double skip, NumberFlag<double>(options, "backward-skip",
@@ -227,9 +212,9 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     attr_ms.push_back(s.mesh.attributes_ms);
     mc_evals.push_back(static_cast<double>(s.mesh.mc.field_evaluations));
   }
-  const int64_t rss_after = ResidentBytes();
-  const int64_t rss_peak = ResidentBytes("VmHWM:");
-  const int64_t huge = HugePageBytes();
+  const int64_t rss_after = ProcBytes("/proc/self/status", "VmRSS:");
+  const int64_t rss_peak = ProcBytes("/proc/self/status", "VmHWM:");
+  const int64_t huge = ProcBytes("/proc/self/smaps_rollup", "AnonHugePages:");
   const scene::SceneMemory mem = scene->memory();
   PrintResult(out, "observe",
               {{"median_ms", Fixed(Median(total), 1)},
