@@ -36,6 +36,7 @@
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
 #include "ngf/field/field.h"
+#include "ngf/field/folded_branch.h"
 #include "ngf/field/reference_field.h"
 #include "ngf/field/sparse_adam.h"
 #include "ngf/render/rays.h"
@@ -369,6 +370,34 @@ absl::Status RunFieldBench(const BenchOptions& options, std::ostream& out) {
   out << "field: all heads forward only " << Fixed(fwd_s * 1e3, 2) << " ms/batch  "
       << Fixed(fwd_msps, 2) << " Msamples/s" << std::endl;
 
+  // Geometry inference: Forward vs the folded branch (what phase B, the mesh refresh and Render
+  // run), alternating so that both see the same machine state.
+  Timer tf;
+  const field::FoldedBranch folded = field::FoldedBranch::Fold(field, field::kGeometryBranch);
+  const double fold_ms = tf.ElapsedMs();
+  std::vector<double> geo_fwd, geo_folded;
+  for (int r = 0; r < reps; ++r) {
+    geo_fwd.push_back(Time(1, [&] {
+                        (void)field::ForwardBatch(field, pts, field::kGeometry,
+                                                  {absl::MakeSpan(sdf), {}, {}}, &ctx);
+                      }).wall_s);
+    geo_folded.push_back(
+        Time(1, [&] {
+          tbb::parallel_for(
+              tbb::blocked_range<size_t>(0, n, 4 * field::kMaxTile), [&](const auto& rr) {
+                folded.Evaluate(absl::MakeConstSpan(pts).subspan(rr.begin(), rr.size()),
+                                absl::MakeSpan(grasp).subspan(rr.begin(), rr.size()));
+              });
+        }).wall_s);
+  }
+  const double geo_fwd_msps = n / Median(geo_fwd) * 1e-6;
+  const double geo_folded_msps = n / Median(geo_folded) * 1e-6;
+  double fold_err = 0;
+  for (size_t i = 0; i < n; ++i) fold_err = std::max(fold_err, double(std::abs(sdf[i] - grasp[i])));
+  out << "field: geometry forward only " << Fixed(geo_fwd_msps, 2) << " Msamples/s, folded "
+      << Fixed(geo_folded_msps, 2) << " Msamples/s (" << Fixed(geo_folded_msps / geo_fwd_msps, 2)
+      << "x; fold " << Fixed(fold_ms, 2) << " ms, max |diff| " << fold_err << ")" << std::endl;
+
   // Sparse Adam steps after full (all heads) iterations; the first step also faults the moment
   // pages in, so the median of the following ones is reported.
   NGF_ASSIGN_OR_RETURN(field::SparseAdam adam, field::SparseAdam::Create(field));
@@ -429,6 +458,9 @@ absl::Status RunFieldBench(const BenchOptions& options, std::ostream& out) {
                {"color_msamples_per_cpu_s", Fixed(cpu_msps[1], 2)},
                {"grasp_msamples_per_cpu_s", Fixed(cpu_msps[2], 2)},
                {"forward_all_heads_msamples_per_s", Fixed(fwd_msps, 2)},
+               {"geometry_forward_msamples_per_s", Fixed(geo_fwd_msps, 2)},
+               {"geometry_folded_msamples_per_s", Fixed(geo_folded_msps, 2)},
+               {"fold_ms", Fixed(fold_ms, 2)},
                {"adam_step_ms", Fixed(adam_ms, 2)},
                {"mapper_a_msamples_per_s", Fixed(mapper_msps[0], 2)},
                {"mapper_b_msamples_per_s", Fixed(mapper_msps[1], 2)},

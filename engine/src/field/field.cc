@@ -13,6 +13,7 @@
 
 #include "ngf/core/random.h"
 #include "ngf/core/status.h"
+#include "tile_kernels.h"
 
 namespace ngf::field {
 
@@ -35,6 +36,10 @@ constexpr int kF = kFeatureDim;
 constexpr int kC = kChannels;
 
 using Vec32f = Eigen::Matrix<float, kC, 1>;
+using internal::ComputeCorners;
+using internal::CV16;
+using internal::DenseLayer;
+using internal::V16;
 
 // Prefetch distance (samples) of the plane gathers and gradient scatters.
 constexpr int kPrefetchAhead = 4;
@@ -55,14 +60,7 @@ inline void PrefetchCorners(const float* t00, int stride) {
 // FieldWorkspace
 
 struct FieldWorkspace::Impl {
-  // Per plane and sample: set-wide texel index of the (col0, row0) corner and the bilinear
-  // weights of the corners (col0, row0), (col0 + 1, row0), (col0, row0 + 1), (col0 + 1, row0 + 1):
-  // (1 − fu)(1 − fv), fu(1 − fv), (1 − fu)fv, fu·fv with fu, fv the fractions along the plane's
-  // width and height.
-  struct Corners {
-    alignas(64) uint32_t base[kPlanesPerSet][kMaxTile];
-    alignas(64) float w[4][kPlanesPerSet][kMaxTile];
-  };
+  using Corners = internal::TileCorners;
   struct BranchTile {
     alignas(64) float features[kF * kMaxTile];  // column-major 64 × n
     alignas(64) float h1[kH * kMaxTile];        // post-ReLU
@@ -442,72 +440,6 @@ size_t NeuralGraspnessField::num_params() const {
 
 namespace {
 
-// Per-plane constants of the texel-coordinate map x = (p − min)·(N − 1)/(max − min), computed
-// in double so the bilinear fractions are accurate to float rounding even on 210-texel planes.
-struct PlaneMap {
-  int axis_u, axis_v;
-  double lo_u, lo_v, scale_u, scale_v, max_u, max_v;
-  int width;
-  uint32_t offset;
-};
-
-std::array<PlaneMap, kPlanesPerSet> PlaneMaps(const FeaturePlanes& planes) {
-  std::array<PlaneMap, kPlanesPerSet> maps;
-  const Bounds3f& b = planes.bounds_W();
-  for (int p = 0; p < kPlanesPerSet; ++p) {
-    const int axes = p % kPlanesPerLevel;
-    const PlaneShape s = planes.shape(p);
-    PlaneMap& m = maps[p];
-    m.axis_u = PlaneAxisU(axes);
-    m.axis_v = PlaneAxisV(axes);
-    m.lo_u = b.min[m.axis_u];
-    m.lo_v = b.min[m.axis_v];
-    m.scale_u = (s.width - 1) / (static_cast<double>(b.max[m.axis_u]) - b.min[m.axis_u]);
-    m.scale_v = (s.height - 1) / (static_cast<double>(b.max[m.axis_v]) - b.min[m.axis_v]);
-    m.max_u = s.width - 1;
-    m.max_v = s.height - 1;
-    m.width = s.width;
-    m.offset = planes.plane_offset(p);
-  }
-  return maps;
-}
-
-// Per plane: clamps the continuous texel coordinates to [0, N − 1] (NaN reads 0) and splits
-// them into the lower corner (at most N − 2, so the upper corner exists; at the far border the
-// fraction is 1) and the fraction. Branch-free loops over contiguous arrays, so they vectorise.
-void ComputeCorners(const FeaturePlanes& planes, const double (&coord)[3][kMaxTile], int n,
-                    FieldWorkspace::Impl::Corners& c) {
-  const std::array<PlaneMap, kPlanesPerSet> maps = PlaneMaps(planes);
-  for (int p = 0; p < kPlanesPerSet; ++p) {
-    const PlaneMap& m = maps[p];
-    const double* __restrict pu = coord[m.axis_u];
-    const double* __restrict pv = coord[m.axis_v];
-    float* __restrict w00 = c.w[0][p];
-    float* __restrict w10 = c.w[1][p];
-    float* __restrict w01 = c.w[2][p];
-    float* __restrict w11 = c.w[3][p];
-    uint32_t* __restrict base = c.base[p];
-    const int last_u = m.width - 2, last_v = static_cast<int>(m.max_v) - 1;
-    for (int j = 0; j < n; ++j) {
-      double u = (pu[j] - m.lo_u) * m.scale_u;
-      double v = (pv[j] - m.lo_v) * m.scale_v;
-      u = u > 0 ? u : 0;
-      v = v > 0 ? v : 0;
-      u = u < m.max_u ? u : m.max_u;
-      v = v < m.max_v ? v : m.max_v;
-      int iu = static_cast<int>(u), iv = static_cast<int>(v);
-      iu = iu < last_u ? iu : last_u;
-      iv = iv < last_v ? iv : last_v;
-      const float fu = static_cast<float>(u - iu), fv = static_cast<float>(v - iv);
-      w00[j] = (1 - fu) * (1 - fv);
-      w10[j] = fu * (1 - fv);
-      w01[j] = (1 - fu) * fv;
-      w11[j] = fu * fv;
-      base[j] = m.offset + static_cast<uint32_t>(iv * m.width + iu);
-    }
-  }
-}
-
 void Gather(const FeaturePlanes& planes, int n, const FieldWorkspace::Impl::Corners& tile,
             float* features) {
   const float* data = planes.data().data();
@@ -536,50 +468,6 @@ void Gather(const FeaturePlanes& planes, int n, const FieldWorkspace::Impl::Corn
       Eigen::Map<Vec32f>(features + j * kF + level * kC) =
           (acc[0] + acc[1]) + (acc[2] + acc[3]) + (acc[4] + acc[5]);
     }
-  }
-}
-
-// The decoder's products, register-blocked by hand for any tile width n (no packing; bias and
-// ReLU fused). Activations are column-major: a layer input x is kIn × n, hidden activations and
-// their gradients are kH × n; weights are column-major kH × kIn (column c at w + c·kH).
-using V16 = Eigen::Matrix<float, kH, 1>;
-using CV16 = Eigen::Map<const V16>;
-
-// y = relu(W·x + b) (kMasked false) or y = (mask > 0 ? W·x : 0) (kMasked true, b ignored: the
-// ReLU backward of the layer whose output is `mask`), W kH × kIn.
-template <bool kMasked>
-__attribute__((always_inline)) inline void StoreActivation(const V16& a, const float* mask,
-                                                           float* y, int j) {
-  Eigen::Map<V16> yj(y + j * kH);
-  if constexpr (kMasked) {
-    yj = (CV16(mask + j * kH).array() > 0.0f).select(a, V16::Zero());
-  } else {
-    yj = a.cwiseMax(0.0f);
-  }
-}
-
-template <int kIn, bool kMasked>
-void DenseLayer(const float* w, const float* b, const float* x, const float* mask, float* y,
-                int n) {
-  constexpr int kB = 8;  // samples per block: 8 independent accumulators
-  const V16 bias = kMasked ? V16::Zero() : V16(CV16(b));
-  int j = 0;
-  for (; j + kB <= n; j += kB) {
-    V16 a[kB];
-    for (int s = 0; s < kB; ++s) a[s] = bias;
-    const float* xj = x + j * kIn;
-    for (int c = 0; c < kIn; ++c) {
-      const V16 wc = CV16(w + c * kH);
-      for (int s = 0; s < kB; ++s) a[s] += wc * xj[s * kIn + c];
-    }
-    for (int s = 0; s < kB; ++s) {
-      StoreActivation<kMasked>(a[s], mask, y, j + s);
-    }
-  }
-  for (; j < n; ++j) {
-    V16 a = bias;
-    for (int c = 0; c < kIn; ++c) a += CV16(w + c * kH) * x[j * kIn + c];
-    StoreActivation<kMasked>(a, mask, y, j);
   }
 }
 
@@ -794,7 +682,7 @@ void NeuralGraspnessField::Forward(absl::Span<const Vec3f> points_W, HeadMask he
       }
     }
     ws.corner_src[b] = src;
-    if (src == b) ComputeCorners(planes_[b], ws.coord, n, ws.corners[b]);
+    if (src == b) ComputeCorners(internal::PlaneMaps(planes_[b]), ws.coord, n, ws.corners[b]);
     Gather(planes_[b], n, ws.corners[src], tile.features);
 
     const int k = decoders_[b].out_dim();

@@ -98,26 +98,25 @@ absl::Status FieldMeshConfig::Validate() const {
   return absl::OkStatus();
 }
 
-geometry::ScalarFieldFn FieldTsdfFn(const field::NeuralGraspnessField& field) {
-  return [&field](absl::Span<const Vec3f> p, absl::Span<float> s) {
-    field::FieldWorkspace& ws = field::ThreadLocalWorkspace();
-    for (size_t lo = 0; lo < p.size(); lo += field::kMaxTile) {
-      const size_t n = std::min<size_t>(field::kMaxTile, p.size() - lo);
-      field.Forward(p.subspan(lo, n), field::kGeometry, ws, {s.subspan(lo, n), {}, {}});
-    }
-  };
+geometry::ScalarFieldFn FieldTsdfFn(const field::FoldedBranch& geometry) {
+  return [&geometry](absl::Span<const Vec3f> p, absl::Span<float> s) { geometry.Evaluate(p, s); };
 }
 
 absl::StatusOr<TriangleMesh> ExtractFieldMesh(const field::NeuralGraspnessField& field,
                                               absl::Span<const Keyframe> keyframes,
-                                              const FieldMeshConfig& config,
-                                              FieldMeshStats* stats) {
+                                              const FieldMeshConfig& config, FieldMeshStats* stats,
+                                              const field::FoldedBranch* folded_geometry) {
   NGF_RETURN_IF_ERROR(config.Validate());
   FieldMeshStats st;
   Timer total;
+  field::FoldedBranch local;
+  if (folded_geometry == nullptr) {
+    local.Update(field, field::kGeometryBranch);
+    folded_geometry = &local;
+  }
   // 1. Near-surface marching cubes on the TSDF (tanh, units of τ: the default
   //    Lipschitz bound 25 /m of NearSurfaceOptions is 1/τ for τ = 0.04 m).
-  const geometry::ScalarFieldFn tsdf = FieldTsdfFn(field);
+  const geometry::ScalarFieldFn tsdf = FieldTsdfFn(*folded_geometry);
   geometry::NearSurfaceOptions mc;
   mc.coarse_factor = config.coarse_factor;
   NGF_ASSIGN_OR_RETURN(

@@ -200,7 +200,13 @@ absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const Float
   NGF_RETURN_IF_ERROR(adam_->set_lr(field::kDecodersGroup, config_.decoder_lr * f));
   NGF_RETURN_IF_ERROR(adam_->set_lr(field::kGraspnessPlanesGroup, 0.0f));
   NGF_RETURN_IF_ERROR(adam_->set_lr(field::kGraspDecoderGroup, 0.0f));
+  folded_current_ = false;
   stats.phase_a = RunPhase(window, iters, false);
+  // The geometry is frozen from here to the next Observe.
+  Timer fold;
+  folded_geometry_.Update(*field_, field::kGeometryBranch);
+  folded_current_ = true;
+  stats.fold_s = fold.ElapsedSeconds();
   // Phase B: graspness with geometry frozen.
   if (config_.train_graspness) {
     bool any_target = false;
@@ -356,7 +362,11 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
               // Geometry at the samples that can matter; the weights then pick
               // those whose colour / graspness can (head_weight_threshold).
               int evaluated = n;
-              if (!early_stop) {
+              if (grasp_phase && !early_stop) {
+                // Geometry frozen: the folded branch, no workspace for a backward.
+                folded_geometry_.Evaluate(absl::MakeConstSpan(pts, n), absl::MakeSpan(sdf, n));
+                for (int r = r_lo; r < r_hi; ++r) weights(r);
+              } else if (!early_stop) {
                 field_->Forward(absl::MakeConstSpan(pts, n), field::kGeometry, slot.ws,
                                 {absl::MakeSpan(sdf, n), {}, {}});
                 for (int r = r_lo; r < r_hi; ++r) weights(r);
@@ -366,7 +376,7 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                 // rays whose transmittance there is still ≥ thr. Past that point
                 // every weight is < thr, so those samples never reach the
                 // graspness head: the result is the same. Geometry is frozen,
-                // so the workspace is not kept for a backward.
+                // so it is evaluated through the folded branch.
                 float part[kMaxTile];
                 int prefix[kMaxTile];
                 int np = 0;
@@ -388,8 +398,8 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                     }
                   }
                 }
-                field_->Forward(absl::MakeConstSpan(sel_pts, np), field::kGeometry, slot.ws,
-                                {absl::MakeSpan(part, np), {}, {}});
+                folded_geometry_.Evaluate(absl::MakeConstSpan(sel_pts, np),
+                                          absl::MakeSpan(part, np));
                 for (int j = 0; j < np; ++j) sdf[keep[j]] = part[j];
                 int ns = 0;
                 bool more[kMaxTile];
@@ -406,8 +416,8 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
                   }
                 }
                 if (ns > 0) {
-                  field_->Forward(absl::MakeConstSpan(sel_pts, ns), field::kGeometry, slot.ws,
-                                  {absl::MakeSpan(part, ns), {}, {}});
+                  folded_geometry_.Evaluate(absl::MakeConstSpan(sel_pts, ns),
+                                            absl::MakeSpan(part, ns));
                   for (int j = 0; j < ns; ++j) sdf[keep[j]] = part[j];
                   for (int r = r_lo; r < r_hi; ++r) {
                     if (more[r - r_lo]) weights(r);
@@ -575,6 +585,13 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
   const float spacing = config_.spacing_unit();
   const Bounds3f& box = field_->bounds_W();
   const int num_pixels = K.width * K.height;
+  // The TSDF through the folded geometry (the mapper's, or one folded here).
+  field::FoldedBranch local;
+  const field::FoldedBranch* geometry = folded_geometry();
+  if (geometry == nullptr) {
+    local.Update(*field_, field::kGeometryBranch);
+    geometry = &local;
+  }
   // Pixels without a guide depth sample around the current mesh (Embree).
   geometry::RayHits mesh_hits;
   if (surface_guide_ != nullptr) surface_guide_->CastCamera(K, T_W_C, &mesh_hits);
@@ -600,8 +617,7 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
             float coarse[kMaxTile];
             render::EvenSamples(t0, t1, absl::MakeSpan(coarse, ns));
             for (int i = 0; i < ns; ++i) pts[i] = ray.origin + coarse[i] * ray.direction;
-            field_->Forward(absl::MakeConstSpan(pts, ns), field::kGeometry, ws,
-                            {absl::MakeSpan(sdf, ns), {}, {}});
+            geometry->Evaluate(absl::MakeConstSpan(pts, ns), absl::MakeSpan(sdf, ns));
             render::RenderRay(absl::MakeConstSpan(coarse, ns), absl::MakeConstSpan(sdf, ns), {}, {},
                               field_->beta(), spacing, absl::MakeSpan(w, ns));
             float fine[kMaxTile];
@@ -611,9 +627,9 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
                                 absl::MakeSpan(t, spr));
           }
           for (int i = 0; i < spr; ++i) pts[i] = ray.origin + t[i] * ray.direction;
-          field_->Forward(
-              absl::MakeConstSpan(pts, spr), field::kAllHeads, ws,
-              {absl::MakeSpan(sdf, spr), absl::MakeSpan(rgb, 3 * spr), absl::MakeSpan(grasp, spr)});
+          geometry->Evaluate(absl::MakeConstSpan(pts, spr), absl::MakeSpan(sdf, spr));
+          field_->Forward(absl::MakeConstSpan(pts, spr), field::kColor | field::kGraspness, ws,
+                          {{}, absl::MakeSpan(rgb, 3 * spr), absl::MakeSpan(grasp, spr)});
           const render::RayRender rr =
               render::RenderRay(absl::MakeConstSpan(t, spr), absl::MakeConstSpan(sdf, spr),
                                 absl::MakeConstSpan(rgb, 3 * spr), absl::MakeConstSpan(grasp, spr),

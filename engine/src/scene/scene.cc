@@ -55,9 +55,9 @@ absl::StatusOr<SceneObserveStats> Scene::ObserveWithTarget(const RgbdFrame& fram
 }
 
 absl::Status Scene::ExtractAndSwapMesh(mapping::FieldMeshStats* mesh_stats, double* embree_ms) {
-  NGF_ASSIGN_OR_RETURN(
-      TriangleMesh mesh,
-      mapping::ExtractFieldMesh(mapper_->field(), mapper_->keyframes(), config_.mesh, mesh_stats));
+  NGF_ASSIGN_OR_RETURN(TriangleMesh mesh, mapping::ExtractFieldMesh(
+                                              mapper_->field(), mapper_->keyframes(), config_.mesh,
+                                              mesh_stats, mapper_->folded_geometry()));
   Timer t;
   auto shared = std::make_shared<const TriangleMesh>(std::move(mesh));
   // A field without a zero crossing yet gives an empty mesh: an empty scene

@@ -123,7 +123,8 @@ TEST_F(FieldMeshTest, NearSurfaceEqualsDenseOnTheTrainedField) {
   auto fast = ExtractFieldMesh(mapper_->field(), {}, cfg, nullptr);
   ASSERT_TRUE(fast.ok());
   const field::NeuralGraspnessField& f = mapper_->field();
-  auto dense = geometry::MarchingCubesDense(FieldTsdfFn(f), f.bounds_W(), cfg.voxel_size_m);
+  const field::FoldedBranch geometry = field::FoldedBranch::Fold(f, field::kGeometryBranch);
+  auto dense = geometry::MarchingCubesDense(FieldTsdfFn(geometry), f.bounds_W(), cfg.voxel_size_m);
   ASSERT_TRUE(dense.ok());
   ASSERT_EQ(dense->num_vertices(), fast->num_vertices());
   ASSERT_EQ(dense->num_faces(), fast->num_faces());

@@ -27,6 +27,7 @@
 #include "absl/types/span.h"
 #include "ngf/core/triangle_mesh.h"
 #include "ngf/field/field.h"
+#include "ngf/field/folded_branch.h"
 #include "ngf/geometry/marching_cubes.h"
 #include "ngf/mapping/keyframes.h"
 
@@ -48,14 +49,19 @@ struct FieldMeshStats {
   double mc_ms = 0, cull_ms = 0, attributes_ms = 0, total_ms = 0;
 };
 
-// The field's TSDF (geometry head, tanh, units of τ) as a marching-cubes field
-// callback. `field` must outlive the callback.
-geometry::ScalarFieldFn FieldTsdfFn(const field::NeuralGraspnessField& field);
+// The TSDF (geometry head, tanh, units of τ) of a folded geometry branch
+// (field/folded_branch.h) as a marching-cubes field callback. `geometry` must
+// outlive the callback.
+geometry::ScalarFieldFn FieldTsdfFn(const field::FoldedBranch& geometry);
 
+// `folded_geometry`, when given, must be the geometry branch of `field` folded
+// as it is now (the mapper keeps one, Mapper::folded_geometry); null folds it
+// here (≈ 2–8 ms).
 absl::StatusOr<TriangleMesh> ExtractFieldMesh(const field::NeuralGraspnessField& field,
                                               absl::Span<const Keyframe> keyframes,
                                               const FieldMeshConfig& config,
-                                              FieldMeshStats* stats = nullptr);
+                                              FieldMeshStats* stats = nullptr,
+                                              const field::FoldedBranch* folded_geometry = nullptr);
 
 // The graspness colour map used for exports: TurboColor (core/colormap.h) of g
 // clamped to [0, 1], so 0 is dark blue and 1 dark red; NaN maps to grey.

@@ -34,6 +34,7 @@
 #include "ngf/core/random.h"
 #include "ngf/core/rgbd_frame.h"
 #include "ngf/field/field.h"
+#include "ngf/field/folded_branch.h"
 #include "ngf/field/sparse_adam.h"
 #include "ngf/geometry/ray_caster.h"
 #include "ngf/mapping/keyframes.h"
@@ -114,6 +115,7 @@ struct ObserveStats {
   int keyframe = 0;
   int window_size = 0;
   PhaseStats phase_a, phase_b;
+  double fold_s = 0;  // folding the geometry after phase A (Mapper::folded_geometry)
   double total_s = 0;
 };
 
@@ -150,7 +152,18 @@ class Mapper {
                                       const DepthImage* guide_depth = nullptr) const;
 
   const field::NeuralGraspnessField& field() const { return *field_; }
-  field::NeuralGraspnessField& mutable_field() { return *field_; }
+  // Mutable access (a scene load) also drops folded_geometry().
+  field::NeuralGraspnessField& mutable_field() {
+    folded_current_ = false;
+    return *field_;
+  }
+  // The geometry branch folded (field/folded_branch.h) right after the last
+  // phase A: the geometry is frozen from then until the next Observe, so phase
+  // B, the mesh refresh and Render evaluate the TSDF through it. Null before
+  // the first Observe and after mutable_field().
+  const field::FoldedBranch* folded_geometry() const {
+    return folded_current_ ? &folded_geometry_ : nullptr;
+  }
   const field::SparseAdam& adam() const { return *adam_; }
   field::SparseAdam& mutable_adam() { return *adam_; }
   const std::vector<Keyframe>& keyframes() const { return keyframes_; }
@@ -181,6 +194,8 @@ class Mapper {
   std::vector<Keyframe> keyframes_;
   Rng rng_;
   std::shared_ptr<const geometry::RayScene> surface_guide_;
+  field::FoldedBranch folded_geometry_;  // see folded_geometry()
+  bool folded_current_ = false;
   // Per-slot workspaces and gradient buffers, kept across iterations and views.
   struct TrainBuffers;
   std::unique_ptr<TrainBuffers> train_;
