@@ -1,14 +1,14 @@
 #include "ngf/render/volume.h"
 
+#include <Eigen/Core>
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 namespace ngf::render {
 namespace {
 
 constexpr float kEps = 1e-10f;
-
-inline float Sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
 // δ_i of sample i: 1 for ESLAM's unit spacing, else the length of the cell
 // between the midpoints to its neighbours (a midpoint rule: sample i stands for
@@ -21,6 +21,21 @@ inline float Spacing(absl::Span<const float> t, size_t i, float spacing_unit) {
                   : i + 1 == n ? t[i] - t[i - 1]
                                : 0.5f * (t[i + 1] - t[i - 1]);
   return std::max(d, 0.0f) / spacing_unit;
+}
+
+// For samples [lo, lo + m) of a ray: δ_i (Spacing), sig_i = sigmoid(−β·s_i)
+// and α_i = 1 − exp(−β·sig_i·δ_i), the exponentials vectorised (Eigen's exp,
+// within a few ulp of std::exp), into delta/sig/alpha[0, m).
+void AlphaTerms(absl::Span<const float> t, absl::Span<const float> sdf, size_t lo, size_t m,
+                float beta, float spacing_unit, float* delta, float* sig, float* alpha) {
+  for (size_t j = 0; j < m; ++j) delta[j] = Spacing(t, lo + j, spacing_unit);
+  using A = Eigen::Map<Eigen::ArrayXf>;
+  const Eigen::Index k = static_cast<Eigen::Index>(m);
+  A d(delta, k), sg(sig, k), al(alpha, k);
+  const Eigen::Map<const Eigen::ArrayXf> s(sdf.data() + lo, k);
+  // sigmoid(−βs) = 1 / (1 + exp(βs)); exp overflow to +inf gives 0, as it should.
+  sg = ((beta * s).exp() + 1.0f).inverse();
+  al = 1.0f - (-beta * sg * d).exp();
 }
 
 }  // namespace
@@ -43,12 +58,16 @@ RayRender CompositeRay(absl::Span<const float> t, absl::Span<const float> weight
 RayRender RenderRay(absl::Span<const float> t, absl::Span<const float> sdf,
                     absl::Span<const float> rgb, absl::Span<const float> grasp, float beta,
                     float spacing_unit, absl::Span<float> weights) {
+  constexpr size_t kBlock = 64;
+  alignas(64) float delta[kBlock], sig[kBlock], alpha[kBlock];
   float T = 1.0f;
-  for (size_t i = 0; i < t.size(); ++i) {
-    const float sigma = beta * Sigmoid(-beta * sdf[i]);
-    const float alpha = 1.0f - std::exp(-sigma * Spacing(t, i, spacing_unit));
-    weights[i] = alpha * T;
-    T *= 1.0f - alpha + kEps;
+  for (size_t lo = 0; lo < t.size(); lo += kBlock) {
+    const size_t m = std::min(kBlock, t.size() - lo);
+    AlphaTerms(t, sdf, lo, m, beta, spacing_unit, delta, sig, alpha);
+    for (size_t j = 0; j < m; ++j) {
+      weights[lo + j] = alpha[j] * T;
+      T *= 1.0f - alpha[j] + kEps;
+    }
   }
   return CompositeRay(t, weights.first(t.size()), rgb, grasp);
 }
@@ -60,11 +79,12 @@ float RenderRayBackward(absl::Span<const float> t, absl::Span<const float> sdf,
                         absl::Span<float> d_grasp) {
   const int n = static_cast<int>(t.size());
   // Recompute α and T forward (n ≤ kMaxRaySamples).
-  float alpha_buf[kMaxRaySamples], T_buf[kMaxRaySamples], delta_buf[kMaxRaySamples];
+  assert(n <= kMaxRaySamples);
+  alignas(64) float alpha_buf[kMaxRaySamples], T_buf[kMaxRaySamples], delta_buf[kMaxRaySamples],
+      sig_buf[kMaxRaySamples];
+  AlphaTerms(t, sdf, 0, n, beta, spacing_unit, delta_buf, sig_buf, alpha_buf);
   float T_run = 1.0f;
   for (int i = 0; i < n; ++i) {
-    delta_buf[i] = Spacing(t, i, spacing_unit);
-    alpha_buf[i] = 1.0f - std::exp(-beta * Sigmoid(-beta * sdf[i]) * delta_buf[i]);
     T_buf[i] = T_run;
     T_run *= 1.0f - alpha_buf[i] + kEps;
   }
@@ -83,7 +103,7 @@ float RenderRayBackward(absl::Span<const float> t, absl::Span<const float> sdf,
       e += g.graspness * grasp[k];
       d_grasp[k] = g.graspness * weights[k];
     }
-    const float sig = Sigmoid(-beta * sdf[k]);
+    const float sig = sig_buf[k];
     const float alpha = alpha_buf[k];
     const float q = 1.0f - alpha + kEps;
     const float T = T_buf[k];

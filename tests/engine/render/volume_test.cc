@@ -43,6 +43,49 @@ double Loss(const RayCase& r, const RayRenderGrad& k) {
   return l;
 }
 
+// The header's formulas in double, one sample at a time (the reference of the
+// vectorised RenderRay).
+std::vector<double> ReferenceWeights(const RayCase& r) {
+  const size_t n = r.t.size();
+  std::vector<double> w(n);
+  double T = 1;
+  for (size_t i = 0; i < n; ++i) {
+    double delta = 1;
+    if (r.spacing > 0 && n > 1) {
+      const double d = i == 0       ? double(r.t[1]) - r.t[0]
+                       : i + 1 == n ? double(r.t[i]) - r.t[i - 1]
+                                    : 0.5 * (double(r.t[i + 1]) - r.t[i - 1]);
+      delta = std::max(d, 0.0) / r.spacing;
+    }
+    const double sigma = r.beta / (1 + std::exp(r.beta * double(r.s[i])));
+    const double alpha = 1 - std::exp(-sigma * delta);
+    w[i] = alpha * T;
+    T *= 1 - alpha + 1e-10;
+  }
+  return w;
+}
+
+TEST(VolumeRenderTest, WeightsEqualTheScalarDoubleReference) {
+  for (int n : {1, 2, 40, 64, 65, 300}) {
+    for (float spacing : {0.0f, 0.04f}) {
+      SCOPED_TRACE(testing::Message() << "n=" << n << " spacing=" << spacing);
+      RayCase r = MakeRay(n, n, 0.4f);
+      r.spacing = spacing;
+      r.s[0] = 40.0f;  // exp(β·s) overflows to inf: σ = 0, α = 0
+      std::vector<float> w(n);
+      const RayRender out = RenderRay(r.t, r.s, {}, {}, r.beta, r.spacing, absl::MakeSpan(w));
+      const std::vector<double> ref = ReferenceWeights(r);
+      double sum = 0;
+      for (int i = 0; i < n; ++i) {
+        EXPECT_NEAR(w[i], ref[i], 2e-6) << "sample " << i;
+        sum += ref[i];
+      }
+      EXPECT_EQ(w[0], 0.0f);
+      EXPECT_NEAR(out.weight_sum, sum, 1e-5);
+    }
+  }
+}
+
 TEST(VolumeRenderTest, WeightsAreATerminationDistribution) {
   const RayCase r = MakeRay(1);
   std::vector<float> w(r.t.size());
