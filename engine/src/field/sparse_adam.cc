@@ -256,7 +256,20 @@ void SparseAdam::StepAndClear(absl::Span<FieldGradients* const> parts,
           using A = Eigen::Array<float, kChannels, 1>;
           alignas(64) float g[kChannels];
           Eigen::Map<A> ga(g);
+          constexpr size_t kAhead = 4;  // prefetch distance (texels), as in Step
           for (size_t i = r.begin(); i < r.end(); ++i) {
+            if (i + kAhead < r.end()) {
+              const uint32_t next = touched[i + kAhead];
+              const size_t o = size_t{next} * kChannels;
+              for (const float* a : {p + o, m + o, v + o}) {
+                __builtin_prefetch(a, 1, 3);
+                __builtin_prefetch(a + 16, 1, 3);
+              }
+              for (const FieldGradients::TouchedView& view : views) {
+                __builtin_prefetch(view.texel(next), 0, 3);
+                __builtin_prefetch(view.texel(next) + 16, 0, 3);
+              }
+            }
             const uint32_t t = touched[i];
             // The parts in order, as Reduce sums them; a part that did not touch
             // t adds zeros (branch-free), which can only change the sign of a
