@@ -33,7 +33,6 @@ struct TrainRay {
   float t0 = 0, t1 = 0;  // box interval
   float guide = 0;       // sampling guide: the depth, or the mesh hit (0 = none)
   uint32_t first_sample = 0;
-  uint16_t n_free_space = 0, n_center = 0, n_tail = 0;  // samples per SDF-loss kind
 };
 
 // Sets the guide of every ray without depth to its mesh hit (0 on a miss).
@@ -71,6 +70,77 @@ struct Slot {
   render::LossTerms terms;
   int64_t samples = 0, head_samples = 0, backward_samples = 0;
 };
+
+// Iterations whose rays and samples are drawn together (in parallel).
+constexpr int kDrawChunk = 10;
+
+// Draws one iteration's training rays (config.rays_per_iteration spread evenly
+// over the window's keyframes, pixels uniform with replacement) and their
+// samples into *batch, from the stream `seed`: pixel draws from Rng(seed), the
+// samples of ray i from Rng(DeriveSeed(seed, i + 1)). Rays without depth take
+// their sampling guide from `guide` (null: none).
+void DrawBatch(const std::vector<Keyframe>& keyframes, const std::vector<int>& window,
+               const Bounds3f& box, const geometry::RayScene* guide, const MapperConfig& config,
+               bool grasp_phase, uint64_t seed, Batch* batch) {
+  const float tau = config.truncation_m;
+  const int spr = config.n_stratified + config.n_surface;
+  batch->samples_per_ray = spr;
+  batch->rays.clear();
+  batch->t.clear();
+  batch->counts = render::LossCounts();
+  Rng rng(seed);
+  const int per_frame = std::max(1, config.rays_per_iteration / static_cast<int>(window.size()));
+  for (int k : window) {
+    const Keyframe& kf = keyframes[k];
+    for (int r = 0; r < per_frame; ++r) {
+      const int u = static_cast<int>(rng.UniformInt(kf.intrinsics.width));
+      const int v = static_cast<int>(rng.UniformInt(kf.intrinsics.height));
+      const render::Ray ray = render::PixelRay(kf.intrinsics, kf.T_W_C, u, v);
+      float t0, t1;
+      if (!render::IntersectBox(ray.origin, ray.direction, box, &t0, &t1)) continue;
+      const float D = kf.depth_m(u, v);
+      if (D > 0 && t1 < D) continue;  // depth beyond the box
+      TrainRay tr;
+      tr.origin = ray.origin;
+      tr.direction = ray.direction;
+      tr.depth = D;
+      tr.t0 = t0;
+      tr.t1 = t1;
+      tr.guide = D;
+      if (!kf.rgb.empty()) {
+        for (int c = 0; c < 3; ++c) tr.rgb[c] = kf.rgb.at(u, v, c) / 255.0f;
+        tr.has_rgb = true;
+      }
+      if (kf.has_graspness()) {
+        tr.grasp = D > 0 ? kf.graspness(u, v) : 0.0f;
+        tr.has_grasp = true;
+      }
+      batch->rays.push_back(tr);
+    }
+  }
+  // Rays without depth sample around the current mesh (Embree), if any.
+  if (guide != nullptr) GuideRaysWithoutDepth(*guide, &batch->rays);
+  batch->t.resize(batch->rays.size() * spr);
+  for (size_t i = 0; i < batch->rays.size(); ++i) {
+    TrainRay& tr = batch->rays[i];
+    tr.first_sample = static_cast<uint32_t>(i * spr);
+    Rng ray_rng(DeriveSeed(seed, i + 1));
+    const absl::Span<float> ts = absl::MakeSpan(batch->t).subspan(tr.first_sample, spr);
+    render::GuidedRaySamples(tr.t0, tr.t1, tr.guide, config.n_stratified, config.n_surface, tau,
+                             &ray_rng, ts);
+    // This ray's share of the SDF-loss normalisers (phase A only).
+    if (!grasp_phase && tr.depth > 0) {
+      render::LossCounts c;
+      c.AddSamples(ts, tr.depth, tau);
+      batch->counts.free_space += c.free_space;
+      batch->counts.center += c.center;
+      batch->counts.tail += c.tail;
+    }
+    batch->counts.depth_rays += tr.depth > 0;
+    batch->counts.color_rays += tr.has_rgb;
+    batch->counts.grasp_rays += tr.has_grasp;
+  }
+}
 
 }  // namespace
 
@@ -241,76 +311,24 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
   std::vector<Slot>& slots = train_->slots;
   const Bounds3f& box = field_->bounds_W();
   const render::LossWeights& lw = config_.weights;
-  Batch batch;
-  batch.samples_per_ray = spr;
+  std::vector<Batch> batches(kDrawChunk);
 
   for (int it = 0; it < iterations; ++it) {
-    // 1. Rays (serial: cheap, and keeps the RNG stream deterministic), then samples.
+    // 1. Rays and samples, drawn for kDrawChunk iterations at a time in
+    // parallel (they do not depend on the field, and the surface guide is
+    // fixed during a phase); iteration `it` uses its own stream, seeded from
+    // one draw of the mapper's RNG, so the result does not depend on threads.
     Timer stage;
-    batch.rays.clear();
-    batch.t.clear();
-    batch.counts = render::LossCounts();
-    const int per_frame = std::max(1, config_.rays_per_iteration / static_cast<int>(window.size()));
-    for (int k : window) {
-      const Keyframe& kf = keyframes_[k];
-      for (int r = 0; r < per_frame; ++r) {
-        const int u = static_cast<int>(rng_.UniformInt(kf.intrinsics.width));
-        const int v = static_cast<int>(rng_.UniformInt(kf.intrinsics.height));
-        const render::Ray ray = render::PixelRay(kf.intrinsics, kf.T_W_C, u, v);
-        float t0, t1;
-        if (!render::IntersectBox(ray.origin, ray.direction, box, &t0, &t1)) continue;
-        const float D = kf.depth_m(u, v);
-        if (D > 0 && t1 < D) continue;  // depth beyond the box
-        TrainRay tr;
-        tr.origin = ray.origin;
-        tr.direction = ray.direction;
-        tr.depth = D;
-        tr.t0 = t0;
-        tr.t1 = t1;
-        tr.guide = D;
-        if (!kf.rgb.empty()) {
-          for (int c = 0; c < 3; ++c) tr.rgb[c] = kf.rgb.at(u, v, c) / 255.0f;
-          tr.has_rgb = true;
-        }
-        if (kf.has_graspness()) {
-          tr.grasp = D > 0 ? kf.graspness(u, v) : 0.0f;
-          tr.has_grasp = true;
-        }
-        batch.rays.push_back(tr);
-      }
+    if (it % kDrawChunk == 0) {
+      const int m = std::min(kDrawChunk, iterations - it);
+      std::vector<uint64_t> seeds(m);
+      for (uint64_t& sd : seeds) sd = rng_.NextU64();
+      tbb::parallel_for(0, m, [&](int j) {
+        DrawBatch(keyframes_, window, box, surface_guide_.get(), config_, grasp_phase, seeds[j],
+                  &batches[j]);
+      });
     }
-    // Rays without depth sample around the current mesh (Embree), if any.
-    if (surface_guide_ != nullptr) GuideRaysWithoutDepth(*surface_guide_, &batch.rays);
-    // Samples in parallel; ray i perturbs with its own stream derived from one
-    // draw of the mapper's RNG, so the result does not depend on threads.
-    const uint64_t sample_seed = rng_.NextU64();
-    batch.t.resize(batch.rays.size() * spr);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, batch.rays.size(), 64), [&](const auto& rr) {
-      for (size_t i = rr.begin(); i != rr.end(); ++i) {
-        TrainRay& tr = batch.rays[i];
-        tr.first_sample = static_cast<uint32_t>(i * spr);
-        Rng ray_rng(DeriveSeed(sample_seed, i));
-        render::GuidedRaySamples(tr.t0, tr.t1, tr.guide, config_.n_stratified, config_.n_surface,
-                                 tau, &ray_rng,
-                                 absl::MakeSpan(batch.t).subspan(tr.first_sample, spr));
-        // This ray's share of the SDF-loss normalisers (phase A only).
-        if (!grasp_phase && tr.depth > 0) {
-          render::LossCounts c;
-          c.AddSamples(absl::MakeConstSpan(batch.t).subspan(tr.first_sample, spr), tr.depth, tau);
-          tr.n_free_space = static_cast<uint16_t>(c.free_space);
-          tr.n_center = static_cast<uint16_t>(c.center);
-          tr.n_tail = static_cast<uint16_t>(c.tail);
-        }
-      }
-    });
-    for (const TrainRay& tr : batch.rays) {
-      batch.counts.free_space += tr.n_free_space;
-      batch.counts.center += tr.n_center;
-      batch.counts.tail += tr.n_tail;
-      batch.counts.depth_rays += tr.depth > 0;
-      batch.counts.color_rays += tr.has_rgb;
-      batch.counts.grasp_rays += tr.has_grasp;
-    }
+    const Batch& batch = batches[it % kDrawChunk];
     const int num_rays = static_cast<int>(batch.rays.size());
     ps.sampling_s += stage.ElapsedSeconds();
     if (num_rays == 0) continue;
