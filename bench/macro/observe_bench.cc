@@ -163,7 +163,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     NGF_ASSIGN_OR_RETURN(const scene::SceneConfig tc, TwinConfig(config, twin_spec));
     NGF_ASSIGN_OR_RETURN(twin, scene::Scene::Create(tc, nullptr));
   }
-  std::vector<double> twin_total;
+  std::vector<double> twin_total, utilization, fold;
   std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, optimizer;
   std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac, backward_frac, b_geometry_frac;
   double first_total = 0;
@@ -179,8 +179,10 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
       return absl::OkStatus();
     };
     if (twin_first) NGF_RETURN_IF_ERROR(observe_twin());
+    const double cpu0 = ProcessCpuSeconds();
     NGF_ASSIGN_OR_RETURN(const scene::SceneObserveStats s,
                          scene->ObserveWithTarget(frames[k], targets[k]));
+    const double cpu_s = ProcessCpuSeconds() - cpu0;
     if (!twin_first) NGF_RETURN_IF_ERROR(observe_twin());
     const mapping::PhaseStats& a = s.mapping.phase_a;
     const mapping::PhaseStats& b = s.mapping.phase_b;
@@ -193,6 +195,9 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
       continue;
     }
     total.push_back(s.total_ms);
+    // Busy share of the cores while this Observe ran (1 = every core busy).
+    utilization.push_back(cpu_s * 1e3 / (s.total_ms * threads));
+    fold.push_back(s.mapping.fold_s * 1e3);
     phase_a.push_back(a.seconds * 1e3);
     phase_b.push_back(b.seconds * 1e3);
     mesh.push_back(s.mesh_ms);
@@ -239,8 +244,10 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
                {"head_sample_fraction", Fixed(Median(head_frac), 3)},
                {"phase_a_backward_fraction", Fixed(Median(backward_frac), 3)},
                {"phase_b_geometry_fraction", Fixed(Median(b_geometry_frac), 3)},
+               {"fold_ms", Fixed(Median(fold), 2)},
                {"mesh_ms", Fixed(Median(mesh), 1)},
-               {"embree_ms", Fixed(Median(embree), 1)}});
+               {"embree_ms", Fixed(Median(embree), 1)},
+               {"cpu_utilization", Fixed(Median(utilization), 3)}});
   PrintResult(out, "observe_mesh",
               {{"marching_cubes_ms", Fixed(Median(mc_ms), 1)},
                {"cull_ms", Fixed(Median(cull_ms), 1)},
