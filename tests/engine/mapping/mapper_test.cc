@@ -237,6 +237,35 @@ TEST(MapperTest, PhaseBEarlyTerminationChangesNothing) {
   EXPECT_NEAR(g[1], g[0], 1e-4f);
 }
 
+// After Observe the mapper holds the geometry folded as phase A left it (the
+// TSDF phase B, the mesh refresh and Render read); mutable access drops it.
+TEST(MapperTest, FoldedGeometryFollowsTheField) {
+  auto mapper = Mapper::Create(SmallConfig());
+  ASSERT_TRUE(mapper.ok());
+  EXPECT_EQ((*mapper)->folded_geometry(), nullptr);
+  SphereScene scene;
+  const RgbdFrame f0 = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
+  FloatImage target(f0.depth_m.width(), f0.depth_m.height(), 1, 0.5f);
+  ASSERT_TRUE((*mapper)->Observe(f0, target).ok());
+  const field::FoldedBranch* folded = (*mapper)->folded_geometry();
+  ASSERT_NE(folded, nullptr);
+  const field::NeuralGraspnessField& f = (*mapper)->field();
+  Rng rng(4);
+  std::vector<Vec3f> pts(100);
+  for (Vec3f& p : pts) {
+    for (int a = 0; a < 3; ++a) {
+      p[a] = static_cast<float>(rng.Uniform(f.bounds_W().min[a], f.bounds_W().max[a]));
+    }
+  }
+  std::vector<float> fast(pts.size()), ref(pts.size());
+  folded->Evaluate(pts, absl::MakeSpan(fast));
+  field::FieldWorkspace ws;
+  f.Forward(pts, field::kGeometry, ws, {absl::MakeSpan(ref), {}, {}});
+  for (size_t i = 0; i < pts.size(); ++i) EXPECT_NEAR(fast[i], ref[i], 1e-5f) << i;
+  (void)(*mapper)->mutable_field();
+  EXPECT_EQ((*mapper)->folded_geometry(), nullptr);
+}
+
 // Skipping the geometry backward of samples with a negligible gradient skips
 // most samples after the first view and changes the training only slightly;
 // 0 back-propagates every sample.
