@@ -163,7 +163,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     NGF_ASSIGN_OR_RETURN(const scene::SceneConfig tc, TwinConfig(config, twin_spec));
     NGF_ASSIGN_OR_RETURN(twin, scene::Scene::Create(tc, nullptr));
   }
-  std::vector<double> twin_total, utilization, fold;
+  std::vector<double> twin_total, utilization, fold, a_field, a_adam, b_field, b_adam;
   std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, optimizer;
   std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac, backward_frac, b_geometry_frac;
   double first_total = 0;
@@ -205,6 +205,10 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     sampling.push_back((a.sampling_s + b.sampling_s) * 1e3);
     field.push_back((a.field_s + b.field_s) * 1e3);
     optimizer.push_back((a.optimizer_s + b.optimizer_s) * 1e3);
+    a_field.push_back(a.field_s * 1e3);
+    a_adam.push_back(a.optimizer_s * 1e3);
+    b_field.push_back(b.field_s * 1e3);
+    b_adam.push_back(b.optimizer_s * 1e3);
     head_frac.push_back(static_cast<double>(a.head_samples + b.head_samples) /
                         std::max<int64_t>(1, a.samples + b.samples));
     backward_frac.push_back(static_cast<double>(a.backward_samples) /
@@ -241,6 +245,10 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
               {{"sampling_ms", Fixed(Median(sampling), 1)},
                {"field_fwd_bwd_ms", Fixed(Median(field), 1)},
                {"reduce_adam_ms", Fixed(Median(optimizer), 1)},
+               {"phase_a_field_ms", Fixed(Median(a_field), 1)},
+               {"phase_a_adam_ms", Fixed(Median(a_adam), 1)},
+               {"phase_b_field_ms", Fixed(Median(b_field), 1)},
+               {"phase_b_adam_ms", Fixed(Median(b_adam), 1)},
                {"head_sample_fraction", Fixed(Median(head_frac), 3)},
                {"phase_a_backward_fraction", Fixed(Median(backward_frac), 3)},
                {"phase_b_geometry_fraction", Fixed(Median(b_geometry_frac), 3)},

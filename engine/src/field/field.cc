@@ -312,48 +312,6 @@ void FieldGradients::SortedTouchedTexels(int branch, std::vector<uint32_t>* out)
   out->resize(p->count);
 }
 
-void FieldGradients::SortedTouchedUnion(absl::Span<const FieldGradients* const> parts, int branch,
-                                        std::vector<uint32_t>* out) {
-  out->clear();
-  std::vector<const PlaneGrad*> ps;
-  for (const FieldGradients* g : parts) {
-    if (const PlaneGrad* p = g->planes_[branch].get(); p != nullptr && p->count > 0) {
-      ps.push_back(p);
-    }
-  }
-  if (ps.empty()) return;
-  if (ps.size() == 1) {
-    out->resize(ps[0]->num_texels + 1);
-    ps[0]->SortedTouched(out->data());
-    out->resize(ps[0]->count);
-    return;
-  }
-  const uint32_t n = ps[0]->num_texels;
-  out->resize(n + 1);
-  uint32_t k = 0, t = 0;
-#if defined(__AVX512F__) && defined(__AVX512BW__)
-  const __m512i step = _mm512_set1_epi32(16);
-  __m512i idx = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  for (; t + 16 <= n; t += 16) {
-    __mmask16 m = 0;
-    for (const PlaneGrad* p : ps) {
-      const __m128i st = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p->stamp.get() + t));
-      m |= _mm_cmpeq_epi8_mask(st, _mm_set1_epi8(static_cast<char>(p->epoch)));
-    }
-    _mm512_mask_compressstoreu_epi32(out->data() + k, m, idx);
-    k += static_cast<uint32_t>(__builtin_popcount(m));
-    idx = _mm512_add_epi32(idx, step);
-  }
-#endif
-  for (; t < n; ++t) {
-    bool any = false;
-    for (const PlaneGrad* p : ps) any |= p->stamp[t] == p->epoch;
-    (*out)[k] = t;
-    k += any;
-  }
-  out->resize(k);
-}
-
 FieldGradients::TouchedView FieldGradients::touched_view(int branch) const {
   const PlaneGrad* p = planes_[branch].get();
   if (p == nullptr) return {};

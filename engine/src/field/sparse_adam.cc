@@ -239,41 +239,29 @@ void SparseAdam::StepAndClear(absl::Span<FieldGradients* const> parts,
   for (int b = 0; b < kNumBranches; ++b) {
     const int group = PlaneGroup(b);
     if (!active[group]) continue;
-    std::vector<uint32_t>& touched = sorted_texels_;
-    FieldGradients::SortedTouchedUnion(cparts, b, &touched);
-    if (touched.empty()) continue;
     std::vector<FieldGradients::TouchedView> views;
     for (const FieldGradients* g : cparts) {
       if (!g->touched_texels(b).empty()) views.push_back(g->touched_view(b));
     }
+    if (views.empty()) continue;
     float* p = field->planes(b).data().data();
     float* m = state_.plane_m(b).data();
     float* v = state_.plane_v(b).data();
     const Consts kg = k[group];
+    // Texel ranges in parallel; each task finds the touched texels of its
+    // range from the parts' stamps (16 at a time) and updates them in
+    // increasing order — no sorted list, no serial pass.
+    const uint32_t num_texels = field->planes(b).num_texels();
     tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, touched.size(), 2048),
-        [&](const tbb::blocked_range<size_t>& r) {
+        tbb::blocked_range<uint32_t>(0, num_texels, 4096),
+        [&](const tbb::blocked_range<uint32_t>& r) {
           using A = Eigen::Array<float, kChannels, 1>;
           alignas(64) float g[kChannels];
           Eigen::Map<A> ga(g);
-          constexpr size_t kAhead = 4;  // prefetch distance (texels), as in Step
-          for (size_t i = r.begin(); i < r.end(); ++i) {
-            if (i + kAhead < r.end()) {
-              const uint32_t next = touched[i + kAhead];
-              const size_t o = size_t{next} * kChannels;
-              for (const float* a : {p + o, m + o, v + o}) {
-                __builtin_prefetch(a, 1, 3);
-                __builtin_prefetch(a + 16, 1, 3);
-              }
-              for (const FieldGradients::TouchedView& view : views) {
-                __builtin_prefetch(view.texel(next), 0, 3);
-                __builtin_prefetch(view.texel(next) + 16, 0, 3);
-              }
-            }
-            const uint32_t t = touched[i];
-            // The parts in order, as Reduce sums them; a part that did not touch
-            // t adds zeros (branch-free), which can only change the sign of a
-            // zero sum.
+          auto update = [&](uint32_t t) {
+            // The parts in order, as Reduce sums them; a part that did not
+            // touch t adds zeros (branch-free), which can only change the sign
+            // of a zero sum.
             ga.setZero();
             for (const FieldGradients::TouchedView& view : views) {
 #if defined(__AVX512F__)
@@ -289,6 +277,25 @@ void SparseAdam::StepAndClear(absl::Span<FieldGradients* const> parts,
             }
             const size_t base = static_cast<size_t>(t) * kChannels;
             UpdateTexel(p + base, m + base, v + base, g, kg);
+          };
+          uint32_t t = r.begin();
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+          for (; t + 16 <= r.end(); t += 16) {
+            uint32_t mask = 0;
+            for (const FieldGradients::TouchedView& view : views) {
+              const __m128i st = _mm_loadu_si128(reinterpret_cast<const __m128i*>(view.stamp + t));
+              mask |= _mm_cmpeq_epi8_mask(st, _mm_set1_epi8(static_cast<char>(view.epoch)));
+            }
+            while (mask != 0) {
+              update(t + static_cast<uint32_t>(__builtin_ctz(mask)));
+              mask &= mask - 1;
+            }
+          }
+#endif
+          for (; t < r.end(); ++t) {
+            bool any = false;
+            for (const FieldGradients::TouchedView& view : views) any |= view.touched(t);
+            if (any) update(t);
           }
         });
   }

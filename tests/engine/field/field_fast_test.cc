@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <set>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
@@ -487,16 +486,6 @@ TEST(FieldGradientsTest, ReduceEqualsReduceReference) {
     for (int t = 0; t < 3; ++t) {
       pf.push_back(&fast[t]);
       ps.push_back(&slow[t]);
-    }
-    for (int b = 0; b < kNumBranches; ++b) {
-      std::set<uint32_t> all;
-      for (const FieldGradients& g : fast) {
-        all.insert(g.touched_texels(b).begin(), g.touched_texels(b).end());
-      }
-      std::vector<uint32_t> u;
-      const std::vector<const FieldGradients*> cf(pf.begin(), pf.end());
-      FieldGradients::SortedTouchedUnion(cf, b, &u);
-      EXPECT_EQ(u, std::vector<uint32_t>(all.begin(), all.end())) << BranchName(b);
     }
     Reduce(absl::MakeSpan(pf), &total);
     ReduceReference(absl::MakeSpan(ps), &total_ref);

@@ -140,9 +140,6 @@ class FieldGradients {
   // The same texels as touched_texels, in increasing order (so a pass over them walks the
   // texel-major arrays forwards), written to *out. O(num_texels) (a scan of one byte per texel).
   void SortedTouchedTexels(int branch, std::vector<uint32_t>* out) const;
-  // The texels touched in any of `parts` for `branch`, in increasing order. O(num_texels).
-  static void SortedTouchedUnion(absl::Span<const FieldGradients* const> parts, int branch,
-                                 std::vector<uint32_t>* out);
   // A cheap per-texel view of a branch's touched set (valid until the next mutation): touched(t)
   // as touched(branch, t), and the accumulators of a touched texel.
   struct TouchedView {
