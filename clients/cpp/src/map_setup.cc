@@ -163,6 +163,11 @@ void PrintQuality(std::ostream& out, const scene::SimMappingResult& r) {
         r.mesh->visible_completion_mean_m * 1e3, 100 * r.mesh->visible_completion_ratio_5mm,
         r.mesh->samples ? 100.0 * r.mesh->visible_samples / r.mesh->samples : 0.0);
     out << absl::StrFormat(
+        "  completion of the object surface not resting on the table %.2f mm (%.1f%% within 5 "
+        "mm, %.0f%% of the samples)\n",
+        r.mesh->free_completion_mean_m * 1e3, 100 * r.mesh->free_completion_ratio_5mm,
+        r.mesh->samples ? 100.0 * r.mesh->free_samples / r.mesh->samples : 0.0);
+    out << absl::StrFormat(
         "  accuracy of the mesh surface the views see %.2f mm (%.1f%% within 5 mm, %.0f%% of the "
         "samples)\n",
         r.mesh->visible_accuracy_mean_m * 1e3, 100 * r.mesh->visible_accuracy_ratio_5mm,

@@ -148,6 +148,15 @@ std::vector<bool> VisibleFromCameras(absl::Span<const Vec3f> points,
   return seen;
 }
 
+std::vector<bool> OnTable(absl::Span<const Vec3f> points, absl::Span<const Vec3f> normals,
+                          float table_top_z, float gap_m) {
+  std::vector<bool> on(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    on[i] = std::abs(points[i].z() - table_top_z) <= gap_m && normals[i].z() < -0.5f;
+  }
+  return on;
+}
+
 absl::StatusOr<MeshQuality> CompareMeshes(const TriangleMesh& mesh, const geometry::RayScene& truth,
                                           const TriangleMesh& truth_objects, size_t n, Rng* rng,
                                           absl::Span<const ObservingCamera> cameras) {
@@ -176,6 +185,10 @@ absl::StatusOr<MeshQuality> CompareMeshes(const TriangleMesh& mesh, const geomet
   sample(truth_objects);
   const std::vector<float> completion = PointDistances(p, *rec);
   Summarise(completion, {}, &q.completion_mean_m, &q.completion_ratio_5mm);
+  std::vector<bool> free = OnTable(p, nrm);
+  free.flip();
+  Summarise(completion, free, &q.free_completion_mean_m, &q.free_completion_ratio_5mm,
+            &q.free_samples);
   if (!cameras.empty()) {
     Summarise(completion, VisibleFromCameras(p, nrm, truth, cameras), &q.visible_completion_mean_m,
               &q.visible_completion_ratio_5mm, &q.visible_samples);

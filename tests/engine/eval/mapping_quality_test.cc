@@ -90,5 +90,40 @@ TEST(MappingQualityTest, VisibleCompletionCountsWhatTheCamerasSaw) {
   EXPECT_LT(q->visible_accuracy_mean_m, 1e-5);
 }
 
+// A box resting on the table: its bottom face rests on the table top, the
+// rest is free; a reconstruction that is the box without its bottom face
+// completes all of the free surface.
+TEST(MappingQualityTest, FacesOnTheTableAreNotFreeSurface) {
+  const TriangleMesh box = geometry::MakeBox(Vec3f(-0.05f, -0.05f, 0), Vec3f(0.05f, 0.05f, 0.1f));
+  const TriangleMesh table = geometry::MakeBox(Vec3f(-0.3f, -0.3f, -0.02f), Vec3f(0.3f, 0.3f, 0));
+  const std::vector<Vec3f> p = {Vec3f(0, 0, 0.0005f), Vec3f(0.02f, 0.01f, 0.1f),
+                                Vec3f(0.05f, 0, 0.0005f), Vec3f(0.0f, 0.0f, 0.002f)};
+  const std::vector<Vec3f> n = {-Vec3f::UnitZ(), Vec3f::UnitZ(), Vec3f::UnitX(), -Vec3f::UnitZ()};
+  EXPECT_EQ(OnTable(p, n), (std::vector<bool>{true, false, false, false}));
+  EXPECT_EQ(OnTable(p, n, 0.0f, 0.0025f), (std::vector<bool>{true, false, false, true}));
+  EXPECT_EQ(OnTable(p, n, 0.002f), (std::vector<bool>{false, false, false, true}));  // raised top
+
+  TriangleMesh open = box;  // the box without its two bottom triangles
+  std::vector<Triangle> kept;
+  for (const Triangle& f : open.faces) {
+    if (!(open.vertices[f[0]].z() == 0 && open.vertices[f[1]].z() == 0 &&
+          open.vertices[f[2]].z() == 0)) {
+      kept.push_back(f);
+    }
+  }
+  ASSERT_EQ(kept.size(), open.faces.size() - 2);
+  open.faces = kept;
+  auto truth = *geometry::RayScene::FromMesh(
+      std::make_shared<const TriangleMesh>(geometry::Merge({&box, &table})));
+  ASSERT_NE(table.num_faces(), 0u);
+  Rng rng(3);
+  auto q = CompareMeshes(open, *truth, box, 6000, &rng);
+  ASSERT_TRUE(q.ok()) << q.status();
+  // The bottom is 1/5 of the area, its samples up to 5 cm from the open box.
+  EXPECT_NEAR(static_cast<double>(q->free_samples) / q->samples, 0.8, 0.03);
+  EXPECT_GT(q->completion_mean_m, 0.002);
+  EXPECT_LT(q->free_completion_mean_m, 1e-5);
+}
+
 }  // namespace
 }  // namespace ngf::eval

@@ -72,6 +72,12 @@ struct MeshQuality {
   // reconstruction occluding itself): the part a renderer or planner shows.
   double visible_accuracy_mean_m = 0, visible_accuracy_ratio_5mm = 0;
   int64_t visible_accuracy_samples = 0;  // of the `samples` accuracy samples
+  // Completion over the true object surface that does not rest on the table
+  // (OnTable): an object's bottom face pressed onto the table top is no
+  // surface of the scene, so no reconstruction has it; the rest is what a
+  // complete reconstruction would show.
+  double free_completion_mean_m = 0, free_completion_ratio_5mm = 0;
+  int64_t free_samples = 0;  // of the `samples` completion samples
 };
 
 // A camera that observed the scene: intrinsics and pose T_W_C (z forward).
@@ -94,6 +100,12 @@ std::vector<bool> VisibleFromCameras(absl::Span<const Vec3f> points,
                                      absl::Span<const Vec3f> normals,
                                      const geometry::RayScene& scene,
                                      absl::Span<const ObservingCamera> cameras);
+
+// Which `points` (with outward unit `normals`) rest on the table top, the
+// plane z = table_top_z of W (0 for the simulator's table): within gap_m of
+// it, facing down (normal z < −0.5).
+std::vector<bool> OnTable(absl::Span<const Vec3f> points, absl::Span<const Vec3f> normals,
+                          float table_top_z = 0.0f, float gap_m = 0.001f);
 
 }  // namespace ngf::eval
 
