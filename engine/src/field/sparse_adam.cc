@@ -278,24 +278,52 @@ void SparseAdam::StepAndClear(absl::Span<FieldGradients* const> parts,
             const size_t base = static_cast<size_t>(t) * kChannels;
             UpdateTexel(p + base, m + base, v + base, g, kg);
           };
-          uint32_t t = r.begin();
+          // The touched texels of a chunk of the range in a local list, then the
+          // updates with the next texels' lines prefetched (the hardware
+          // prefetcher does not follow the sparse pattern over four arrays).
+          constexpr uint32_t kChunk = 2048;
+          uint32_t list[kChunk];
+          for (uint32_t lo = r.begin(); lo < r.end(); lo += kChunk) {
+            const uint32_t hi = std::min(r.end(), lo + kChunk);
+            uint32_t count = 0, t = lo;
 #if defined(__AVX512F__) && defined(__AVX512BW__)
-          for (; t + 16 <= r.end(); t += 16) {
-            uint32_t mask = 0;
-            for (const FieldGradients::TouchedView& view : views) {
-              const __m128i st = _mm_loadu_si128(reinterpret_cast<const __m128i*>(view.stamp + t));
-              mask |= _mm_cmpeq_epi8_mask(st, _mm_set1_epi8(static_cast<char>(view.epoch)));
+            const __m512i step = _mm512_set1_epi32(16);
+            __m512i idx = _mm512_add_epi32(
+                _mm512_set1_epi32(static_cast<int>(lo)),
+                _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
+            for (; t + 16 <= hi; t += 16) {
+              __mmask16 mask = 0;
+              for (const FieldGradients::TouchedView& view : views) {
+                const __m128i st =
+                    _mm_loadu_si128(reinterpret_cast<const __m128i*>(view.stamp + t));
+                mask |= _mm_cmpeq_epi8_mask(st, _mm_set1_epi8(static_cast<char>(view.epoch)));
+              }
+              _mm512_mask_compressstoreu_epi32(list + count, mask, idx);
+              count += static_cast<uint32_t>(__builtin_popcount(mask));
+              idx = _mm512_add_epi32(idx, step);
             }
-            while (mask != 0) {
-              update(t + static_cast<uint32_t>(__builtin_ctz(mask)));
-              mask &= mask - 1;
-            }
-          }
 #endif
-          for (; t < r.end(); ++t) {
-            bool any = false;
-            for (const FieldGradients::TouchedView& view : views) any |= view.touched(t);
-            if (any) update(t);
+            for (; t < hi; ++t) {
+              bool any = false;
+              for (const FieldGradients::TouchedView& view : views) any |= view.touched(t);
+              list[count] = t;
+              count += any;
+            }
+            constexpr uint32_t kAhead = 4;  // prefetch distance (texels), as in Step
+            for (uint32_t i = 0; i < count; ++i) {
+              if (i + kAhead < count) {
+                const size_t o = size_t{list[i + kAhead]} * kChannels;
+                for (const float* a : {p + o, m + o, v + o}) {
+                  __builtin_prefetch(a, 1, 3);
+                  __builtin_prefetch(a + 16, 1, 3);
+                }
+                for (const FieldGradients::TouchedView& view : views) {
+                  __builtin_prefetch(view.texel(list[i + kAhead]), 0, 3);
+                  __builtin_prefetch(view.texel(list[i + kAhead]) + 16, 0, 3);
+                }
+              }
+              update(list[i]);
+            }
           }
         });
   }
