@@ -164,6 +164,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     NGF_ASSIGN_OR_RETURN(twin, scene::Scene::Create(tc, nullptr));
   }
   std::vector<double> twin_total, utilization, fold, a_field, a_adam, b_field, b_adam;
+  std::vector<double> mc_coarse, mc_select, mc_fine, mc_march, mc_normals, mc_cells, mc_active;
   std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, optimizer;
   std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac, backward_frac, b_geometry_frac;
   double first_total = 0;
@@ -220,6 +221,13 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     cull_ms.push_back(s.mesh.cull_ms);
     attr_ms.push_back(s.mesh.attributes_ms);
     mc_evals.push_back(static_cast<double>(s.mesh.mc.field_evaluations));
+    mc_coarse.push_back(s.mesh.mc.coarse_eval_ms);
+    mc_select.push_back(s.mesh.mc.select_ms);
+    mc_fine.push_back(s.mesh.mc.fine_eval_ms);
+    mc_march.push_back(s.mesh.mc.mc_ms);
+    mc_normals.push_back(s.mesh.mc.normals_ms);
+    mc_cells.push_back(static_cast<double>(s.mesh.mc.fine_cells_visited));
+    mc_active.push_back(static_cast<double>(s.mesh.mc.active_coarse_cells));
   }
   const int64_t rss_after = ProcBytes("/proc/self/status", "VmRSS:");
   const int64_t rss_peak = ProcBytes("/proc/self/status", "VmHWM:");
@@ -260,7 +268,14 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
               {{"marching_cubes_ms", Fixed(Median(mc_ms), 1)},
                {"cull_ms", Fixed(Median(cull_ms), 1)},
                {"vertex_attributes_ms", Fixed(Median(attr_ms), 1)},
-               {"tsdf_evaluations", Fixed(Median(mc_evals), 0)}});
+               {"tsdf_evaluations", Fixed(Median(mc_evals), 0)},
+               {"mc_coarse_eval_ms", Fixed(Median(mc_coarse), 1)},
+               {"mc_select_ms", Fixed(Median(mc_select), 1)},
+               {"mc_fine_eval_ms", Fixed(Median(mc_fine), 1)},
+               {"mc_march_ms", Fixed(Median(mc_march), 1)},
+               {"mc_normals_ms", Fixed(Median(mc_normals), 1)},
+               {"mc_active_coarse_cells", Fixed(Median(mc_active), 0)},
+               {"mc_fine_cells_visited", Fixed(Median(mc_cells), 0)}});
   PrintResult(out, "observe_memory",
               {{"rss_delta_mb", Fixed((rss_after - rss_before) / 1e6, 1)},
                {"rss_mb", Fixed(rss_after / 1e6, 1)},
