@@ -168,6 +168,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, optimizer;
   std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac, backward_frac, b_geometry_frac;
   double first_total = 0;
+  const double speed_before = MachineSpeedIndex();
   for (size_t k = 0; k < frames.size(); ++k) {
     // With a twin, the two scenes take turns going first, so a bias of the
     // second slot (caches, clocks) does not land on one of them.
@@ -229,6 +230,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     mc_cells.push_back(static_cast<double>(s.mesh.mc.fine_cells_visited));
     mc_active.push_back(static_cast<double>(s.mesh.mc.active_coarse_cells));
   }
+  const double speed_after = MachineSpeedIndex();
   const int64_t rss_after = ProcBytes("/proc/self/status", "VmRSS:");
   const int64_t rss_peak = ProcBytes("/proc/self/status", "VmHWM:");
   const int64_t huge = ProcBytes("/proc/self/smaps_rollup", "AnonHugePages:");
@@ -241,7 +243,9 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
                {"embree_ms", Fixed(Median(embree), 1)},
                {"first_view_ms", Fixed(first_total, 1)},
                {"views", std::to_string(total.size())},
-               {"threads", std::to_string(threads)}});
+               {"threads", std::to_string(threads)},
+               {"speed_index_before", Fixed(speed_before, 3)},
+               {"speed_index_after", Fixed(speed_after, 3)}});
   if (twin != nullptr) {
     PrintResult(out, "observe_twin",
                 {{"median_ms", Fixed(Median(total), 1)},

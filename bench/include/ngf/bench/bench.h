@@ -30,6 +30,12 @@ std::string Fixed(double value, int digits = 3);
 double Median(std::vector<double> values);
 // CPU seconds used by the whole process (all threads) so far.
 double ProcessCpuSeconds();
+// A machine-speed index: M samples/s of the scalar double-precision reference field
+// (field::ReferenceField, geometry forward + backward) on one thread over a fixed point set of
+// the default field, best of three ≈ 0.1 s rounds. The machine's speed drifts between runs
+// (±25 % seen on the machine of record); benchmarks print this beside their figures so that
+// runs on one machine can be compared at equal speed.
+double MachineSpeedIndex();
 
 struct BenchInfo {
   std::string name;
