@@ -21,6 +21,9 @@
 // Iterations: first view first_view_iterations per phase, later views
 // iterations_per_phase per phase. One SparseAdam carries its moments across
 // views (DESIGN §4; the released code recreates Adam per step).
+// Rays and samples are drawn 10 iterations at a time in parallel, each
+// iteration from its own RNG stream (one draw of the mapper's RNG); phase B
+// evaluates the frozen geometry through folded_geometry().
 // Deterministic for a fixed seed and thread count (static tile partition,
 // ordered gradient reduction).
 #ifndef NGF_MAPPING_MAPPER_H_
