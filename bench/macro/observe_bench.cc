@@ -230,6 +230,16 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     mc_cells.push_back(static_cast<double>(s.mesh.mc.fine_cells_visited));
     mc_active.push_back(static_cast<double>(s.mesh.mc.active_coarse_cells));
   }
+  // Rendering the trained field (what evaluation and view planning run): the
+  // first view's camera at half the frame size (320x180 from 640x360).
+  std::vector<double> render_ms;
+  for (int r = 0; r < 3; ++r) {
+    Timer t;
+    NGF_ASSIGN_OR_RETURN(const mapping::RenderedView rv,
+                         scene->Render(frames[0].intrinsics, frames[0].T_W_C, 2));
+    render_ms.push_back(t.ElapsedMs());
+    (void)rv;
+  }
   const double speed_after = MachineSpeedIndex();
   const int64_t rss_after = ProcBytes("/proc/self/status", "VmRSS:");
   const int64_t rss_peak = ProcBytes("/proc/self/status", "VmHWM:");
@@ -244,6 +254,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
                {"first_view_ms", Fixed(first_total, 1)},
                {"views", std::to_string(total.size())},
                {"threads", std::to_string(threads)},
+               {"render_ms", Fixed(Median(render_ms), 1)},
                {"speed_index_before", Fixed(speed_before, 3)},
                {"speed_index_after", Fixed(speed_after, 3)}});
   if (twin != nullptr) {

@@ -583,8 +583,11 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
 }
 
 absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3& T_W_C,
-                                            const DepthImage* guide) const {
+                                            const DepthImage* guide, float head_threshold) const {
   NGF_RETURN_IF_ERROR(K.Validate());
+  if (!(head_threshold < 1)) {
+    return InvalidArgument("render head_threshold must be < 1, got ", head_threshold);
+  }
   if (auto pose = SE3::FromMatrix(T_W_C.matrix()); !pose.ok()) {
     return Annotate(pose.status(), "render T_W_C");
   }
@@ -601,6 +604,7 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
   const int ns = config_.n_stratified, nf = config_.n_surface, spr = ns + nf;
   const float tau = config_.truncation_m;
   const float spacing = config_.spacing_unit();
+  const float thr = head_threshold < 0 ? config_.head_weight_threshold : head_threshold;
   const Bounds3f& box = field_->bounds_W();
   const int num_pixels = K.width * K.height;
   // The TSDF through the folded geometry (the mapper's, or one folded here).
@@ -646,12 +650,32 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
           }
           for (int i = 0; i < spr; ++i) pts[i] = ray.origin + t[i] * ray.direction;
           geometry->Evaluate(absl::MakeConstSpan(pts, spr), absl::MakeSpan(sdf, spr));
-          field_->Forward(absl::MakeConstSpan(pts, spr), field::kColor | field::kGraspness, ws,
-                          {{}, absl::MakeSpan(rgb, 3 * spr), absl::MakeSpan(grasp, spr)});
-          const render::RayRender rr =
-              render::RenderRay(absl::MakeConstSpan(t, spr), absl::MakeConstSpan(sdf, spr),
-                                absl::MakeConstSpan(rgb, 3 * spr), absl::MakeConstSpan(grasp, spr),
-                                field_->beta(), spacing, absl::MakeSpan(w, spr));
+          render::RenderRay(absl::MakeConstSpan(t, spr), absl::MakeConstSpan(sdf, spr), {}, {},
+                            field_->beta(), spacing, absl::MakeSpan(w, spr));
+          // Colour and graspness where the weight can matter, as in training
+          // (MapperConfig::head_weight_threshold); the others count as 0.
+          int sel[kMaxTile], m = 0;
+          Vec3f sel_pts[kMaxTile];
+          for (int i = 0; i < spr; ++i) {
+            if (thr <= 0 || w[i] >= thr) {
+              sel[m] = i;
+              sel_pts[m++] = pts[i];
+            }
+          }
+          std::fill(rgb, rgb + 3 * spr, 0.0f);
+          std::fill(grasp, grasp + spr, 0.0f);
+          if (m > 0) {
+            float sel_rgb[3 * kMaxTile], sel_grasp[kMaxTile];
+            field_->Forward(absl::MakeConstSpan(sel_pts, m), field::kColor | field::kGraspness, ws,
+                            {{}, absl::MakeSpan(sel_rgb, 3 * m), absl::MakeSpan(sel_grasp, m)});
+            for (int j = 0; j < m; ++j) {
+              for (int c = 0; c < 3; ++c) rgb[3 * sel[j] + c] = sel_rgb[3 * j + c];
+              grasp[sel[j]] = sel_grasp[j];
+            }
+          }
+          const render::RayRender rr = render::CompositeRay(
+              absl::MakeConstSpan(t, spr), absl::MakeConstSpan(w, spr),
+              absl::MakeConstSpan(rgb, 3 * spr), absl::MakeConstSpan(grasp, spr));
           out.depth_m.at(u, v) = rr.depth;
           for (int c = 0; c < 3; ++c) out.rgb.at(u, v, c) = rr.rgb[c];
           out.graspness.at(u, v) = rr.graspness;

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iostream>
 
 #include "testing/sphere_scene.h"
 
@@ -264,6 +266,46 @@ TEST(MapperTest, FoldedGeometryFollowsTheField) {
   for (size_t i = 0; i < pts.size(); ++i) EXPECT_NEAR(fast[i], ref[i], 1e-5f) << i;
   (void)(*mapper)->mutable_field();
   EXPECT_EQ((*mapper)->folded_geometry(), nullptr);
+}
+
+// Render evaluates colour and graspness only where the weight reaches the
+// head threshold: depth and weights are unchanged, colour and graspness stay
+// within the bound (40 samples × threshold × max |value|) of the exact render,
+// and far fewer samples reach the heads (it is faster: render_ms in
+// `ngf bench observe`).
+TEST(MapperTest, RenderHeadThresholdIsABoundedShortcut) {
+  auto mapper = Mapper::Create(SmallConfig());
+  ASSERT_TRUE(mapper.ok());
+  SphereScene scene;
+  const RgbdFrame f0 = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
+  FloatImage target(f0.depth_m.width(), f0.depth_m.height(), 1, 0.0f);
+  for (size_t i = 0; i < target.num_pixels(); ++i)
+    target.data()[i] = f0.label.data()[i] ? 0.7f : 0.0f;
+  ASSERT_TRUE((*mapper)->Observe(f0, target).ok());
+  auto fast = (*mapper)->Render(f0.intrinsics, f0.T_W_C, nullptr);
+  auto exact = (*mapper)->Render(f0.intrinsics, f0.T_W_C, nullptr, 0.0f);
+  ASSERT_TRUE(fast.ok() && exact.ok());
+  const float bound = 40 * 1e-3f * 1.5f;  // |rgb| ≤ 1, |graspness| ≲ 1.5
+  float worst_rgb = 0, worst_g = 0;
+  int differ = 0;
+  for (int v = 0; v < f0.depth_m.height(); ++v) {
+    for (int u = 0; u < f0.depth_m.width(); ++u) {
+      ASSERT_EQ(fast->depth_m.at(u, v), exact->depth_m.at(u, v));
+      ASSERT_EQ(fast->weight_sum.at(u, v), exact->weight_sum.at(u, v));
+      for (int c = 0; c < 3; ++c) {
+        worst_rgb = std::max(worst_rgb, std::abs(fast->rgb.at(u, v, c) - exact->rgb.at(u, v, c)));
+      }
+      const float dg = std::abs(fast->graspness.at(u, v) - exact->graspness.at(u, v));
+      worst_g = std::max(worst_g, dg);
+      differ += dg > 0;
+    }
+  }
+  std::cout << "render threshold: worst |drgb| " << worst_rgb << ", |dg| " << worst_g << " ("
+            << differ << " pixels differ)\n";
+  EXPECT_LT(worst_rgb, bound);
+  EXPECT_LT(worst_g, bound);
+  EXPECT_GT(differ, 0);  // the shortcut is taken
+  EXPECT_FALSE((*mapper)->Render(f0.intrinsics, f0.T_W_C, nullptr, 1.0f).ok());
 }
 
 // Skipping the geometry backward of samples with a negligible gradient skips

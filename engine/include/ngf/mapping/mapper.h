@@ -148,11 +148,16 @@ class Mapper {
   // `guide_depth` (same size) when > 0, else the hit of its ray on the surface
   // guide mesh — uses the training sampling (stratified + near-surface,
   // render::GuidedRaySamples, unperturbed); others use n_stratified samples,
-  // then n_surface importance samples from the TSDF weights. InvalidArgument
-  // for invalid intrinsics, a pose that is not finite and rigid, or a guide of
-  // the wrong size.
+  // then n_surface importance samples from the TSDF weights. Colour and
+  // graspness are evaluated only at the samples whose weight is ≥
+  // `head_threshold` (the config's head_weight_threshold when negative, as in
+  // training; 0 = every sample, exact): a skipped sample moves a rendered
+  // value by at most its weight × |value|. InvalidArgument for invalid
+  // intrinsics, a pose that is not finite and rigid, a guide of the wrong
+  // size, or a threshold ≥ 1.
   absl::StatusOr<RenderedView> Render(const CameraIntrinsics& K, const SE3& T_W_C,
-                                      const DepthImage* guide_depth = nullptr) const;
+                                      const DepthImage* guide_depth = nullptr,
+                                      float head_threshold = -1.0f) const;
 
   const field::NeuralGraspnessField& field() const { return *field_; }
   // Mutable access (a scene load) also drops folded_geometry().
