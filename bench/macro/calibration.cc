@@ -11,16 +11,20 @@
 namespace ngf::bench {
 
 double MachineSpeedIndex() {
-  static const field::NeuralGraspnessField* const kField = [] {
-    auto f = field::NeuralGraspnessField::Create(field::FieldConfig());
-    return f.ok() ? new field::NeuralGraspnessField(*std::move(f)) : nullptr;
-  }();
-  if (kField == nullptr) return 0;
-  const field::ReferenceField ref(*kField);
+  // A small field (coarse texels): the reference's cost per sample is its double-precision
+  // arithmetic, not the plane size, and the call must not leave memory behind.
+  field::FieldConfig config;
+  config.fine_res_m = 0.05f;
+  config.color_fine_res_m = 0.05f;
+  config.coarse_res_m = 0.1f;
+  config.color_coarse_res_m = 0.1f;
+  absl::StatusOr<field::NeuralGraspnessField> f = field::NeuralGraspnessField::Create(config);
+  if (!f.ok()) return 0;
+  const field::ReferenceField ref(*f);
   Rng rng(99);
   constexpr int kPoints = 10000;
   std::vector<Vec3d> pts(kPoints);
-  const Bounds3f& box = kField->bounds_W();
+  const Bounds3f& box = f->bounds_W();
   for (Vec3d& p : pts) {
     for (int a = 0; a < 3; ++a) p[a] = rng.Uniform(box.min[a], box.max[a]);
   }

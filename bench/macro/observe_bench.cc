@@ -143,6 +143,8 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   out << "observe: scene 100, " << views.size() << " views at " << sc.intrinsics.width << "x"
       << sc.intrinsics.height << ", " << threads << " threads\n";
 
+  // Measured outside the memory window below (it allocates a small field of its own).
+  const double speed_before = MachineSpeedIndex();
   const int64_t rss_before = ProcBytes("/proc/self/status", "VmRSS:");
   scene::SceneConfig config;
   config.mapper.num_slots = threads;
@@ -168,7 +170,6 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
   std::vector<double> total, phase_a, phase_b, mesh, embree, sampling, field, optimizer;
   std::vector<double> mc_ms, cull_ms, attr_ms, mc_evals, head_frac, backward_frac, b_geometry_frac;
   double first_total = 0;
-  const double speed_before = MachineSpeedIndex();
   for (size_t k = 0; k < frames.size(); ++k) {
     // With a twin, the two scenes take turns going first, so a bias of the
     // second slot (caches, clocks) does not land on one of them.
@@ -230,8 +231,13 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     mc_cells.push_back(static_cast<double>(s.mesh.mc.fine_cells_visited));
     mc_active.push_back(static_cast<double>(s.mesh.mc.active_coarse_cells));
   }
-  // Rendering the trained field (what evaluation and view planning run): the
-  // first view's camera at half the frame size (320x180 from 640x360).
+  const int64_t rss_after = ProcBytes("/proc/self/status", "VmRSS:");
+  const int64_t rss_peak = ProcBytes("/proc/self/status", "VmHWM:");
+  const int64_t huge = ProcBytes("/proc/self/smaps_rollup", "AnonHugePages:");
+  const scene::SceneMemory mem = scene->memory();
+  // After the memory readings: rendering the trained field (what evaluation
+  // and view planning run), the first view's camera at half the frame size
+  // (320x180 from 640x360).
   std::vector<double> render_ms;
   for (int r = 0; r < 3; ++r) {
     Timer t;
@@ -241,10 +247,6 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
     (void)rv;
   }
   const double speed_after = MachineSpeedIndex();
-  const int64_t rss_after = ProcBytes("/proc/self/status", "VmRSS:");
-  const int64_t rss_peak = ProcBytes("/proc/self/status", "VmHWM:");
-  const int64_t huge = ProcBytes("/proc/self/smaps_rollup", "AnonHugePages:");
-  const scene::SceneMemory mem = scene->memory();
   PrintResult(out, "observe",
               {{"median_ms", Fixed(Median(total), 1)},
                {"phase_a_ms", Fixed(Median(phase_a), 1)},
@@ -300,6 +302,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
                {"adam_max_mb", Fixed(mem.adam / 1e6, 1)},
                {"keyframes_mb", Fixed(mem.keyframes / 1e6, 1)},
                {"mesh_mb", Fixed(mem.mesh / 1e6, 1)},
+               {"folded_mb", Fixed(mem.folded / 1e6, 1)},
                {"keyframes", std::to_string(scene->num_views())}});
   return absl::OkStatus();
 }

@@ -51,8 +51,9 @@ int RunMapCommand(int argc, char** argv) {
   const std::unique_ptr<scene::Scene>& scene = session->scene;
   const scene::SceneMemory mem = scene->memory();
   std::cout << absl::StrFormat(
-      "  memory: planes %.1f MB, Adam ≤ %.1f MB, keyframes %.1f MB, mesh %.1f MB\n",
-      mem.planes / 1e6, mem.adam / 1e6, mem.keyframes / 1e6, mem.mesh / 1e6);
+      "  memory: planes %.1f MB, Adam ≤ %.1f MB, keyframes %.1f MB, mesh %.1f MB, folded geometry "
+      "%.1f MB\n",
+      mem.planes / 1e6, mem.adam / 1e6, mem.keyframes / 1e6, mem.mesh / 1e6, mem.folded / 1e6);
   const std::string out = args.GetString("out", "ngf_map_out");
   if (auto st = WriteMappingOutputs(out, *scene, in->views, session->result); !st.ok())
     return fail(st);

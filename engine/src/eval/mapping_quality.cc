@@ -150,8 +150,8 @@ std::vector<bool> VisibleFromCameras(absl::Span<const Vec3f> points,
 
 std::vector<bool> OnTable(absl::Span<const Vec3f> points, absl::Span<const Vec3f> normals,
                           float table_top_z, float gap_m) {
-  std::vector<bool> on(points.size());
-  for (size_t i = 0; i < points.size(); ++i) {
+  std::vector<bool> on(points.size(), false);
+  for (size_t i = 0; i < std::min(points.size(), normals.size()); ++i) {
     on[i] = std::abs(points[i].z() - table_top_z) <= gap_m && normals[i].z() < -0.5f;
   }
   return on;

@@ -46,6 +46,8 @@ void FoldedBranch::Update(const NeuralGraspnessField& field, int branch) {
     f.folded_.resize(static_cast<size_t>(texels) * kFolded);
   }
   const float* w1 = f.decoder_.params().data() + Mlp::kW1Offset;
+  // Two levels in plane order: texels from the first fine plane on are fine.
+  static_assert(kLevels == 2);
   const uint32_t fine_start = planes.plane_offset(PlaneIndex(1, 0));
   float* dst = f.folded_.data();
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, texels, 2048), [&](const auto& r) {

@@ -2,8 +2,8 @@
 
 #include <Eigen/Core>
 #include <algorithm>
-#include <cassert>
 #include <cmath>
+#include <vector>
 
 namespace ngf::render {
 namespace {
@@ -78,10 +78,19 @@ float RenderRayBackward(absl::Span<const float> t, absl::Span<const float> sdf,
                         absl::Span<float> d_sdf, absl::Span<float> d_rgb,
                         absl::Span<float> d_grasp) {
   const int n = static_cast<int>(t.size());
-  // Recompute α and T forward (n ≤ kMaxRaySamples).
-  assert(n <= kMaxRaySamples);
-  alignas(64) float alpha_buf[kMaxRaySamples], T_buf[kMaxRaySamples], delta_buf[kMaxRaySamples],
-      sig_buf[kMaxRaySamples];
+  // Recompute α and T forward: stack buffers up to kMaxRaySamples, the heap beyond.
+  alignas(64) float stack[4 * kMaxRaySamples];
+  std::vector<float> heap;
+  float* buf = stack;
+  if (n > kMaxRaySamples) {
+    heap.resize(4 * static_cast<size_t>(n));
+    buf = heap.data();
+  }
+  const size_t cap = n > kMaxRaySamples ? static_cast<size_t>(n) : kMaxRaySamples;
+  float* alpha_buf = buf;
+  float* T_buf = buf + cap;
+  float* delta_buf = buf + 2 * cap;
+  float* sig_buf = buf + 3 * cap;
   AlphaTerms(t, sdf, 0, n, beta, spacing_unit, delta_buf, sig_buf, alpha_buf);
   float T_run = 1.0f;
   for (int i = 0; i < n; ++i) {

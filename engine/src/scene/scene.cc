@@ -121,6 +121,9 @@ SceneMemory Scene::memory() const {
   // Two moments per parameter (an upper bound: untouched plane regions are
   // never committed, see field/sparse_adam.h).
   m.adam = 2 * (m.planes + m.decoders);
+  if (const field::FoldedBranch* fg = mapper_->folded_geometry(); fg != nullptr) {
+    m.folded = static_cast<int64_t>(fg->bytes());
+  }
   for (const mapping::Keyframe& kf : mapper_->keyframes()) {
     m.keyframes += static_cast<int64_t>(kf.bytes());
   }

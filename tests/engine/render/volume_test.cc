@@ -125,9 +125,10 @@ TEST(VolumeRenderTest, SpacingAwareAlphaAtUnitSpacingIsEslam) {
 }
 
 TEST(VolumeRenderTest, BackwardMatchesFiniteDifferences) {
-  for (uint64_t seed : {2, 3, 4, 12, 13}) {
-    // Seeds ≥ 10: jittered samples and the spacing-aware α.
-    RayCase r = MakeRay(seed, 40, seed >= 10 ? 0.4f : 0.0f);
+  for (uint64_t seed : {2, 3, 4, 12, 13, 14}) {
+    // Seeds ≥ 10: jittered samples and the spacing-aware α; 14: a ray longer than
+    // kMaxRaySamples (the backward's heap buffers).
+    RayCase r = MakeRay(seed, seed == 14 ? kMaxRaySamples + 44 : 40, seed >= 10 ? 0.4f : 0.0f);
     if (seed >= 10) r.spacing = 0.04f;
     RayRenderGrad k;
     k.depth = 0.7f;

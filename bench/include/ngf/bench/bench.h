@@ -32,9 +32,9 @@ double Median(std::vector<double> values);
 double ProcessCpuSeconds();
 // A machine-speed index: M samples/s of the scalar double-precision reference field
 // (field::ReferenceField, geometry forward + backward) on one thread over a fixed point set of
-// the default field, best of three ≈ 0.1 s rounds. The machine's speed drifts between runs
-// (±25 % seen on the machine of record); benchmarks print this beside their figures so that
-// runs on one machine can be compared at equal speed.
+// a small field (10 000 samples), best of three rounds of ≈ 25–40 ms; leaves no memory behind. The
+// machine's speed drifts between runs (±25 % seen on the machine of record); benchmarks print this
+// beside their figures so that runs on one machine can be compared at equal speed.
 double MachineSpeedIndex();
 
 struct BenchInfo {

@@ -103,7 +103,8 @@ std::vector<bool> VisibleFromCameras(absl::Span<const Vec3f> points,
 
 // Which `points` (with outward unit `normals`) rest on the table top, the
 // plane z = table_top_z of W (0 for the simulator's table): within gap_m of
-// it, facing down (normal z < −0.5).
+// it, facing down (normal z < −0.5). Points without a normal (normals shorter
+// than points) count as not on the table.
 std::vector<bool> OnTable(absl::Span<const Vec3f> points, absl::Span<const Vec3f> normals,
                           float table_top_z = 0.0f, float gap_m = 0.001f);
 

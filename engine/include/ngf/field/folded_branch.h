@@ -10,8 +10,9 @@
 // rounding (summation order; tested to 1e-5 on every head).
 //
 // A FoldedBranch is a snapshot: it reflects the field when Fold ran and knows nothing of later
-// changes. The mapper folds the geometry after phase A (it is frozen for phase B and the mesh
-// refresh); Render folds per call.
+// changes. The mapper folds the geometry after phase A (it is frozen for phase B, the mesh
+// refresh and Render until the next Observe); Render folds locally only when the mapper's fold
+// is not current.
 //
 // Memory: 16 floats per texel (half the branch's planes: 4.7 MB for the default geometry set).
 // Thread safety: Evaluate is const and may run concurrently; Fold reads the field only.
@@ -37,8 +38,8 @@ class FoldedBranch {
   FoldedBranch() = default;  // empty: Evaluate must not be called
 
   // Snapshot of `branch` (kGeometryBranch, kAppearanceBranch or kGraspnessBranch) of `field`.
-  // Cost O(texels × 32 × 16) multiply-adds, TBB-parallel over texels (≈ 1–3 ms for a default
-  // set on 2 cores).
+  // Cost O(texels × 32 × 16) multiply-adds, TBB-parallel over texels: < 1 ms for a default set
+  // on 2 cores when Update reuses the storage, ≈ 9 ms cold (page faults of a new buffer).
   static FoldedBranch Fold(const NeuralGraspnessField& field, int branch);
   // Refolds in place from `field`'s current `branch`, reusing the storage when the texel count
   // is unchanged (no allocation or page faults then: for the mapper, which refolds every view).

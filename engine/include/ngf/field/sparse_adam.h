@@ -109,8 +109,9 @@ class SparseAdam {
   // bit for bit; a moment can differ only in the sign of a zero) and leaves the parts cleared,
   // but in one pass over the touched texels: each part's accumulators are summed where they are
   // read, and no total is written and read back. The touched texels are found per texel range
-  // in parallel from the parts' stamps (no sorted list, no serial pass); cost O(num_texels / 16)
-  // for the scan plus O(touched texels) for the update.
+  // in parallel from the parts' stamps (no sorted list, no serial pass); cost
+  // O(num_texels × parts / 16) for the scan (× 16 without AVX-512BW) plus O(touched texels) for
+  // the update.
   void StepAndClear(absl::Span<FieldGradients* const> parts, NeuralGraspnessField* field);
   // Zero moments and step counters (ActiveNGF recreates Adam for every view).
   void Reset() { state_.Reset(); }

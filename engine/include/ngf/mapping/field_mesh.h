@@ -56,7 +56,7 @@ geometry::ScalarFieldFn FieldTsdfFn(const field::FoldedBranch& geometry);
 
 // `folded_geometry`, when given, must be the geometry branch of `field` folded
 // as it is now (the mapper keeps one, Mapper::folded_geometry); null folds it
-// here (≈ 2–8 ms).
+// here (≈ 9 ms: a new buffer).
 absl::StatusOr<TriangleMesh> ExtractFieldMesh(const field::NeuralGraspnessField& field,
                                               absl::Span<const Keyframe> keyframes,
                                               const FieldMeshConfig& config,

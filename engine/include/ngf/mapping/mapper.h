@@ -160,7 +160,9 @@ class Mapper {
                                       float head_threshold = -1.0f) const;
 
   const field::NeuralGraspnessField& field() const { return *field_; }
-  // Mutable access (a scene load) also drops folded_geometry().
+  // Mutable access (a scene load) also drops folded_geometry(). Write through
+  // the reference right away: a write after a later Observe would leave that
+  // Observe's fold stale.
   field::NeuralGraspnessField& mutable_field() {
     folded_current_ = false;
     return *field_;

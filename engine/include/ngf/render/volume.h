@@ -48,7 +48,7 @@ struct RayRenderGrad {
 
 // Gradients of a loss through RenderRay. Outputs: d_sdf (n), d_rgb (3n, if
 // rgb given), d_grasp (n, if grasp given); returns dL/dβ. `weights` are the
-// values RenderRay wrote.
+// values RenderRay wrote. Any n; up to kMaxRaySamples it allocates nothing.
 float RenderRayBackward(absl::Span<const float> t, absl::Span<const float> sdf,
                         absl::Span<const float> rgb, absl::Span<const float> grasp, float beta,
                         float spacing_unit, absl::Span<const float> weights,

@@ -59,7 +59,8 @@ struct SceneObserveStats {
 // Bytes held by a scene, by part.
 struct SceneMemory {
   int64_t planes = 0, decoders = 0, adam = 0, keyframes = 0, mesh = 0;
-  int64_t total() const { return planes + decoders + adam + keyframes + mesh; }
+  int64_t folded = 0;  // the mapper's folded geometry (Mapper::folded_geometry)
+  int64_t total() const { return planes + decoders + adam + keyframes + mesh + folded; }
 };
 
 enum class MeshColoring { kAppearance, kGraspness };
