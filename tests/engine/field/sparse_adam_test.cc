@@ -211,6 +211,59 @@ TEST(SparseAdamTest, StepAndClearEqualsReduceThenStep) {
   EXPECT_EQ(aa.step(kGraspnessPlanesGroup), 6);
 }
 
+// The same on the GraspNet-size field (≈ 74 k texels per set): StepAndClear scans the stamps
+// in parallel texel ranges and 2048-texel chunks, so texels at those borders and at the set's
+// end are touched directly, by some parts and not others.
+TEST(SparseAdamTest, StepAndClearEqualsReduceThenStepAcrossChunkBorders) {
+  NeuralGraspnessField fa = MakeField(FieldConfig());
+  NeuralGraspnessField fb = fa;
+  SparseAdam aa = *SparseAdam::Create(fa), ab = *SparseAdam::Create(fb);
+  Rng rng(43);
+  for (int step = 0; step < 3; ++step) {
+    std::vector<FieldGradients> pa, pb;
+    for (int t = 0; t < 3; ++t) {
+      pa.emplace_back(fa);
+      pb.emplace_back(fb);
+    }
+    for (int b = 0; b < kNumBranches; ++b) {
+      const uint32_t n = fa.planes(b).num_texels();
+      std::vector<uint32_t> texels = {0,    15,   16,   2047, 2048,   2049,   4095,
+                                      4096, 4097, 8191, 8192, n - 17, n - 16, n - 1};
+      for (int r = 0; r < 200; ++r) texels.push_back(static_cast<uint32_t>(rng.UniformInt(n)));
+      for (uint32_t t : texels) {
+        for (int part = 0; part < 3; ++part) {
+          if (rng.Uniform() < 0.4) continue;
+          float* ga = pa[part].TouchTexel(b, t);
+          float* gb = pb[part].TouchTexel(b, t);
+          for (int c = 0; c < kChannels; ++c) {
+            const float g = static_cast<float>(rng.Uniform(-1, 1));
+            ga[c] += g;
+            gb[c] += g;
+          }
+        }
+      }
+    }
+    std::vector<FieldGradients*> qa, qb;
+    for (int t = 0; t < 3; ++t) {
+      qa.push_back(&pa[t]);
+      qb.push_back(&pb[t]);
+    }
+    FieldGradients total(fa);
+    Reduce(absl::MakeSpan(qa), &total);
+    aa.Step(total, &fa);
+    ab.StepAndClear(absl::MakeSpan(qb), &fb);
+    for (int b = 0; b < kNumBranches; ++b) {
+      SCOPED_TRACE(::testing::Message() << "step " << step << " " << BranchName(b));
+      ASSERT_TRUE(BitEqual(fa.planes(b).data(), fb.planes(b).data()));
+      for (auto [x, y] : {std::pair(aa.state().plane_m(b), ab.state().plane_m(b)),
+                          std::pair(aa.state().plane_v(b), ab.state().plane_v(b))}) {
+        ASSERT_TRUE(std::equal(x.begin(), x.end(), y.begin(), y.end()));
+      }
+      for (const FieldGradients& g : pb) EXPECT_TRUE(g.touched_texels(b).empty());
+    }
+  }
+}
+
 // lr = 0 freezes a group: parameters, moments and step counter untouched, although the
 // gradients are non-zero.
 TEST(SparseAdamTest, FrozenGroupsAreUnchanged) {
