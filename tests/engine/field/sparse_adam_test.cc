@@ -144,6 +144,25 @@ TEST(SparseAdamTest, UntouchedTexelsStayBitIdentical) {
   }
 }
 
+// The planes and moments of branch b are the same in the two fields / optimisers (== rather than
+// memcmp for the moments: one may hold −0 where the other holds +0 (Reduce adds 0 + g where
+// StepAndClear copies g), which never changes a parameter).
+::testing::AssertionResult SamePlanesAndMoments(const NeuralGraspnessField& fa,
+                                                const SparseAdam& aa,
+                                                const NeuralGraspnessField& fb,
+                                                const SparseAdam& ab, int b) {
+  if (!BitEqual(fa.planes(b).data(), fb.planes(b).data())) {
+    return ::testing::AssertionFailure() << "planes differ";
+  }
+  for (auto [x, y] : {std::pair(aa.state().plane_m(b), ab.state().plane_m(b)),
+                      std::pair(aa.state().plane_v(b), ab.state().plane_v(b))}) {
+    if (!std::equal(x.begin(), x.end(), y.begin(), y.end())) {
+      return ::testing::AssertionFailure() << "moments differ";
+    }
+  }
+  return ::testing::AssertionSuccess();
+}
+
 // The fused StepAndClear against Reduce into a total + Step: identical parameters and moments
 // over several steps, with parts that touch different texels, a part without graspness
 // gradients, and a phase with frozen groups; the parts end cleared.
@@ -190,14 +209,8 @@ TEST(SparseAdamTest, StepAndClearEqualsReduceThenStep) {
     ab.StepAndClear(absl::MakeSpan(qb), &fb);
     for (int b = 0; b < kNumBranches; ++b) {
       SCOPED_TRACE(::testing::Message() << "step " << step << " " << BranchName(b));
-      ASSERT_TRUE(BitEqual(fa.planes(b).data(), fb.planes(b).data()));
+      ASSERT_TRUE(SamePlanesAndMoments(fa, aa, fb, ab, b));
       ASSERT_TRUE(BitEqual(fa.decoder(b).params(), fb.decoder(b).params()));
-      // == rather than memcmp: a moment may differ in the sign of a zero (Reduce adds 0 + g where
-      // StepAndClear copies g), which never changes a parameter.
-      for (auto [x, y] : {std::pair(aa.state().plane_m(b), ab.state().plane_m(b)),
-                          std::pair(aa.state().plane_v(b), ab.state().plane_v(b))}) {
-        ASSERT_TRUE(std::equal(x.begin(), x.end(), y.begin(), y.end()));
-      }
       for (const FieldGradients& g : pb) {
         EXPECT_TRUE(g.touched_texels(b).empty());
         for (float v : g.decoder_grad(b)) ASSERT_EQ(v, 0.0f);
@@ -254,11 +267,7 @@ TEST(SparseAdamTest, StepAndClearEqualsReduceThenStepAcrossChunkBorders) {
     ab.StepAndClear(absl::MakeSpan(qb), &fb);
     for (int b = 0; b < kNumBranches; ++b) {
       SCOPED_TRACE(::testing::Message() << "step " << step << " " << BranchName(b));
-      ASSERT_TRUE(BitEqual(fa.planes(b).data(), fb.planes(b).data()));
-      for (auto [x, y] : {std::pair(aa.state().plane_m(b), ab.state().plane_m(b)),
-                          std::pair(aa.state().plane_v(b), ab.state().plane_v(b))}) {
-        ASSERT_TRUE(std::equal(x.begin(), x.end(), y.begin(), y.end()));
-      }
+      ASSERT_TRUE(SamePlanesAndMoments(fa, aa, fb, ab, b));
       for (const FieldGradients& g : pb) EXPECT_TRUE(g.touched_texels(b).empty());
     }
   }

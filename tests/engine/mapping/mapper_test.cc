@@ -24,6 +24,15 @@ MapperConfig SmallConfig() {
   return c;
 }
 
+// A graspness target: `value` on the frame's object pixels, 0 elsewhere.
+FloatImage ObjectTarget(const RgbdFrame& f, float value) {
+  FloatImage target(f.depth_m.width(), f.depth_m.height(), 1, 0.0f);
+  for (size_t i = 0; i < target.num_pixels(); ++i) {
+    target.data()[i] = f.label.data()[i] ? value : 0.0f;
+  }
+  return target;
+}
+
 TEST(MapperTest, RejectsBadFramesAndKeepsState) {
   auto mapper = Mapper::Create(SmallConfig());
   ASSERT_TRUE(mapper.ok()) << mapper.status();
@@ -83,9 +92,7 @@ TEST(MapperTest, LossDecreasesAndGraspnessIsLearned) {
   ASSERT_TRUE(mapper.ok());
   SphereScene scene;
   const RgbdFrame f = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
-  FloatImage target(f.depth_m.width(), f.depth_m.height(), 1, 0.0f);
-  for (size_t i = 0; i < target.num_pixels(); ++i)
-    target.data()[i] = f.label.data()[i] ? 0.8f : 0.0f;
+  const FloatImage target = ObjectTarget(f, 0.8f);
   auto st = (*mapper)->Observe(f, target);
   ASSERT_TRUE(st.ok()) << st.status();
   EXPECT_EQ(st->phase_a.iterations, 20);
@@ -179,9 +186,7 @@ namespace {
 TEST(MapperTest, HeadWeightThresholdIsANearlyExactShortcut) {
   SphereScene scene;
   const RgbdFrame f = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
-  FloatImage target(f.depth_m.width(), f.depth_m.height(), 1, 0.0f);
-  for (size_t i = 0; i < target.num_pixels(); ++i)
-    target.data()[i] = f.label.data()[i] ? 0.8f : 0.0f;
+  const FloatImage target = ObjectTarget(f, 0.8f);
   double a[2], b[2];
   for (int k = 0; k < 2; ++k) {
     MapperConfig c = SmallConfig();
@@ -210,9 +215,7 @@ TEST(MapperTest, PhaseBEarlyTerminationChangesNothing) {
   SphereScene scene;
   const RgbdFrame f0 = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
   const RgbdFrame f1 = scene.Render(LookAt(Vec3d(0.05, 0.25, 0.3), Vec3d(0, 0, 0.03)), 8);
-  FloatImage target(f0.depth_m.width(), f0.depth_m.height(), 1, 0.0f);
-  for (size_t i = 0; i < target.num_pixels(); ++i)
-    target.data()[i] = f0.label.data()[i] ? 0.7f : 0.0f;
+  const FloatImage target = ObjectTarget(f0, 0.7f);
   double loss[2];
   int64_t samples[2];
   float g[2];
@@ -278,9 +281,7 @@ TEST(MapperTest, RenderHeadThresholdIsABoundedShortcut) {
   ASSERT_TRUE(mapper.ok());
   SphereScene scene;
   const RgbdFrame f0 = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
-  FloatImage target(f0.depth_m.width(), f0.depth_m.height(), 1, 0.0f);
-  for (size_t i = 0; i < target.num_pixels(); ++i)
-    target.data()[i] = f0.label.data()[i] ? 0.7f : 0.0f;
+  const FloatImage target = ObjectTarget(f0, 0.7f);
   ASSERT_TRUE((*mapper)->Observe(f0, target).ok());
   auto fast = (*mapper)->Render(f0.intrinsics, f0.T_W_C, nullptr);
   auto exact = (*mapper)->Render(f0.intrinsics, f0.T_W_C, nullptr, 0.0f);
