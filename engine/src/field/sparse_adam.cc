@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 
 #include "ngf/core/status.h"
 
@@ -137,6 +138,17 @@ inline void UpdateTexel(float* p, float* m, float* v, const float* g, const Cons
   pa -= k.step_size * (ma / (va.sqrt() / k.sqrt_bc2 + k.eps));
 }
 
+// Prefetch distance (texels) of the plane updates.
+constexpr uint32_t kPrefetchTexels = 4;
+
+// Prefetches one texel's kChannels floats (two 64-byte lines) for writing (kWrite 1) or reading.
+template <int kWrite>
+inline void PrefetchTexel(const float* t) {
+  static_assert(kChannels == 32);
+  __builtin_prefetch(t, kWrite, 3);
+  __builtin_prefetch(t + 16, kWrite, 3);
+}
+
 // Starts the step of every active group; returns which groups are active.
 std::array<bool, kNumParamGroups> BeginStep(const AdamOptions& o, AdamState& s,
                                             std::array<Consts, kNumParamGroups>* consts) {
@@ -203,22 +215,20 @@ void SparseAdam::Step(const FieldGradients& grads, NeuralGraspnessField* field) 
     float* v = state_.plane_v(b).data();
     const float* g = grads.touched_plane_grad(b);
     const Consts kg = k[group];
-    constexpr size_t kAhead = 4;  // prefetch distance (texels)
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, touched.size(), 2048),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                        for (size_t i = r.begin(); i < r.end(); ++i) {
-                          if (i + kAhead < r.end()) {
-                            const size_t next = size_t{touched[i + kAhead]} * kChannels;
-                            const float* lines[4] = {p + next, m + next, v + next, g + next};
-                            for (const float* a : lines) {
-                              __builtin_prefetch(a, 1, 3);
-                              __builtin_prefetch(a + 16, 1, 3);
-                            }
-                          }
-                          const size_t base = static_cast<size_t>(touched[i]) * kChannels;
-                          UpdateTexel(p + base, m + base, v + base, g + base, kg);
-                        }
-                      });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, touched.size(), 2048), [&](const tbb::
+                                                                                   blocked_range<
+                                                                                       size_t>& r) {
+      for (size_t i = r.begin(); i < r.end(); ++i) {
+        if (i + kPrefetchTexels < r.end()) {
+          const size_t o = size_t{touched[i + kPrefetchTexels]} * kChannels;
+          for (const float* a : std::initializer_list<const float*>{p + o, m + o, v + o, g + o}) {
+            PrefetchTexel<1>(a);
+          }
+        }
+        const size_t base = static_cast<size_t>(touched[i]) * kChannels;
+        UpdateTexel(p + base, m + base, v + base, g + base, kg);
+      }
+    });
   }
   for (int b = 0; b < kNumBranches; ++b) {
     const int group = DecoderGroup(b);
@@ -309,17 +319,13 @@ void SparseAdam::StepAndClear(absl::Span<FieldGradients* const> parts,
               list[count] = t;
               count += any;
             }
-            constexpr uint32_t kAhead = 4;  // prefetch distance (texels), as in Step
             for (uint32_t i = 0; i < count; ++i) {
-              if (i + kAhead < count) {
-                const size_t o = size_t{list[i + kAhead]} * kChannels;
-                for (const float* a : {p + o, m + o, v + o}) {
-                  __builtin_prefetch(a, 1, 3);
-                  __builtin_prefetch(a + 16, 1, 3);
-                }
+              if (i + kPrefetchTexels < count) {
+                const uint32_t next = list[i + kPrefetchTexels];
+                const size_t o = size_t{next} * kChannels;
+                for (const float* a : {p + o, m + o, v + o}) PrefetchTexel<1>(a);
                 for (const FieldGradients::TouchedView& view : views) {
-                  __builtin_prefetch(view.texel(list[i + kAhead]), 0, 3);
-                  __builtin_prefetch(view.texel(list[i + kAhead]) + 16, 0, 3);
+                  PrefetchTexel<0>(view.texel(next));
                 }
               }
               update(list[i]);

@@ -163,6 +163,22 @@ TEST(SparseAdamTest, UntouchedTexelsStayBitIdentical) {
   return ::testing::AssertionSuccess();
 }
 
+// One step both ways: fa/aa from the parts `pa` reduced into `total` (cleared first) + Step,
+// fb/ab from the parts `pb` through StepAndClear.
+void StepBothWays(std::vector<FieldGradients>& pa, std::vector<FieldGradients>& pb,
+                  FieldGradients* total, NeuralGraspnessField* fa, SparseAdam* aa,
+                  NeuralGraspnessField* fb, SparseAdam* ab) {
+  std::vector<FieldGradients*> qa, qb;
+  for (size_t t = 0; t < pa.size(); ++t) {
+    qa.push_back(&pa[t]);
+    qb.push_back(&pb[t]);
+  }
+  total->Clear();
+  Reduce(absl::MakeSpan(qa), total);
+  aa->Step(*total, fa);
+  ab->StepAndClear(absl::MakeSpan(qb), fb);
+}
+
 // The fused StepAndClear against Reduce into a total + Step: identical parameters and moments
 // over several steps, with parts that touch different texels, a part without graspness
 // gradients, and a phase with frozen groups; the parts end cleared.
@@ -198,15 +214,7 @@ TEST(SparseAdamTest, StepAndClearEqualsReduceThenStep) {
       fb.Backward(ws, {gs, gc, gg}, &pb[t]);
       pa[t].beta_grad() = pb[t].beta_grad() = static_cast<float>(rng.Uniform(-1, 1));
     }
-    std::vector<FieldGradients*> qa, qb;
-    for (int t = 0; t < 3; ++t) {
-      qa.push_back(&pa[t]);
-      qb.push_back(&pb[t]);
-    }
-    total.Clear();
-    Reduce(absl::MakeSpan(qa), &total);
-    aa.Step(total, &fa);
-    ab.StepAndClear(absl::MakeSpan(qb), &fb);
+    StepBothWays(pa, pb, &total, &fa, &aa, &fb, &ab);
     for (int b = 0; b < kNumBranches; ++b) {
       SCOPED_TRACE(::testing::Message() << "step " << step << " " << BranchName(b));
       ASSERT_TRUE(SamePlanesAndMoments(fa, aa, fb, ab, b));
@@ -256,15 +264,8 @@ TEST(SparseAdamTest, StepAndClearEqualsReduceThenStepAcrossChunkBorders) {
         }
       }
     }
-    std::vector<FieldGradients*> qa, qb;
-    for (int t = 0; t < 3; ++t) {
-      qa.push_back(&pa[t]);
-      qb.push_back(&pb[t]);
-    }
     FieldGradients total(fa);
-    Reduce(absl::MakeSpan(qa), &total);
-    aa.Step(total, &fa);
-    ab.StepAndClear(absl::MakeSpan(qb), &fb);
+    StepBothWays(pa, pb, &total, &fa, &aa, &fb, &ab);
     for (int b = 0; b < kNumBranches; ++b) {
       SCOPED_TRACE(::testing::Message() << "step " << step << " " << BranchName(b));
       ASSERT_TRUE(SamePlanesAndMoments(fa, aa, fb, ab, b));
