@@ -9,7 +9,10 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(NGF_NATIVE "Compile with -march=native" ON)
+# Off by default: the build runs on any x86-64 CPU and the hot kernels pick the best ISA at run
+# time (cmake/NgfKernels.cmake). On, every file is built for this machine's CPU (the binary may
+# then die with SIGILL on an older one).
+option(NGF_NATIVE "Compile everything with -march=native (not portable)" OFF)
 set(NGF_WITH_REALSENSE AUTO CACHE STRING "Build the RealSense camera bridge (ON, OFF, AUTO)")
 option(NGF_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(NGF_BUILD_BENCH "Build the benchmarks" ON)
@@ -21,12 +24,6 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_SOURCE_DIR}/cmake")
 add_compile_options(-Wall -Wextra)
 if(NGF_NATIVE)
   add_compile_options(-march=native)
-  # GCC 12 reports false -W(maybe-)uninitialized warnings inside its own
-  # avx512fintrin.h (_mm512_undefined_*) when Eigen's AVX-512 packets are
-  # inlined (GCC bug 105593, fixed in GCC 13). Silence only that case.
-  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-    add_compile_options(-Wno-uninitialized -Wno-maybe-uninitialized)
-  endif()
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -40,6 +37,7 @@ if(NGF_BUILD_BENCH)
 endif()
 
 add_subdirectory(engine)
+add_subdirectory(tests/reference)  # ngf_reference: used by the tests and the benchmarks
 add_subdirectory(bench)
 add_subdirectory(clients/cpp)
 if(NGF_BUILD_TESTS)

@@ -1,8 +1,96 @@
-# libngf_engine: every engine module (include/ngf/<module>, src/<module>).
-file(GLOB_RECURSE NGF_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
-add_library(ngf_engine STATIC ${NGF_ENGINE_SOURCES})
-target_include_directories(ngf_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ngf_engine
-  PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
-  PRIVATE embree TBB::tbb ngf::opencv Threads::Threads)
-target_compile_definitions(ngf_engine PUBLIC EIGEN_MPL2_ONLY)
+# The engine: one static library per module (DESIGN §2), linked only to the modules above it.
+# NGF_MODULES lists them lowest first; NGF_DEPS_<module> is each module's allowed engine
+# dependencies, used both for linking and by the layering test (cmake/check_layering.cmake),
+# which fails when a source includes a header of a module it may not use.
+set(NGF_ENGINE_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "")
+include(NgfKernels)
+
+set(NGF_MODULES core io geometry field render mapping graspness grasp sim eval scene
+    CACHE INTERNAL "engine modules, lowest first")
+set(NGF_DEPS_core "" CACHE INTERNAL "")
+set(NGF_DEPS_io core CACHE INTERNAL "")
+set(NGF_DEPS_geometry core CACHE INTERNAL "")
+set(NGF_DEPS_field core io CACHE INTERNAL "")
+set(NGF_DEPS_render core geometry CACHE INTERNAL "")
+set(NGF_DEPS_mapping core geometry field render CACHE INTERNAL "")
+set(NGF_DEPS_graspness core CACHE INTERNAL "")
+set(NGF_DEPS_grasp core geometry io CACHE INTERNAL "")
+set(NGF_DEPS_sim core geometry grasp graspness io CACHE INTERNAL "")
+set(NGF_DEPS_eval core geometry grasp io mapping sim CACHE INTERNAL "")
+set(NGF_DEPS_scene core eval field geometry graspness io mapping sim CACHE INTERNAL "")
+
+# ngf_module(<name> SOURCES … [KERNELS …] [PUBLIC_LIBS …] [PRIVATE_LIBS …])
+function(ngf_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;KERNELS;PUBLIC_LIBS;PRIVATE_LIBS" ${ARGN})
+  set(target ngf_${name})
+  list(TRANSFORM M_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/src/${name}/)
+  if(M_SOURCES)
+    add_library(${target} STATIC ${M_SOURCES})
+    set(scope PUBLIC)
+  else()
+    add_library(${target} INTERFACE)
+    set(scope INTERFACE)
+  endif()
+  target_include_directories(${target} ${scope} ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  if(M_SOURCES)
+    target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  endif()
+  set(deps "")
+  foreach(dep ${NGF_DEPS_${name}})
+    list(APPEND deps ngf_${dep})
+  endforeach()
+  target_link_libraries(${target} ${scope} ${deps} ${M_PUBLIC_LIBS})
+  if(M_PRIVATE_LIBS)
+    target_link_libraries(${target} PRIVATE ${M_PRIVATE_LIBS})
+  endif()
+  if(M_KERNELS)
+    list(TRANSFORM M_KERNELS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/src/${name}/)
+    ngf_add_kernels(${target} ${M_KERNELS})
+  endif()
+endfunction()
+
+ngf_module(core
+  SOURCES colormap.cc cpu.cc depth_units.cc intrinsics.cc random.cc rgbd_frame.cc se3.cc
+          status.cc triangle_mesh.cc
+  PUBLIC_LIBS Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format
+              absl::span)
+target_compile_definitions(ngf_core PUBLIC EIGEN_MPL2_ONLY)
+ngf_module(io
+  SOURCES file_util.cc graspnet_scene.cc image_io.cc json.cc npy.cc ply.cc
+  PRIVATE_LIBS ngf::opencv)
+ngf_module(geometry
+  SOURCES marching_cubes.cc marching_cubes_tables.cc mesh_ops.cc point_index.cc ray_caster.cc
+  PUBLIC_LIBS TBB::tbb
+  PRIVATE_LIBS embree Threads::Threads)
+ngf_module(field
+  SOURCES feature_planes.cc field.cc field_config.cc field_io.cc folded_branch.cc mlp.cc
+          sparse_adam.cc kernels/dispatch.cc
+  KERNELS kernels/tile_kernels.cc kernels/gradient_kernels.cc kernels/folded_kernels.cc
+          kernels/adam_kernels.cc
+  PUBLIC_LIBS TBB::tbb)
+ngf_module(render
+  SOURCES losses.cc rays.cc samplers.cc volume.cc kernels/dispatch.cc
+  KERNELS kernels/volume_kernels.cc)
+ngf_module(mapping
+  SOURCES field_mesh.cc keyframes.cc mapper.cc
+  PUBLIC_LIBS TBB::tbb)
+ngf_module(graspness)
+ngf_module(grasp
+  SOURCES antipodal.cc approach_views.cc grasp.cc grasp_labels.cc gripper.cc nms.cc
+  PUBLIC_LIBS TBB::tbb)
+ngf_module(sim
+  SOURCES graspnet_export.cc ground_truth.cc ground_truth_model.cc object_library.cc
+          perception_space.cc rgbd_sensor.cc scene_generator.cc sim_world.cc support_polygon.cc
+  PUBLIC_LIBS TBB::tbb)
+ngf_module(eval
+  SOURCES eval_scene.cc evaluator.cc mapping_quality.cc
+  PUBLIC_LIBS TBB::tbb)
+ngf_module(scene
+  SOURCES scene.cc scene_state.cc sim_mapping.cc
+  PUBLIC_LIBS TBB::tbb)
+
+# Every module, for programs that use the whole engine (the CLI, tests, benchmarks).
+add_library(ngf_engine INTERFACE)
+foreach(m ${NGF_MODULES})
+  target_link_libraries(ngf_engine INTERFACE ngf_${m})
+endforeach()

@@ -2,10 +2,11 @@
 # ctest runs every test case (gtest_discover_tests).
 include(GoogleTest)
 
+
 add_library(ngf_testing STATIC testing/test_paths.cc testing/sphere_scene.cc
                            testing/cli_runner.cc)
 target_include_directories(ngf_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ngf_testing PUBLIC ngf_engine GTest::gtest)
+target_link_libraries(ngf_testing PUBLIC ngf_engine ngf_reference GTest::gtest)
 target_compile_definitions(ngf_testing PRIVATE NGF_DEFAULT_SHARED_DIR="${NGF_SHARED_DIR}")
 
 file(GLOB_RECURSE NGF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)

@@ -6,7 +6,7 @@
 #include "ngf/core/random.h"
 #include "ngf/core/timer.h"
 #include "ngf/field/field.h"
-#include "ngf/field/reference_field.h"
+#include "ngf/reference/reference_field.h"
 
 namespace ngf::bench {
 
@@ -20,7 +20,7 @@ double MachineSpeedIndex() {
   config.color_coarse_res_m = 0.1f;
   absl::StatusOr<field::NeuralGraspnessField> f = field::NeuralGraspnessField::Create(config);
   if (!f.ok()) return 0;
-  const field::ReferenceField ref(*f);
+  const reference::ReferenceField ref(*f);
   Rng rng(99);
   constexpr int kPoints = 10000;
   std::vector<Vec3d> pts(kPoints);
@@ -30,10 +30,10 @@ double MachineSpeedIndex() {
   }
   double best = 0;
   for (int round = 0; round < 3; ++round) {
-    field::ReferenceField::Gradients grads(ref);
+    reference::ReferenceField::Gradients grads(ref);
     Timer t;
     for (const Vec3d& p : pts) {
-      field::ReferenceField::OutputGrad g;
+      reference::ReferenceField::OutputGrad g;
       g.sdf = 1.0;
       ref.Backward(p, field::kGeometry, g, &grads);
     }

@@ -37,8 +37,8 @@
 #include "ngf/core/timer.h"
 #include "ngf/field/field.h"
 #include "ngf/field/folded_branch.h"
-#include "ngf/field/reference_field.h"
 #include "ngf/field/sparse_adam.h"
+#include "ngf/reference/reference_field.h"
 #include "ngf/render/rays.h"
 #include "ngf/render/samplers.h"
 #include "ngf/sim/perception_space.h"
@@ -422,12 +422,12 @@ absl::Status RunFieldBench(const BenchOptions& options, std::ostream& out) {
   MapperRows(options, threads, field, out, mapper_msps, mapper_iter_ms);
 
   // The scalar reference (geometry head), on a ray-major subset, single thread.
-  const field::ReferenceField ref(field);
+  const reference::ReferenceField ref(field);
   const size_t m = options.quick ? 800 : 4000;
-  field::ReferenceField::Gradients ref_grads(ref);
+  reference::ReferenceField::Gradients ref_grads(ref);
   Timer tr;
   for (size_t i = 0; i < m; ++i) {
-    field::ReferenceField::OutputGrad g;
+    reference::ReferenceField::OutputGrad g;
     g.sdf = gsdf[i];
     ref.Backward(pts[i].cast<double>(), field::kGeometry, g, &ref_grads);
   }
@@ -439,7 +439,8 @@ absl::Status RunFieldBench(const BenchOptions& options, std::ostream& out) {
   NGF_RETURN_IF_ERROR(field::ForwardBatch(field, pts, field::kAllHeads, outs, &ctx));
   size_t mismatches = 0;
   for (size_t i = 0; i < m; ++i) {
-    const field::ReferenceField::Output o = ref.Forward(pts[i].cast<double>(), field::kAllHeads);
+    const reference::ReferenceField::Output o =
+        ref.Forward(pts[i].cast<double>(), field::kAllHeads);
     bool same = std::abs(o.sdf - sdf[i]) <= 1e-5 && std::abs(o.grasp - grasp[i]) <= 1e-5;
     for (int k = 0; k < 3; ++k) same &= std::abs(o.rgb[k] - rgb[3 * i + k]) <= 1e-5;
     mismatches += !same;

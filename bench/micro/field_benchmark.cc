@@ -11,10 +11,12 @@
 
 #include "ngf/core/random.h"
 #include "ngf/field/field.h"
-#include "ngf/field/reference_field.h"
+#include "ngf/reference/reference_field.h"
 
 namespace ngf::field {
 namespace {
+
+using reference::ReferenceField;
 
 // With --benchmark_repetitions, also report the fastest repetition (robust on a shared host).
 double Min(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }

@@ -1,14 +1,12 @@
 #include "ngf/field/sparse_adam.h"
 
-#include <immintrin.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include <Eigen/Core>
 #include <cmath>
-#include <cstring>
-#include <initializer_list>
+#include <vector>
 
+#include "field/kernels/field_kernels.h"
 #include "ngf/core/status.h"
 
 namespace ngf::field {
@@ -106,11 +104,7 @@ absl::Span<const float> AdamState::decoder_v(int b) const { return decoder_v_[b]
 
 namespace {
 
-struct Consts {
-  float beta1, beta2, eps;
-  float step_size;  // lr / (1 − β1^t)
-  float sqrt_bc2;   // √(1 − β2^t)
-};
+using Consts = internal::AdamConsts;
 
 Consts MakeConsts(const AdamOptions& o, int group, int64_t t) {
   const double bc1 = 1.0 - std::pow(static_cast<double>(o.beta1), static_cast<double>(t));
@@ -119,34 +113,13 @@ Consts MakeConsts(const AdamOptions& o, int group, int64_t t) {
           static_cast<float>(std::sqrt(bc2))};
 }
 
+// The per-element update (the header's formula), for the decoders and β; the plane kernels
+// compute the same operations, vectorised.
 inline void Update(float& p, float& m, float& v, float g, const Consts& k) {
   m = k.beta1 * m + (1.0f - k.beta1) * g;
   v = k.beta2 * v + (1.0f - k.beta2) * (g * g);
   const float denom = std::sqrt(v) / k.sqrt_bc2 + k.eps;
   p -= k.step_size * (m / denom);
-}
-
-// The same update on one texel's kChannels values, vectorised (Eigen evaluates each operation
-// separately, so the result may differ from Update in the last bit where the compiler fuses
-// a·b + c; SparseAdam and DenseAdamReference both use this for planes).
-inline void UpdateTexel(float* p, float* m, float* v, const float* g, const Consts& k) {
-  using A = Eigen::Array<float, kChannels, 1>;
-  Eigen::Map<A> pa(p), ma(m), va(v);
-  Eigen::Map<const A> ga(g);
-  ma = k.beta1 * ma + (1.0f - k.beta1) * ga;
-  va = k.beta2 * va + (1.0f - k.beta2) * (ga * ga);
-  pa -= k.step_size * (ma / (va.sqrt() / k.sqrt_bc2 + k.eps));
-}
-
-// Prefetch distance (texels) of the plane updates.
-constexpr uint32_t kPrefetchTexels = 4;
-
-// Prefetches one texel's kChannels floats (two 64-byte lines) for writing (kWrite 1) or reading.
-template <int kWrite>
-inline void PrefetchTexel(const float* t) {
-  static_assert(kChannels == 32);
-  __builtin_prefetch(t, kWrite, 3);
-  __builtin_prefetch(t + 16, kWrite, 3);
 }
 
 // Starts the step of every active group; returns which groups are active.
@@ -163,16 +136,6 @@ std::array<bool, kNumParamGroups> BeginStep(const AdamOptions& o, AdamState& s,
 void UpdateDense(absl::Span<float> p, absl::Span<float> m, absl::Span<float> v,
                  absl::Span<const float> g, const Consts& k) {
   for (size_t i = 0; i < p.size(); ++i) Update(p[i], m[i], v[i], g.empty() ? 0.0f : g[i], k);
-}
-
-// Every texel of a plane set (the dense reference), texel by texel.
-void UpdatePlanesDense(absl::Span<float> p, absl::Span<float> m, absl::Span<float> v,
-                       absl::Span<const float> g, const Consts& k) {
-  static const float kZeros[kChannels] = {};
-  for (size_t t = 0; t < p.size() / kChannels; ++t) {
-    const size_t i = t * kChannels;
-    UpdateTexel(&p[i], &m[i], &v[i], g.empty() ? kZeros : &g[i], k);
-  }
 }
 
 }  // namespace
@@ -215,20 +178,11 @@ void SparseAdam::Step(const FieldGradients& grads, NeuralGraspnessField* field) 
     float* v = state_.plane_v(b).data();
     const float* g = grads.touched_plane_grad(b);
     const Consts kg = k[group];
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, touched.size(), 2048), [&](const tbb::
-                                                                                   blocked_range<
-                                                                                       size_t>& r) {
-      for (size_t i = r.begin(); i < r.end(); ++i) {
-        if (i + kPrefetchTexels < r.end()) {
-          const size_t o = size_t{touched[i + kPrefetchTexels]} * kChannels;
-          for (const float* a : std::initializer_list<const float*>{p + o, m + o, v + o, g + o}) {
-            PrefetchTexel<1>(a);
-          }
-        }
-        const size_t base = static_cast<size_t>(touched[i]) * kChannels;
-        UpdateTexel(p + base, m + base, v + base, g + base, kg);
-      }
-    });
+    const internal::AdamKernels& kernels = internal::ActiveAdamKernels();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, touched.size(), 2048),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        kernels.update_list(touched.data() + r.begin(), r.size(), p, m, v, g, kg);
+                      });
   }
   for (int b = 0; b < kNumBranches; ++b) {
     const int group = DecoderGroup(b);
@@ -249,89 +203,26 @@ void SparseAdam::StepAndClear(absl::Span<FieldGradients* const> parts,
   for (int b = 0; b < kNumBranches; ++b) {
     const int group = PlaneGroup(b);
     if (!active[group]) continue;
-    std::vector<FieldGradients::TouchedView> views;
+    std::vector<internal::StampedGrad> views;
     for (const FieldGradients* g : cparts) {
-      if (!g->touched_texels(b).empty()) views.push_back(g->touched_view(b));
+      if (g->touched_texels(b).empty()) continue;
+      const FieldGradients::TouchedView view = g->touched_view(b);
+      views.push_back({view.stamp, view.grad, view.epoch});
     }
     if (views.empty()) continue;
     float* p = field->planes(b).data().data();
     float* m = state_.plane_m(b).data();
     float* v = state_.plane_v(b).data();
     const Consts kg = k[group];
-    // Texel ranges in parallel; each task finds the touched texels of its
-    // range from the parts' stamps (16 at a time) and updates them in
-    // increasing order — no sorted list, no serial pass.
+    // Texel ranges in parallel; each task finds the touched texels of its range from the parts'
+    // stamps and updates them in increasing order — no sorted list, no serial pass.
+    const internal::AdamKernels& kernels = internal::ActiveAdamKernels();
     const uint32_t num_texels = field->planes(b).num_texels();
-    tbb::parallel_for(
-        tbb::blocked_range<uint32_t>(0, num_texels, 4096),
-        [&](const tbb::blocked_range<uint32_t>& r) {
-          using A = Eigen::Array<float, kChannels, 1>;
-          alignas(64) float g[kChannels];
-          Eigen::Map<A> ga(g);
-          auto update = [&](uint32_t t) {
-            // The parts in order, as Reduce sums them; a part that did not
-            // touch t adds zeros (branch-free), which can only change the sign
-            // of a zero sum.
-            ga.setZero();
-            for (const FieldGradients::TouchedView& view : views) {
-#if defined(__AVX512F__)
-              static_assert(kChannels == 32);
-              const __mmask16 mk = static_cast<__mmask16>(-static_cast<int>(view.touched(t)));
-              const float* x = view.texel(t);
-              _mm512_store_ps(g, _mm512_add_ps(_mm512_load_ps(g), _mm512_maskz_load_ps(mk, x)));
-              _mm512_store_ps(
-                  g + 16, _mm512_add_ps(_mm512_load_ps(g + 16), _mm512_maskz_load_ps(mk, x + 16)));
-#else
-              if (view.touched(t)) ga += Eigen::Map<const A>(view.texel(t));
-#endif
-            }
-            const size_t base = static_cast<size_t>(t) * kChannels;
-            UpdateTexel(p + base, m + base, v + base, g, kg);
-          };
-          // The touched texels of a chunk of the range in a local list, then the
-          // updates with the next texels' lines prefetched (the hardware
-          // prefetcher does not follow the sparse pattern over four arrays).
-          constexpr uint32_t kChunk = 2048;
-          uint32_t list[kChunk];
-          for (uint32_t lo = r.begin(); lo < r.end(); lo += kChunk) {
-            const uint32_t hi = std::min(r.end(), lo + kChunk);
-            uint32_t count = 0, t = lo;
-#if defined(__AVX512F__) && defined(__AVX512BW__)
-            const __m512i step = _mm512_set1_epi32(16);
-            __m512i idx = _mm512_add_epi32(
-                _mm512_set1_epi32(static_cast<int>(lo)),
-                _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
-            for (; t + 16 <= hi; t += 16) {
-              __mmask16 mask = 0;
-              for (const FieldGradients::TouchedView& view : views) {
-                const __m128i st =
-                    _mm_loadu_si128(reinterpret_cast<const __m128i*>(view.stamp + t));
-                mask |= _mm_cmpeq_epi8_mask(st, _mm_set1_epi8(static_cast<char>(view.epoch)));
-              }
-              _mm512_mask_compressstoreu_epi32(list + count, mask, idx);
-              count += static_cast<uint32_t>(__builtin_popcount(mask));
-              idx = _mm512_add_epi32(idx, step);
-            }
-#endif
-            for (; t < hi; ++t) {
-              bool any = false;
-              for (const FieldGradients::TouchedView& view : views) any |= view.touched(t);
-              list[count] = t;
-              count += any;
-            }
-            for (uint32_t i = 0; i < count; ++i) {
-              if (i + kPrefetchTexels < count) {
-                const uint32_t next = list[i + kPrefetchTexels];
-                const size_t o = size_t{next} * kChannels;
-                for (const float* a : {p + o, m + o, v + o}) PrefetchTexel<1>(a);
-                for (const FieldGradients::TouchedView& view : views) {
-                  PrefetchTexel<0>(view.texel(next));
-                }
-              }
-              update(list[i]);
-            }
-          }
-        });
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, num_texels, 4096),
+                      [&](const tbb::blocked_range<uint32_t>& r) {
+                        kernels.update_range(views.data(), static_cast<int>(views.size()),
+                                             r.begin(), r.end(), p, m, v, kg);
+                      });
   }
   // Decoders and β from the parts' sums, formed as Reduce forms them (0 + part 0 + part 1 …).
   for (int b = 0; b < kNumBranches; ++b) {
@@ -350,24 +241,6 @@ void SparseAdam::StepAndClear(absl::Span<FieldGradients* const> parts,
     Update(field->beta(), state_.beta_m(), state_.beta_v(), beta_grad, k[kDecodersGroup]);
   }
   for (FieldGradients* g : parts) g->Clear();
-}
-
-void DenseAdamReference::Step(const FieldGradients& grads, NeuralGraspnessField* field) {
-  std::array<Consts, kNumParamGroups> k{};
-  const std::array<bool, kNumParamGroups> active = BeginStep(options_, state_, &k);
-  for (int b = 0; b < kNumBranches; ++b) {
-    if (active[PlaneGroup(b)]) {
-      UpdatePlanesDense(field->planes(b).data(), state_.plane_m(b), state_.plane_v(b),
-                        grads.plane_grad(b), k[PlaneGroup(b)]);
-    }
-    if (active[DecoderGroup(b)]) {
-      UpdateDense(field->decoder(b).params(), state_.decoder_m(b), state_.decoder_v(b),
-                  grads.decoder_grad(b), k[DecoderGroup(b)]);
-    }
-  }
-  if (active[kDecodersGroup]) {
-    Update(field->beta(), state_.beta_m(), state_.beta_v(), grads.beta_grad(), k[kDecodersGroup]);
-  }
 }
 
 }  // namespace ngf::field

@@ -442,8 +442,12 @@ absl::StatusOr<NpyArray> ReadNpy(const std::string& path) {
 }
 
 absl::Status WriteNpy(const std::string& path, const NpyArray& array) {
-  size_t count;
-  if (!ElementCount(array.shape, &count) || array.bytes.size() != count * ItemSize(array.dtype)) {
+  size_t count = 0;
+  if (!ElementCount(array.shape, &count)) {
+    return InvalidArgument(path, ": npy shape ", ShapeStr(array.shape),
+                           " has more elements than fit in memory");
+  }
+  if (array.bytes.size() != count * ItemSize(array.dtype)) {
     return InvalidArgument(path, ": npy array has ", array.bytes.size(), " bytes, but shape ",
                            ShapeStr(array.shape), " ", NpyDtypeName(array.dtype), " needs ",
                            count * ItemSize(array.dtype));

@@ -13,11 +13,15 @@
 #include "absl/strings/str_cat.h"
 #include "field_test_util.h"
 #include "ngf/field/field.h"
-#include "ngf/field/reference_field.h"
 #include "ngf/field/sparse_adam.h"
+#include "ngf/reference/field_optim.h"
+#include "ngf/reference/reference_field.h"
 
 namespace ngf::field {
 namespace {
+
+using reference::ReduceReference;
+using reference::ReferenceField;
 
 using testing::AllClose;
 using testing::BitEqual;

@@ -12,7 +12,7 @@
 
 #include "ngf/core/random.h"
 #include "ngf/field/field.h"
-#include "ngf/field/reference_field.h"
+#include "ngf/reference/reference_field.h"
 
 namespace ngf::field::testing {
 

@@ -10,10 +10,12 @@
 #include <vector>
 
 #include "field_test_util.h"
-#include "ngf/field/reference_field.h"
+#include "ngf/reference/reference_field.h"
 
 namespace ngf::field {
 namespace {
+
+using reference::ReferenceField;
 
 struct Sample {
   Vec3d p;

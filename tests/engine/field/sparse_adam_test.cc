@@ -8,9 +8,12 @@
 #include <vector>
 
 #include "field_test_util.h"
+#include "ngf/reference/field_optim.h"
 
 namespace ngf::field {
 namespace {
+
+using reference::DenseAdamReference;
 
 using testing::BitEqual;
 using testing::MakeField;

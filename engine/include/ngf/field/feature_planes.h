@@ -54,9 +54,8 @@ struct CacheAlignedAllocator {
 }  // namespace detail
 
 enum PlaneAxes : int { kXY = 0, kXZ = 1, kYZ = 2 };
-inline constexpr int kPlanesPerLevel = 3;
-inline constexpr int kPlanesPerSet = kLevels * kPlanesPerLevel;
-// Plane index within a set: level-major (coarse xy, xz, yz, fine xy, xz, yz).
+// Plane index within a set: level-major (coarse xy, xz, yz, fine xy, xz, yz); kPlanesPerLevel,
+// kPlanesPerSet: layout.h.
 constexpr int PlaneIndex(int level, int axes) { return level * kPlanesPerLevel + axes; }
 // The W axes (0 = x, 1 = y, 2 = z) along a plane's width and height.
 constexpr int PlaneAxisU(int axes) { return axes == kYZ ? 1 : 0; }

@@ -39,6 +39,7 @@
 #include "ngf/core/types.h"
 #include "ngf/field/feature_planes.h"
 #include "ngf/field/field_config.h"
+#include "ngf/field/layout.h"
 #include "ngf/field/mlp.h"
 
 namespace ngf::field {
@@ -57,8 +58,7 @@ inline constexpr HeadMask kAllHeads = kGeometry | kColor | kGraspness;
 // Output values per sample of each branch's head: 1 (sdf), 3 (rgb), 1 (graspness).
 constexpr int HeadDim(int branch) { return branch == kAppearanceBranch ? 3 : 1; }
 
-// Most samples one Forward/Backward call takes.
-inline constexpr int kMaxTile = 128;
+// kMaxTile (most samples one Forward/Backward call takes): layout.h.
 
 // Output arrays of a tile or batch of n samples (structure of arrays): sdf[n], rgb[3n]
 // (r, g, b of sample i at 3i, 3i+1, 3i+2), grasp[n]. An empty span means "not wanted".
@@ -189,9 +189,8 @@ class FieldGradients {
 // O(touched texels of the parts); a part added to a branch where *out has no touched texels
 // (e.g. the first part after out->Clear()) costs O(1): the two swap their storage.
 void Reduce(absl::Span<FieldGradients* const> parts, FieldGradients* out);
-// The plain texel-by-texel version of Reduce (TouchTexel + add, then Clear), for tests: equal
-// to Reduce (the same sums, touched lists in the same order) up to the sign of zeros.
-void ReduceReference(absl::Span<FieldGradients* const> parts, FieldGradients* out);
+// (ngf::reference::ReduceReference, in the test-support library, is the plain texel-by-texel
+// version that the tests compare Reduce with.)
 
 class NeuralGraspnessField {
  public:
@@ -217,6 +216,7 @@ class NeuralGraspnessField {
   // Backward needs in `ws`. Writes the requested outputs (post-activation) for the heads in the
   // mask whose spans are non-empty; a non-empty span must hold n (sdf, grasp) or 3n (rgb)
   // floats. Never allocates. Cost: about 0.06 µs per sample and head on one core (AVX-512).
+  // Runs the kernels of ngf::ActiveIsa() (ngf/core/cpu.h); so does Backward.
   void Forward(absl::Span<const Vec3f> points_W, HeadMask heads, FieldWorkspace& ws,
                FieldOutputs out) const;
 

@@ -12,16 +12,9 @@
 #include "absl/status/status.h"
 #include "ngf/core/bounds.h"
 #include "ngf/core/types.h"
+#include "ngf/field/layout.h"
 
 namespace ngf::field {
-
-// Channels per plane texel. The fast path is compiled for this value, so FieldConfig::channels
-// must equal it.
-inline constexpr int kChannels = 32;
-// Two levels (coarse, fine) per plane set.
-inline constexpr int kLevels = 2;
-// Decoder input: per level xy + xz + yz summed, levels concatenated (coarse first).
-inline constexpr int kFeatureDim = kLevels * kChannels;
 
 struct FieldConfig {
   // Workspace box in W before enlargement (ESLAM `mapping.bound`).

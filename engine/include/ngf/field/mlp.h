@@ -14,21 +14,14 @@
 #include "absl/types/span.h"
 #include "ngf/core/random.h"
 #include "ngf/field/field_config.h"
+#include "ngf/field/layout.h"
 
 namespace ngf::field {
 
-class Mlp {
+// The layout constants (kIn, kHidden, kMaxOut, kW1Offset …, NumParams) come from MlpLayout
+// (layout.h), which the per-ISA kernels read too.
+class Mlp : public MlpLayout {
  public:
-  static constexpr int kIn = kFeatureDim;
-  static constexpr int kHidden = 16;
-  static constexpr int kMaxOut = 3;
-  static constexpr int kW1Offset = 0;
-  static constexpr int kB1Offset = kW1Offset + kHidden * kIn;
-  static constexpr int kW2Offset = kB1Offset + kHidden;
-  static constexpr int kB2Offset = kW2Offset + kHidden * kHidden;
-  static constexpr int kW3Offset = kB2Offset + kHidden;
-  static constexpr int NumParams(int out_dim) { return kW3Offset + out_dim * kHidden + out_dim; }
-
   // Zero parameters; 1 ≤ out_dim ≤ kMaxOut.
   explicit Mlp(int out_dim = 1);
 
@@ -37,7 +30,7 @@ class Mlp {
   void InitPyTorchDefault(Rng& rng);
 
   int out_dim() const { return out_dim_; }
-  int b3_offset() const { return kW3Offset + out_dim_ * kHidden; }
+  int b3_offset() const { return B3Offset(out_dim_); }
   int num_params() const { return static_cast<int>(params_.size()); }
   absl::Span<float> params() { return absl::MakeSpan(params_); }
   absl::Span<const float> params() const { return params_; }

@@ -11,8 +11,10 @@
 //   m ← β1·m + (1−β1)·g;  v ← β2·v + (1−β2)·g²;
 //   p ← p − (lr / (1−β1^t)) · m / (√v / √(1−β2^t) + ε)
 // in float, with the bias corrections computed in double (the PyTorch formulation). Planes
-// are updated one texel (kChannels values) at a time, vectorised; DenseAdamReference runs the
-// same per-element code on every parameter, so the two agree bit for bit where both update.
+// are updated one texel (kChannels values) at a time by the kernels of ngf::ActiveIsa(), which
+// use the same correctly rounded operations (no FMA), so every ISA agrees bit for bit with the
+// per-element formula (ngf::reference::DenseAdamReference, in the test-support library, runs it
+// on every parameter).
 //
 // Moments are zero-initialised on lazily committed pages (detail::AllocateZeroed), so regions
 // never touched cost no resident memory (at 2 MiB granularity with huge pages).
@@ -109,9 +111,9 @@ class SparseAdam {
   // bit for bit; a moment can differ only in the sign of a zero) and leaves the parts cleared,
   // but in one pass over the touched texels: each part's accumulators are summed where they are
   // read, and no total is written and read back. The touched texels are found per texel range
-  // in parallel from the parts' stamps (no sorted list, no serial pass); cost
-  // O(num_texels × parts / 16) for the scan (× 16 without AVX-512BW) plus O(touched texels) for
-  // the update.
+  // in parallel from the parts' stamps (no sorted list, no serial pass, 8–32 stamps per
+  // instruction by ISA); cost O(num_texels × parts) for the scan plus O(touched texels) for the
+  // update.
   void StepAndClear(absl::Span<FieldGradients* const> parts, NeuralGraspnessField* field);
   // Zero moments and step counters (ActiveNGF recreates Adam for every view).
   void Reset() { state_.Reset(); }
@@ -126,21 +128,6 @@ class SparseAdam {
   AdamOptions options_;
   AdamState state_;
   std::vector<uint32_t> sorted_texels_;  // Step's scratch
-};
-
-// Obviously-correct dense Adam: every parameter of an active group is updated each step, with
-// zero gradient where FieldGradients has none. Equal to SparseAdam on parameters touched every
-// step. Slow (touches all ~7 M plane floats); for tests.
-class DenseAdamReference {
- public:
-  DenseAdamReference(const NeuralGraspnessField& field, const AdamOptions& options)
-      : options_(options), state_(field) {}
-  void Step(const FieldGradients& grads, NeuralGraspnessField* field);
-  AdamState& state() { return state_; }
-
- private:
-  AdamOptions options_;
-  AdamState state_;
 };
 
 }  // namespace ngf::field

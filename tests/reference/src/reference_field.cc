@@ -1,9 +1,11 @@
-#include "ngf/field/reference_field.h"
+#include "ngf/reference/reference_field.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace ngf::field {
+namespace ngf::reference {
+
+using namespace ::ngf::field;  // NOLINT(build/namespaces)
 
 ReferenceField::ReferenceField(const NeuralGraspnessField& field)
     : bounds_W_(field.bounds_W()), beta_(field.beta()) {
@@ -199,4 +201,4 @@ void ReferenceField::Backward(const Vec3d& p_W, HeadMask heads, const OutputGrad
   }
 }
 
-}  // namespace ngf::field
+}  // namespace ngf::reference

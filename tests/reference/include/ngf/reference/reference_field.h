@@ -4,9 +4,10 @@
 // grid_sample formulation literally: u = 2·(p − min)/(max − min) − 1, x = (u + 1)/2·(N − 1),
 // clamped to [0, N − 1], corners floor(x) and min(floor(x) + 1, N − 1). Parameter and gradient
 // layouts equal the fast path's (FeaturePlanes, Mlp), so they compare element by element.
-// Slow; for tests and the benchmark's reference figure. Const methods are thread-safe.
-#ifndef NGF_FIELD_REFERENCE_FIELD_H_
-#define NGF_FIELD_REFERENCE_FIELD_H_
+// Slow; for tests and the benchmark's reference figure (test-support library ngf_reference,
+// not part of the engine). Const methods are thread-safe.
+#ifndef NGF_REFERENCE_REFERENCE_FIELD_H_
+#define NGF_REFERENCE_REFERENCE_FIELD_H_
 
 #include <array>
 #include <vector>
@@ -14,12 +15,17 @@
 #include "ngf/core/types.h"
 #include "ngf/field/field.h"
 
-namespace ngf::field {
+namespace ngf::reference {
+
+using field::HeadMask;
+using field::kNumBranches;
+using field::kPlanesPerSet;
+using field::PlaneShape;
 
 class ReferenceField {
  public:
   // Copies the parameters of `field` (planes, decoders, β) to double.
-  explicit ReferenceField(const NeuralGraspnessField& field);
+  explicit ReferenceField(const field::NeuralGraspnessField& field);
 
   struct Output {
     double sdf = 0;
@@ -38,7 +44,7 @@ class ReferenceField {
   };
 
   // The 64-dim decoder input of `branch` at p_W.
-  std::array<double, kFeatureDim> Features(int branch, const Vec3d& p_W) const;
+  std::array<double, field::kFeatureDim> Features(int branch, const Vec3d& p_W) const;
   // Post-activation outputs of the heads in `heads` (others left 0).
   Output Forward(const Vec3d& p_W, HeadMask heads) const;
   // Adds dL/d(parameters) for the heads in `heads` into *grads.
@@ -67,6 +73,6 @@ class ReferenceField {
   double beta_ = 0;
 };
 
-}  // namespace ngf::field
+}  // namespace ngf::reference
 
-#endif  // NGF_FIELD_REFERENCE_FIELD_H_
+#endif  // NGF_REFERENCE_REFERENCE_FIELD_H_

@@ -1,0 +1,11 @@
+// The render module's kernel table for the active ISA.
+#include "core/kernel_dispatch.h"
+#include "render/kernels/volume_kernels.h"
+
+namespace ngf::render::internal {
+
+NGF_DECLARE_KERNEL_TABLE(VolumeKernels, kVolumeKernels)
+
+const VolumeKernels& ActiveVolumeKernels() { return NGF_ACTIVE_KERNEL_TABLE(kVolumeKernels); }
+
+}  // namespace ngf::render::internal
