@@ -3,7 +3,7 @@
 include(GoogleTest)
 
 
-add_library(ngf_testing STATIC testing/test_paths.cc testing/sphere_scene.cc
+add_library(ngf_testing STATIC testing/test_paths.cc testing/sphere_scene.cc testing/isa.cc
                            testing/cli_runner.cc)
 target_include_directories(ngf_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ngf_testing PUBLIC ngf_engine ngf_reference GTest::gtest)
@@ -25,6 +25,10 @@ foreach(dir ${NGF_TEST_DIRS})
   target_link_libraries(${name}_test PRIVATE ngf_testing ngf_engine GTest::gtest_main TBB::tbb)
   if(TARGET ngf_cli_lib)
     target_link_libraries(${name}_test PRIVATE ngf_cli_lib)
+  endif()
+  if(name STREQUAL "engine_core")
+    string(REPLACE ";" "," isas "${NGF_KERNEL_ISAS}")
+    target_compile_definitions(${name}_test PRIVATE NGF_TEST_KERNEL_ISAS="${isas}")
   endif()
   gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()

@@ -17,6 +17,10 @@
 // forward + backward, only the graspness groups updated. A fresh batch every iteration; every
 // other iteration runs SparseAdam::StepAndClear instead of Reduce + Step and is reported as the
 // "fused" time. `--mapper_only` runs just these two rows.
+//
+// `--isa all` instead runs the headline kernels (the three sets, the folded geometry, a fold,
+// an Adam step and the two mapper-layout iterations) on every kernel ISA the CPU has, in rounds
+// that visit the ISAs in turns, and prints each ISA's figures and their ratios to the best.
 #include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
@@ -32,6 +36,7 @@
 #include <vector>
 
 #include "ngf/bench/bench.h"
+#include "ngf/core/cpu.h"
 #include "ngf/core/random.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
@@ -287,6 +292,110 @@ Timing Time(int reps, F&& f) {
   return {Median(s), (ProcessCpuSeconds() - cpu0) / reps};
 }
 
+// Per-ISA figures of CompareIsas: medians over the rounds.
+struct IsaFigures {
+  std::vector<double> set_ms[field::kNumBranches];  // BackwardBatch of one set + clear
+  std::vector<double> folded_ms, fold_ms, adam_ms, mapper_ms[2];
+};
+
+// `ngf bench field --isa all`: the headline kernels on every runnable ISA, in rounds that visit
+// the ISAs in turns (rotating which goes first), so the machine's drift hits all alike; one
+// RESULT line per ISA and one with the ratios to the best ISA.
+absl::Status CompareIsas(const BenchOptions& options, const std::vector<Isa>& isas, int threads,
+                         NeuralGraspnessField& field, std::ostream& out) {
+  Rng rng(2024);
+  const std::vector<Vec3f> pts = RaySamples(rng);
+  const size_t n = pts.size();
+  std::vector<float> gsdf(n), grgb(3 * n), ggrasp(n), sdf(n);
+  for (float& g : gsdf) g = static_cast<float>(rng.Uniform(-1, 1));
+  for (float& g : grgb) g = static_cast<float>(rng.Uniform(-1, 1));
+  for (float& g : ggrasp) g = static_cast<float>(rng.Uniform(-1, 1));
+  const field::FieldOutputGrads grads = {gsdf, grgb, ggrasp};
+  const std::vector<MapperBatch> batches = MapperBatches(field.bounds_W(), 4, rng);
+  BatchContext ctx(field, threads);
+  FieldGradients acc(field);
+  NGF_ASSIGN_OR_RETURN(field::SparseAdam adam, field::SparseAdam::Create(field));
+  field::FoldedBranch folded = field::FoldedBranch::Fold(field, field::kGeometryBranch);
+  std::vector<IsaFigures> fig(isas.size());
+  const int rounds = options.quick ? 3 : 9;
+  out << "field: comparing " << isas.size() << " kernel ISAs in " << rounds << " rounds"
+      << std::endl;
+  for (int round = -1; round < rounds; ++round) {  // round −1 warms every ISA up
+    for (size_t k = 0; k < isas.size(); ++k) {
+      const size_t i = (k + static_cast<size_t>(round + 1)) % isas.size();
+      const ScopedIsa scoped(isas[i]);
+      NGF_RETURN_IF_ERROR(scoped.status());
+      IsaFigures& f = fig[i];
+      for (int b = 0; b < field::kNumBranches; ++b) {
+        Timer t;
+        NGF_RETURN_IF_ERROR(field::BackwardBatch(field, pts, 1u << b, grads, &ctx, &acc));
+        acc.Clear();
+        if (round >= 0) f.set_ms[b].push_back(t.ElapsedMs());
+      }
+      Timer t;
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4 * field::kMaxTile), [&](const auto& r) {
+        folded.Evaluate(absl::MakeConstSpan(pts).subspan(r.begin(), r.size()),
+                        absl::MakeSpan(sdf).subspan(r.begin(), r.size()));
+      });
+      const double folded_ms = t.ElapsedMs();
+      t.Reset();
+      folded.Update(field, field::kGeometryBranch);
+      const double fold_ms = t.ElapsedMs();
+      NGF_RETURN_IF_ERROR(field::BackwardBatch(field, pts, field::kAllHeads, grads, &ctx, &acc));
+      t.Reset();
+      adam.Step(acc, &field);
+      const double adam_ms = t.ElapsedMs();
+      acc.Clear();
+      double mapper_ms[2];
+      for (int phase = 0; phase < 2; ++phase) {
+        mapper_ms[phase] =
+            RunMapperLayout(field, batches, phase == 1, threads, options.quick ? 4 : 8).iter_ms;
+      }
+      if (round < 0) continue;
+      f.folded_ms.push_back(folded_ms);
+      f.fold_ms.push_back(fold_ms);
+      f.adam_ms.push_back(adam_ms);
+      for (int phase = 0; phase < 2; ++phase) f.mapper_ms[phase].push_back(mapper_ms[phase]);
+    }
+  }
+  const char* set_keys[field::kNumBranches] = {"geometry_msamples_per_s", "color_msamples_per_s",
+                                               "grasp_msamples_per_s"};
+  std::vector<std::pair<std::string, std::string>> ratios;
+  auto rate = [&](const std::vector<double>& ms) { return n / Median(ms) * 1e-3; };
+  for (size_t i = 0; i < isas.size(); ++i) {
+    const IsaFigures& f = fig[i];
+    std::vector<std::pair<std::string, std::string>> kv = {{"isa", IsaName(isas[i])}};
+    for (int b = 0; b < field::kNumBranches; ++b) {
+      kv.push_back({set_keys[b], Fixed(rate(f.set_ms[b]), 2)});
+    }
+    kv.push_back({"geometry_folded_msamples_per_s", Fixed(rate(f.folded_ms), 2)});
+    kv.push_back({"fold_ms", Fixed(Median(f.fold_ms), 2)});
+    kv.push_back({"adam_step_ms", Fixed(Median(f.adam_ms), 2)});
+    kv.push_back({"mapper_a_iteration_ms", Fixed(Median(f.mapper_ms[0]), 2)});
+    kv.push_back({"mapper_b_iteration_ms", Fixed(Median(f.mapper_ms[1]), 2)});
+    kv.push_back({"threads", std::to_string(threads)});
+    PrintResult(out, "field", kv);
+    if (i == 0) continue;
+    // Throughput ratios (this ISA / the best), so < 1 means slower.
+    const IsaFigures& best = fig[0];
+    const std::string p = std::string(IsaName(isas[i])) + "_vs_" + IsaName(isas[0]) + "_";
+    for (int b = 0; b < field::kNumBranches; ++b) {
+      ratios.push_back(
+          {p + field::BranchName(b), Fixed(Median(best.set_ms[b]) / Median(f.set_ms[b]), 3)});
+    }
+    ratios.push_back({p + "folded", Fixed(Median(best.folded_ms) / Median(f.folded_ms), 3)});
+    ratios.push_back({p + "adam", Fixed(Median(best.adam_ms) / Median(f.adam_ms), 3)});
+    ratios.push_back(
+        {p + "mapper_a", Fixed(Median(best.mapper_ms[0]) / Median(f.mapper_ms[0]), 3)});
+    ratios.push_back(
+        {p + "mapper_b", Fixed(Median(best.mapper_ms[1]) / Median(f.mapper_ms[1]), 3)});
+  }
+  ratios.push_back({"rounds", std::to_string(rounds)});
+  ratios.push_back({"isa", "all"});
+  PrintResult(out, "field_isa_ratios", ratios);
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::Status RunFieldBench(const BenchOptions& options, std::ostream& out) {
@@ -301,6 +410,9 @@ absl::Status RunFieldBench(const BenchOptions& options, std::ostream& out) {
   out << "field: GraspNet shapes, " << field.num_params() << " parameters ("
       << Fixed(t_create.ElapsedSeconds(), 2) << " s to create)" << std::endl;
 
+  if (const std::vector<Isa> isas = IsasToCompare(options); !isas.empty()) {
+    return CompareIsas(options, isas, threads, field, out);
+  }
   if (options.extra.count("mapper_only")) {  // --mapper_only: just the mapper-layout rows
     double msps[2], iter_ms[2];
     MapperRows(options, threads, field, out, msps, iter_ms);

@@ -24,6 +24,8 @@
 // and the ratio of the two medians is reported (memory then counts both);
 // KEY is backward-skip (a number), alpha (spacing|eslam), release-scratch
 // (0|1) or early-termination (0|1).
+// --isa all: one scene per kernel ISA the CPU has, observing every view in
+// turns; each ISA's medians and their ratios (ngf/core/cpu.h).
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
@@ -37,6 +39,7 @@
 
 #include "absl/strings/numbers.h"
 #include "ngf/bench/bench.h"
+#include "ngf/core/cpu.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
 #include "ngf/scene/scene.h"
@@ -114,6 +117,61 @@ absl::StatusOr<scene::SceneConfig> TwinConfig(const scene::SceneConfig& config,
   return c;
 }
 
+// `ngf bench observe --isa all`: one scene per kernel ISA, all with the same config; every view
+// is observed by each in turns (rotating which goes first), so the machine's drift hits them
+// alike. One RESULT line per ISA (the later views' medians) and one with the ratios.
+absl::Status CompareIsas(const std::vector<Isa>& isas, const scene::SceneConfig& config,
+                         const std::vector<int>& views, const std::vector<RgbdFrame>& frames,
+                         const std::vector<FloatImage>& targets, int threads, std::ostream& out) {
+  struct PerIsa {
+    std::unique_ptr<scene::Scene> scene;
+    std::vector<double> total, phase_a, phase_b, mesh;
+  };
+  std::vector<PerIsa> runs(isas.size());
+  for (PerIsa& r : runs) {
+    NGF_ASSIGN_OR_RETURN(r.scene, scene::Scene::Create(config, nullptr));
+  }
+  const double speed_before = MachineSpeedIndex();
+  for (size_t k = 0; k < frames.size(); ++k) {
+    out << "  view " << views[k] << ":";
+    for (size_t j = 0; j < isas.size(); ++j) {
+      const size_t i = (j + k) % isas.size();
+      const ScopedIsa scoped(isas[i]);
+      NGF_RETURN_IF_ERROR(scoped.status());
+      NGF_ASSIGN_OR_RETURN(const scene::SceneObserveStats s,
+                           runs[i].scene->ObserveWithTarget(frames[k], targets[k]));
+      out << " " << IsaName(isas[i]) << " " << Fixed(s.total_ms, 1) << " ms";
+      if (k == 0) continue;  // the first view (100 iterations per phase) is not in the medians
+      runs[i].total.push_back(s.total_ms);
+      runs[i].phase_a.push_back(s.mapping.phase_a.seconds * 1e3);
+      runs[i].phase_b.push_back(s.mapping.phase_b.seconds * 1e3);
+      runs[i].mesh.push_back(s.mesh_ms);
+    }
+    out << "\n";
+  }
+  const double speed_after = MachineSpeedIndex();
+  std::vector<std::pair<std::string, std::string>> ratios;
+  for (size_t i = 0; i < isas.size(); ++i) {
+    const PerIsa& r = runs[i];
+    PrintResult(out, "observe",
+                {{"isa", IsaName(isas[i])},
+                 {"median_ms", Fixed(Median(r.total), 1)},
+                 {"phase_a_ms", Fixed(Median(r.phase_a), 1)},
+                 {"phase_b_ms", Fixed(Median(r.phase_b), 1)},
+                 {"mesh_ms", Fixed(Median(r.mesh), 1)},
+                 {"views", std::to_string(r.total.size())},
+                 {"threads", std::to_string(threads)}});
+    if (i == 0) continue;
+    ratios.push_back({std::string(IsaName(isas[i])) + "_over_" + IsaName(isas[0]) + "_time",
+                      Fixed(Median(r.total) / Median(runs[0].total), 3)});
+  }
+  ratios.push_back({"speed_index_before", Fixed(speed_before, 3)});
+  ratios.push_back({"speed_index_after", Fixed(speed_after, 3)});
+  ratios.push_back({"isa", "all"});
+  PrintResult(out, "observe_isa_ratios", ratios);
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
@@ -156,6 +214,9 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out) {
       return InvalidArgument("--alpha must be eslam or spacing, got '", it->second, "'");
     }
     config.mapper.spacing_aware_alpha = it->second == "spacing";
+  }
+  if (const std::vector<Isa> isas = IsasToCompare(options); !isas.empty()) {
+    return CompareIsas(isas, config, views, frames, targets, threads, out);
   }
   NGF_ASSIGN_OR_RETURN(auto scene, scene::Scene::Create(config, nullptr));
   std::unique_ptr<scene::Scene> twin;

@@ -11,8 +11,21 @@ namespace ngf::bench {
 void PrintResult(std::ostream& out, const std::string& name,
                  const std::vector<std::pair<std::string, std::string>>& kv) {
   out << "RESULT " << name;
-  for (const auto& [k, v] : kv) out << " " << k << "=" << v;
-  out << std::endl;
+  bool has_isa = false;
+  for (const auto& [k, v] : kv) {
+    out << " " << k << "=" << v;
+    has_isa |= k == "isa";
+  }
+  if (!has_isa) out << " isa=" << IsaName(ActiveIsa());
+  out << " cpu=" << HostCpu().Tag() << std::endl;
+}
+
+std::vector<Isa> IsasToCompare(const BenchOptions& options) {
+  auto it = options.extra.find("isa");
+  if (it == options.extra.end() || it->second != "all") return {};
+  std::vector<Isa> isas = RunnableIsas();
+  std::reverse(isas.begin(), isas.end());
+  return isas;
 }
 
 std::string Fixed(double value, int digits) {
@@ -45,10 +58,13 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        RunLabelsBench},
       {"mc", "mesh refresh: near-surface vs dense marching cubes of a tabletop TSDF at 5 mm",
        RunMarchingCubesBench},
-      {"field", "NGF forward+backward per plane set on 1000 rays x 40 samples: fast vs reference",
+      {"field",
+       "NGF forward+backward per plane set on 1000 rays x 40 samples: fast vs reference; "
+       "--isa all compares the kernel ISAs",
        RunFieldBench},
       {"observe",
-       "one Scene::Observe (phases A+B, 50 it, 1000 rays x 40 samples, mesh refresh) by stage",
+       "one Scene::Observe (phases A+B, 50 it, 1000 rays x 40 samples, mesh refresh) by stage; "
+       "--isa all compares the kernel ISAs",
        RunObserveBench},
   };
   return kAll;

@@ -8,6 +8,7 @@ target_link_libraries(ngf_cli_lib PUBLIC ngf_engine PRIVATE TBB::tbb)
 if(TARGET ngf_bench_lib)
   target_link_libraries(ngf_cli_lib PUBLIC ngf_bench_lib)
 endif()
-target_compile_definitions(ngf_cli_lib PRIVATE NGF_DEFAULT_SHARED_DIR="${NGF_SHARED_DIR}")
+target_compile_definitions(ngf_cli_lib PRIVATE NGF_DEFAULT_SHARED_DIR="${NGF_SHARED_DIR}"
+                                               NGF_VERSION="${PROJECT_VERSION}")
 add_executable(ngf src/main.cc)
 target_link_libraries(ngf PRIVATE ngf_cli_lib)

@@ -2,6 +2,7 @@
 
 #include "ngf/bench/bench.h"
 #include "ngf/cli/commands.h"
+#include "ngf/core/cpu.h"
 
 namespace ngf::cli {
 
@@ -9,7 +10,11 @@ int RunBenchCommand(int argc, char** argv) {
   const Args args = Args::Parse(argc, argv, 2, {"quick", "help"});
   const auto& all = bench::AllBenchmarks();
   if (args.positional().empty() || args.GetBool("help")) {
-    std::cout << "usage: ngf bench <name> [--quick] [--threads N] [--objects DIR] [--key=value]\n"
+    std::cout << "usage: ngf bench <name> [--quick] [--threads N] [--objects DIR] [--isa ISA]\n"
+                 "                  [--key=value]\n"
+                 "--isa generic|avx2|avx512 runs the kernels of that ISA (as NGF_ISA does);\n"
+                 "--isa all (field, observe) runs every ISA the CPU has, in turns, and reports\n"
+                 "their ratios. Every RESULT line names the isa= and cpu= it ran on.\n"
                  "benchmarks:\n";
     for (const auto& b : all) std::cout << "  " << b.name << "  " << b.summary << "\n";
     return args.GetBool("help") ? 0 : 2;
@@ -26,8 +31,27 @@ int RunBenchCommand(int argc, char** argv) {
     }
     opt.threads = static_cast<int>(*threads);
     opt.objects_dir = ResolveObjectsDir(args);
+    if (args.Has("isa")) {
+      const std::string isa = args.GetString("isa", "");
+      if (isa == "all") {
+        if (name != "field" && name != "observe") {
+          std::cerr << "ngf bench " << name << ": --isa all is for the field and observe "
+                    << "benchmarks; give one ISA (generic, avx2, avx512)\n";
+          return 2;
+        }
+      } else {
+        absl::StatusOr<Isa> parsed = ParseIsa(isa);
+        absl::Status st = parsed.ok() ? SetActiveIsa(*parsed) : parsed.status();
+        if (!st.ok()) {
+          std::cerr << "ngf bench: --isa: " << st.message() << "\n";
+          return 2;
+        }
+      }
+    }
     for (const auto& [k, v] : args.flags()) {
-      if (k != "quick" && k != "threads" && k != "objects") opt.extra[k] = v;
+      if (k != "quick" && k != "threads" && k != "objects" && (k != "isa" || v == "all")) {
+        opt.extra[k] = v;
+      }
     }
     const absl::Status st = b.run(opt, std::cout);
     if (!st.ok()) {

@@ -3,6 +3,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <string>
+
+#include "absl/strings/str_join.h"
+#include "ngf/core/cpu.h"
 
 namespace ngf::cli {
 namespace {
@@ -18,8 +22,26 @@ void PrintUsage() {
          "  map               map views of a simulated scene into a Neural Graspness Field\n"
          "  labels            build grasp-label caches (objects, scene collisions, graspness)\n"
          "  eval              score a grasp .npy against a scene (GraspNet AP protocol)\n"
-         "  bench <name>      macro benchmarks (ngf bench --help lists them)\n\n"
-         "Every command takes --help.\n";
+         "  bench <name>      macro benchmarks (ngf bench --help lists them)\n"
+         "  --version         version, CPU and the kernel ISA in use\n\n"
+         "Every command takes --help. NGF_ISA=generic|avx2|avx512 (environment) forces the\n"
+         "kernels of a lower ISA than the CPU's best.\n";
+}
+
+std::string IsaList(const std::vector<Isa>& isas) {
+  return absl::StrJoin(isas, ", ", [](std::string* out, Isa i) { out->append(IsaName(i)); });
+}
+
+void PrintVersion() {
+  std::vector<Isa> compiled;
+  for (Isa isa : {Isa::kGeneric, Isa::kAvx2, Isa::kAvx512}) {
+    if (IsaCompiled(isa)) compiled.push_back(isa);
+  }
+  std::cout << "ngf " << NGF_VERSION << "\n"
+            << "cpu: " << HostCpu().Description() << "\n"
+            << "kernel isa: " << IsaName(ActiveIsa()) << " (runnable " << IsaList(RunnableIsas())
+            << "; compiled " << IsaList(compiled) << ")\n"
+            << "compiler: " << __VERSION__ << "\n";
 }
 
 }  // namespace
@@ -39,6 +61,14 @@ int Main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   const std::string cmd = argv[1];
+  if (const absl::Status isa = IsaEnvironmentStatus(); !isa.ok()) {
+    std::cerr << "ngf: " << isa.message() << "\n";
+    return 2;
+  }
+  if (cmd == "--version" || cmd == "version") {
+    PrintVersion();
+    return 0;
+  }
   if (cmd == "sim") return RunSimCommand(argc, argv);
   if (cmd == "bench") return RunBenchCommand(argc, argv);
   if (cmd == "demo") return RunDemoCommand(argc, argv);

@@ -80,7 +80,19 @@ typedef int32_t VIu __attribute__((vector_size(kBytes), aligned(4), may_alias));
 
 NGF_KERNEL_INLINE VF Load(const float* p) { return *reinterpret_cast<const VFu*>(p); }
 NGF_KERNEL_INLINE void Store(float* p, VF v) { *reinterpret_cast<VFu*>(p) = v; }
-NGF_KERNEL_INLINE VF Splat(float x) { return VF{} + x; }
+// Broadcast. Not `VF{} + x`: 0 + x is no identity in IEEE arithmetic (−0 + 0 = +0), so the
+// compiler would emit a scalar add before every broadcast.
+NGF_KERNEL_INLINE VF Splat(float x) {
+#if defined(__AVX512F__)
+  return reinterpret_cast<VF>(_mm512_set1_ps(x));
+#elif defined(__AVX__)
+  return reinterpret_cast<VF>(_mm256_set1_ps(x));
+#elif defined(__SSE__)
+  return reinterpret_cast<VF>(_mm_set1_ps(x));
+#else
+  return x - VF{};  // x − (+0) = x exactly, −0 included
+#endif
+}
 NGF_KERNEL_INLINE VF Zero() { return VF{}; }
 NGF_KERNEL_INLINE VI SplatI(int32_t x) { return VI{} + x; }
 
@@ -95,6 +107,21 @@ NGF_KERNEL_INLINE VF Select(VI mask, VF a, VF b) {
 NGF_KERNEL_INLINE VF KeepIf(VI mask, VF a) { return AsFloat(AsInt(a) & mask); }
 // The lanes of a bool, all ones or all zeros.
 NGF_KERNEL_INLINE VI MaskOf(bool b) { return SplatI(-static_cast<int32_t>(b)); }
+
+// keep ? Load(p) : 0, where p is always valid memory. With AVX-512 and AVX2 an explicit masked
+// load (vmovups{z} with a k mask, vmaskmovps with this vector's own mask): when keep is false
+// the lanes are not read, so a cold line does not stall the pipeline (the gradient scatter's
+// first touch of a stale texel). Otherwise an unconditional load and a bitwise select.
+NGF_KERNEL_INLINE VF LoadIf(bool keep, const float* p) {
+#if defined(__AVX512F__)
+  const __mmask16 m = static_cast<__mmask16>(-static_cast<int>(keep));
+  return reinterpret_cast<VF>(_mm512_maskz_loadu_ps(m, p));
+#elif defined(__AVX2__)
+  return reinterpret_cast<VF>(_mm256_maskload_ps(p, _mm256_set1_epi32(-static_cast<int>(keep))));
+#else
+  return KeepIf(MaskOf(keep), Load(p));
+#endif
+}
 
 // a·b + c: one rounding with FMA hardware (AVX2, AVX-512), two without.
 NGF_KERNEL_INLINE VF Fma(VF a, VF b, VF c) {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <tuple>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
@@ -16,6 +17,7 @@
 #include "ngf/field/sparse_adam.h"
 #include "ngf/reference/field_optim.h"
 #include "ngf/reference/reference_field.h"
+#include "testing/isa.h"
 
 namespace ngf::field {
 namespace {
@@ -97,11 +99,13 @@ void ExpectMatchesReference(const NeuralGraspnessField& field, Batch& batch, Hea
   }
 }
 
-class FastVsReferenceTest : public ::testing::TestWithParam<int> {};
+class FastVsReferenceTest : public ::testing::TestWithParam<std::tuple<Isa, int>> {};
 
 // Batches whose sizes are not multiples of the tile, through ForwardBatch / BackwardBatch.
 TEST_P(FastVsReferenceTest, BatchOutputsAndGradientsMatch) {
-  const int n = GetParam();
+  const ScopedIsa isa(std::get<0>(GetParam()));
+  ASSERT_TRUE(isa.status().ok()) << isa.status();
+  const int n = std::get<1>(GetParam());
   for (float init_std : {0.01f, 0.5f}) {
     const NeuralGraspnessField field = MakeField(SmallConfig(init_std));
     Rng rng(100 + n);
@@ -115,11 +119,20 @@ TEST_P(FastVsReferenceTest, BatchOutputsAndGradientsMatch) {
   }
 }
 
+// Sizes around the dense layers' register blocks (2, 4, 8 samples by ISA) and the tile (128).
 INSTANTIATE_TEST_SUITE_P(Sizes, FastVsReferenceTest,
-                         ::testing::Values(1, 5, 127, 128, 129, 301, 1000));
+                         ::testing::Combine(::testing::ValuesIn(RunnableIsas()),
+                                            ::testing::Values(1, 5, 8, 13, 127, 128, 129, 301,
+                                                              1000)),
+                         [](const auto& info) {
+                           return absl::StrCat(IsaName(std::get<0>(info.param)), "_",
+                                               std::get<1>(info.param));
+                         });
+
+class FastVsReferencePerIsaTest : public ::ngf::testing::IsaTest {};
 
 // The tile interface directly, on default (GraspNet) shapes, one head at a time.
-TEST(FastVsReferenceTest, TilesOnGraspNetShapesPerHead) {
+TEST_P(FastVsReferencePerIsaTest, TilesOnGraspNetShapesPerHead) {
   const NeuralGraspnessField field = MakeField(FieldConfig());
   FieldWorkspace ws;
   for (int b = 0; b < kNumBranches; ++b) {
@@ -141,7 +154,9 @@ TEST(FastVsReferenceTest, TilesOnGraspNetShapesPerHead) {
   }
 }
 
-TEST(FieldForwardTest, OnlyRequestedHeadsAndSpansAreWritten) {
+class FieldForwardIsaTest : public ::ngf::testing::IsaTest {};
+
+TEST_P(FieldForwardIsaTest, OnlyRequestedHeadsAndSpansAreWritten) {
   const NeuralGraspnessField field = MakeField(SmallConfig());
   FieldWorkspace ws;
   Rng rng(5);
@@ -178,8 +193,10 @@ TEST(FieldForwardTest, BatchSizeErrorsNameTheSpan) {
       << s.message();
 }
 
+class FieldClampTest : public ::ngf::testing::IsaTest {};
+
 // Points outside the box: clamped features, gradients only on border texels (fast path).
-TEST(FieldClampTest, OutsidePointsReadAndWriteBorderTexels) {
+TEST_P(FieldClampTest, OutsidePointsReadAndWriteBorderTexels) {
   const NeuralGraspnessField field = MakeField(SmallConfig(0.5f));
   const Bounds3f& box = field.bounds_W();
   FieldWorkspace ws;
@@ -218,9 +235,11 @@ TEST(FieldClampTest, OutsidePointsReadAndWriteBorderTexels) {
   EXPECT_EQ(nonzero_texels, 2 * (2 + 2 + 4));  // per level: xy, xz 2 texels (1-D), yz 4
 }
 
+class FastGradientTest : public ::ngf::testing::IsaTest {};
+
 // Finite differences on the float fast path itself (coarse: float rounding of the outputs,
 // ≈ 1e-7 relative, divided by the step h = 1e-3 gives ≈ 1e-4 absolute on the derivative).
-TEST(FastGradientTest, FloatFiniteDifferences) {
+TEST_P(FastGradientTest, FloatFiniteDifferences) {
   NeuralGraspnessField field = MakeField(SmallConfig(0.2f));
   Rng rng(42);
   Batch batch(rng, 20, field.bounds_W());
@@ -287,9 +306,11 @@ std::vector<uint32_t> SortedTouched(const FieldGradients& g, int b) {
   return t;
 }
 
+class FieldThreadsTest : public ::ngf::testing::IsaTest {};
+
 // Several slots (run on several threads) give the single-slot result up to float summation
 // order; a fixed slot count gives bit-identical results whatever the scheduling.
-TEST(FieldThreadsTest, PerSlotAccumulationEqualsSingleSlot) {
+TEST_P(FieldThreadsTest, PerSlotAccumulationEqualsSingleSlot) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 4);
   const NeuralGraspnessField field = MakeField(SmallConfig(0.3f));
   Rng rng(9);
@@ -316,7 +337,7 @@ TEST(FieldThreadsTest, PerSlotAccumulationEqualsSingleSlot) {
 }
 
 // Hand-made per-thread accumulators + Reduce equal one accumulator; Clear really clears.
-TEST(FieldThreadsTest, ReduceAndClear) {
+TEST_P(FieldThreadsTest, ReduceAndClear) {
   const NeuralGraspnessField field = MakeField(SmallConfig(0.3f));
   Rng rng(19);
   Batch batch(rng, 3 * kMaxTile, field.bounds_W());
@@ -379,9 +400,11 @@ TEST(FieldThreadsTest, ReduceAndClear) {
   return ::testing::AssertionSuccess();
 }
 
+class FieldGradientsTest : public ::ngf::testing::IsaTest {};
+
 // Clear only starts a new epoch; stale accumulators must read as zero on the next touch, in
 // Backward (the branch-free scatter), Add and TouchTexel, also across the 8-bit epoch wrap.
-TEST(FieldGradientsTest, ReusedAccumulatorsEqualFreshOnes) {
+TEST_P(FieldGradientsTest, ReusedAccumulatorsEqualFreshOnes) {
   const NeuralGraspnessField field = MakeField(SmallConfig(0.3f));
   FieldWorkspace ws;
   FieldGradients reused(field), sum(field);
@@ -415,9 +438,11 @@ TEST(FieldGradientsTest, ReusedAccumulatorsEqualFreshOnes) {
   }
 }
 
+class FieldWorkspaceTest : public ::ngf::testing::IsaTest {};
+
 // Forward on a tile, Compact to a subset, Backward == Forward + Backward on the subset alone
 // (bit-identical gradients), for every head combination and subsets of every density.
-TEST(FieldWorkspaceTest, CompactEqualsForwardOnTheKeptSamples) {
+TEST_P(FieldWorkspaceTest, CompactEqualsForwardOnTheKeptSamples) {
   const NeuralGraspnessField field = MakeField(SmallConfig(0.3f));
   Rng rng(41);
   FieldWorkspace ws, ws_ref;
@@ -462,7 +487,7 @@ TEST(FieldWorkspaceTest, CompactEqualsForwardOnTheKeptSamples) {
 
 // Reduce (storage swap into an empty branch, fused add + clear otherwise) against the plain
 // texel-by-texel ReduceReference, into an empty and into a non-empty total.
-TEST(FieldGradientsTest, ReduceEqualsReduceReference) {
+TEST_P(FieldGradientsTest, ReduceEqualsReduceReference) {
   const NeuralGraspnessField field = MakeField(SmallConfig(0.3f));
   FieldWorkspace ws;
   std::vector<FieldGradients> fast, slow;
@@ -512,8 +537,10 @@ TEST(FieldGradientsTest, ReduceEqualsReduceReference) {
   }
 }
 
+class FieldDeterminismTest : public ::ngf::testing::IsaTest {};
+
 // Fixed seed + one slot: a short training run is bit-identical run to run.
-TEST(FieldDeterminismTest, TrainingRunsAreReproducible) {
+TEST_P(FieldDeterminismTest, TrainingRunsAreReproducible) {
   auto run = [](uint64_t seed) {
     NeuralGraspnessField field = MakeField(SmallConfig(0.01f, seed));
     SparseAdam adam = *SparseAdam::Create(field);
@@ -540,6 +567,15 @@ TEST(FieldDeterminismTest, TrainingRunsAreReproducible) {
   EXPECT_EQ(a.beta(), b.beta());
   EXPECT_NE(a.beta(), 10.0f);
 }
+
+NGF_INSTANTIATE_PER_ISA(FastVsReferencePerIsaTest);
+NGF_INSTANTIATE_PER_ISA(FieldForwardIsaTest);
+NGF_INSTANTIATE_PER_ISA(FieldClampTest);
+NGF_INSTANTIATE_PER_ISA(FastGradientTest);
+NGF_INSTANTIATE_PER_ISA(FieldThreadsTest);
+NGF_INSTANTIATE_PER_ISA(FieldGradientsTest);
+NGF_INSTANTIATE_PER_ISA(FieldWorkspaceTest);
+NGF_INSTANTIATE_PER_ISA(FieldDeterminismTest);
 
 }  // namespace
 }  // namespace ngf::field

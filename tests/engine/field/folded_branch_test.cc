@@ -7,6 +7,7 @@
 
 #include "field_test_util.h"
 #include "ngf/field/field.h"
+#include "testing/isa.h"
 
 namespace ngf::field {
 namespace {
@@ -50,7 +51,9 @@ std::vector<Vec3f> TestPoints(const Bounds3f& box, int n, uint64_t seed) {
   return pts;
 }
 
-TEST(FoldedBranchTest, EqualsForwardOnEveryHead) {
+class FoldedBranchTest : public ::ngf::testing::IsaTest {};
+
+TEST_P(FoldedBranchTest, EqualsForwardOnEveryHead) {
   // Large plane values so that the heads are far from their bias-only output.
   const NeuralGraspnessField field = MakeField(SmallConfig(/*init_std=*/0.5f));
   const std::vector<Vec3f> pts = TestPoints(field.bounds_W(), 1000, 3);
@@ -69,7 +72,7 @@ TEST(FoldedBranchTest, EqualsForwardOnEveryHead) {
   }
 }
 
-TEST(FoldedBranchTest, EqualsForwardOnGraspNetShapesForAnyCount) {
+TEST_P(FoldedBranchTest, EqualsForwardOnGraspNetShapesForAnyCount) {
   FieldConfig c;
   c.init_std = 0.3f;
   const NeuralGraspnessField field = MakeField(c);
@@ -82,7 +85,7 @@ TEST(FoldedBranchTest, EqualsForwardOnGraspNetShapesForAnyCount) {
   }
 }
 
-TEST(FoldedBranchTest, IsASnapshotOfTheFieldWhenFolded) {
+TEST_P(FoldedBranchTest, IsASnapshotOfTheFieldWhenFolded) {
   NeuralGraspnessField field = MakeField(SmallConfig(0.5f));
   const std::vector<Vec3f> pts = TestPoints(field.bounds_W(), 200, 5);
   const FoldedBranch before = FoldedBranch::Fold(field, kGeometryBranch);
@@ -95,6 +98,8 @@ TEST(FoldedBranchTest, IsASnapshotOfTheFieldWhenFolded) {
   EXPECT_TRUE(AllClose(Evaluate(FoldedBranch::Fold(field, kGeometryBranch), pts), new_out, 1e-5,
                        "new snapshot"));
 }
+
+NGF_INSTANTIATE_PER_ISA(FoldedBranchTest);
 
 }  // namespace
 }  // namespace ngf::field

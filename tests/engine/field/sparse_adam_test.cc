@@ -9,6 +9,7 @@
 
 #include "field_test_util.h"
 #include "ngf/reference/field_optim.h"
+#include "testing/isa.h"
 
 namespace ngf::field {
 namespace {
@@ -32,8 +33,10 @@ void Grads(const NeuralGraspnessField& field, const std::vector<Vec3f>& pts, Rng
   out->beta_grad() = static_cast<float>(rng.Uniform(-1, 1));
 }
 
+class SparseAdamIsaTest : public ::ngf::testing::IsaTest {};
+
 // The per-element update against the textbook formula in double.
-TEST(SparseAdamTest, UpdateFollowsTheAdamFormula) {
+TEST_P(SparseAdamIsaTest, UpdateFollowsTheAdamFormula) {
   NeuralGraspnessField field = MakeField(SmallConfig());
   AdamOptions o;
   o.lr = {0, 0, 0, 0.01f, 0};
@@ -56,7 +59,7 @@ TEST(SparseAdamTest, UpdateFollowsTheAdamFormula) {
 
 // On a fixed point set every touched texel is touched at every step: sparse == dense, bit for
 // bit, on everything (untouched texels keep zero moments, so dense leaves them alone too).
-TEST(SparseAdamTest, EqualsDenseOnParametersTouchedEveryStep) {
+TEST_P(SparseAdamIsaTest, EqualsDenseOnParametersTouchedEveryStep) {
   NeuralGraspnessField fs = MakeField(SmallConfig(0.1f));
   NeuralGraspnessField fd = MakeField(SmallConfig(0.1f));
   Rng prng(3);
@@ -91,7 +94,7 @@ TEST(SparseAdamTest, EqualsDenseOnParametersTouchedEveryStep) {
 // Step 1 on points A, step 2 on points B: texels touched only in step 1 keep their step-1
 // values bit for bit under SparseAdam (dense Adam keeps moving them by momentum), never-touched
 // texels keep their initial values, and the texels of step 2 match dense Adam.
-TEST(SparseAdamTest, UntouchedTexelsStayBitIdentical) {
+TEST_P(SparseAdamIsaTest, UntouchedTexelsStayBitIdentical) {
   NeuralGraspnessField fs = MakeField(SmallConfig(0.1f));
   NeuralGraspnessField fd = MakeField(SmallConfig(0.1f));
   const NeuralGraspnessField init = MakeField(SmallConfig(0.1f));
@@ -185,7 +188,7 @@ void StepBothWays(std::vector<FieldGradients>& pa, std::vector<FieldGradients>& 
 // The fused StepAndClear against Reduce into a total + Step: identical parameters and moments
 // over several steps, with parts that touch different texels, a part without graspness
 // gradients, and a phase with frozen groups; the parts end cleared.
-TEST(SparseAdamTest, StepAndClearEqualsReduceThenStep) {
+TEST_P(SparseAdamIsaTest, StepAndClearEqualsReduceThenStep) {
   NeuralGraspnessField fa = MakeField(SmallConfig(0.1f));
   NeuralGraspnessField fb = MakeField(SmallConfig(0.1f));
   SparseAdam aa = *SparseAdam::Create(fa), ab = *SparseAdam::Create(fb);
@@ -238,7 +241,7 @@ TEST(SparseAdamTest, StepAndClearEqualsReduceThenStep) {
 // The same on the GraspNet-size field (≈ 74 k texels per set): StepAndClear scans the stamps
 // in parallel texel ranges and 2048-texel chunks, so texels at those borders and at the set's
 // end are touched directly, by some parts and not others.
-TEST(SparseAdamTest, StepAndClearEqualsReduceThenStepAcrossChunkBorders) {
+TEST_P(SparseAdamIsaTest, StepAndClearEqualsReduceThenStepAcrossChunkBorders) {
   NeuralGraspnessField fa = MakeField(FieldConfig());
   NeuralGraspnessField fb = fa;
   SparseAdam aa = *SparseAdam::Create(fa), ab = *SparseAdam::Create(fb);
@@ -279,7 +282,7 @@ TEST(SparseAdamTest, StepAndClearEqualsReduceThenStepAcrossChunkBorders) {
 
 // lr = 0 freezes a group: parameters, moments and step counter untouched, although the
 // gradients are non-zero.
-TEST(SparseAdamTest, FrozenGroupsAreUnchanged) {
+TEST_P(SparseAdamIsaTest, FrozenGroupsAreUnchanged) {
   NeuralGraspnessField field = MakeField(SmallConfig(0.1f));
   const NeuralGraspnessField init = field;
   Rng prng(4);
@@ -360,6 +363,8 @@ TEST(SparseAdamTest, ResetZeroesState) {
     for (float v : adam.state().decoder_v(b)) ASSERT_EQ(v, 0.0f);
   }
 }
+
+NGF_INSTANTIATE_PER_ISA(SparseAdamIsaTest);
 
 }  // namespace
 }  // namespace ngf::field

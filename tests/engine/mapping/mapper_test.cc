@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "testing/isa.h"
 #include "testing/sphere_scene.h"
 
 namespace ngf::mapping {
@@ -87,7 +88,9 @@ TEST(MapperTest, RejectsBadFramesAndKeepsState) {
   EXPECT_EQ((*mapper)->keyframes().size(), 1u);
 }
 
-TEST(MapperTest, LossDecreasesAndGraspnessIsLearned) {
+class MapperIsaTest : public ::ngf::testing::IsaTest {};
+
+TEST_P(MapperIsaTest, LossDecreasesAndGraspnessIsLearned) {
   auto mapper = Mapper::Create(SmallConfig());
   ASSERT_TRUE(mapper.ok());
   SphereScene scene;
@@ -101,7 +104,7 @@ TEST(MapperTest, LossDecreasesAndGraspnessIsLearned) {
   EXPECT_LT(st->phase_b.last_loss, st->phase_b.first_loss);
 }
 
-TEST(MapperTest, SameSeedSameResult) {
+TEST_P(MapperIsaTest, SameSeedSameResult) {
   SphereScene scene;
   const RgbdFrame f = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
   for (int slots : {1, 2}) {
@@ -126,7 +129,7 @@ TEST(MapperTest, SameSeedSameResult) {
 // measured one, < 2 mm on interior pixels of the 160×90 views (≈ 1.4 mm with
 // the defaults; ESLAM's α and centre weight give ≈ 3.5 mm), and so does the
 // TSDF zero crossing.
-TEST(MapperTest, SingleSphereOverfitsDepth) {
+TEST_P(MapperIsaTest, SingleSphereOverfitsDepth) {
   MapperConfig cfg = SmallConfig();
   cfg.first_view_iterations = 300;
   cfg.iterations_per_phase = 150;
@@ -183,7 +186,7 @@ namespace {
 
 // Skipping colour / graspness at samples of negligible weight changes the
 // training only slightly; 0 evaluates every sample.
-TEST(MapperTest, HeadWeightThresholdIsANearlyExactShortcut) {
+TEST_P(MapperIsaTest, HeadWeightThresholdIsANearlyExactShortcut) {
   SphereScene scene;
   const RgbdFrame f = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
   const FloatImage target = ObjectTarget(f, 0.8f);
@@ -211,7 +214,7 @@ TEST(MapperTest, HeadWeightThresholdIsANearlyExactShortcut) {
 
 // Phase B's early termination skips geometry past the point where a ray is
 // opaque, and changes nothing the graspness head sees.
-TEST(MapperTest, PhaseBEarlyTerminationChangesNothing) {
+TEST_P(MapperIsaTest, PhaseBEarlyTerminationChangesNothing) {
   SphereScene scene;
   const RgbdFrame f0 = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
   const RgbdFrame f1 = scene.Render(LookAt(Vec3d(0.05, 0.25, 0.3), Vec3d(0, 0, 0.03)), 8);
@@ -244,7 +247,7 @@ TEST(MapperTest, PhaseBEarlyTerminationChangesNothing) {
 
 // After Observe the mapper holds the geometry folded as phase A left it (the
 // TSDF phase B, the mesh refresh and Render read); mutable access drops it.
-TEST(MapperTest, FoldedGeometryFollowsTheField) {
+TEST_P(MapperIsaTest, FoldedGeometryFollowsTheField) {
   auto mapper = Mapper::Create(SmallConfig());
   ASSERT_TRUE(mapper.ok());
   EXPECT_EQ((*mapper)->folded_geometry(), nullptr);
@@ -276,7 +279,7 @@ TEST(MapperTest, FoldedGeometryFollowsTheField) {
 // within the bound (40 samples × threshold × max |value|) of the exact render,
 // and far fewer samples reach the heads (it is faster: render_ms in
 // `ngf bench observe`).
-TEST(MapperTest, RenderHeadThresholdIsABoundedShortcut) {
+TEST_P(MapperIsaTest, RenderHeadThresholdIsABoundedShortcut) {
   auto mapper = Mapper::Create(SmallConfig());
   ASSERT_TRUE(mapper.ok());
   SphereScene scene;
@@ -312,7 +315,7 @@ TEST(MapperTest, RenderHeadThresholdIsABoundedShortcut) {
 // Skipping the geometry backward of samples with a negligible gradient skips
 // most samples after the first view and changes the training only slightly;
 // 0 back-propagates every sample.
-TEST(MapperTest, GeometryBackwardSkipIsANearlyExactShortcut) {
+TEST_P(MapperIsaTest, GeometryBackwardSkipIsANearlyExactShortcut) {
   SphereScene scene;
   const RgbdFrame f0 = scene.Render(LookAt(Vec3d(0.25, 0.05, 0.3), Vec3d(0, 0, 0.03)), 8);
   const RgbdFrame f1 = scene.Render(LookAt(Vec3d(0.05, 0.25, 0.3), Vec3d(0, 0, 0.03)), 8);
@@ -350,6 +353,8 @@ TEST(MapperTest, GeometryBackwardSkipIsANearlyExactShortcut) {
   EXPECT_NE(m.status().message().find("geometry_backward_skip"), std::string::npos);
   EXPECT_NE(m.status().message().find("1.5"), std::string::npos);
 }
+
+NGF_INSTANTIATE_PER_ISA(MapperIsaTest);
 
 }  // namespace
 }  // namespace ngf::mapping

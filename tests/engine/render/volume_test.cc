@@ -8,6 +8,7 @@
 
 #include "ngf/core/random.h"
 #include "ngf/render/losses.h"
+#include "testing/isa.h"
 
 namespace ngf::render {
 namespace {
@@ -65,10 +66,12 @@ std::vector<double> ReferenceWeights(const RayCase& r) {
   return w;
 }
 
-TEST(VolumeRenderTest, WeightsEqualTheScalarDoubleReference) {
+class VolumeRenderTest : public ::ngf::testing::IsaTest {};
+
+TEST_P(VolumeRenderTest, WeightsEqualTheScalarDoubleReference) {
   for (int n : {1, 2, 40, 64, 65, 300}) {
     for (float spacing : {0.0f, 0.04f}) {
-      SCOPED_TRACE(testing::Message() << "n=" << n << " spacing=" << spacing);
+      SCOPED_TRACE(::testing::Message() << "n=" << n << " spacing=" << spacing);
       RayCase r = MakeRay(n, n, 0.4f);
       r.spacing = spacing;
       r.s[0] = 40.0f;  // exp(β·s) overflows to inf: σ = 0, α = 0
@@ -86,7 +89,7 @@ TEST(VolumeRenderTest, WeightsEqualTheScalarDoubleReference) {
   }
 }
 
-TEST(VolumeRenderTest, WeightsAreATerminationDistribution) {
+TEST_P(VolumeRenderTest, WeightsAreATerminationDistribution) {
   const RayCase r = MakeRay(1);
   std::vector<float> w(r.t.size());
   const RayRender out = RenderRay(r.t, r.s, {}, {}, r.beta, 0, absl::MakeSpan(w));
@@ -100,7 +103,7 @@ TEST(VolumeRenderTest, WeightsAreATerminationDistribution) {
 // (unit spacing) stops the ray ≈ τ·ln(β)/β ≈ 9 mm in front of the surface;
 // the spacing-aware α (δ in units of τ) makes the termination density the
 // logistic one centred on it, so the depth is within 1 mm.
-TEST(VolumeRenderTest, SpacingAwareAlphaIsUnbiasedOnALinearSdf) {
+TEST_P(VolumeRenderTest, SpacingAwareAlphaIsUnbiasedOnALinearSdf) {
   const float tau = 0.04f, beta = 10;
   std::vector<float> t, s;
   for (float z = 0.30f; z < 0.70f; z += 0.002f) {
@@ -116,7 +119,7 @@ TEST(VolumeRenderTest, SpacingAwareAlphaIsUnbiasedOnALinearSdf) {
 }
 
 // With samples exactly one spacing unit apart, both α agree.
-TEST(VolumeRenderTest, SpacingAwareAlphaAtUnitSpacingIsEslam) {
+TEST_P(VolumeRenderTest, SpacingAwareAlphaAtUnitSpacingIsEslam) {
   RayCase r = MakeRay(7);
   std::vector<float> w0(r.t.size()), w1(r.t.size());
   RenderRay(r.t, r.s, {}, {}, r.beta, 0, absl::MakeSpan(w0));
@@ -124,7 +127,7 @@ TEST(VolumeRenderTest, SpacingAwareAlphaAtUnitSpacingIsEslam) {
   for (size_t i = 0; i < r.t.size(); ++i) EXPECT_NEAR(w0[i], w1[i], 1e-4f) << i;
 }
 
-TEST(VolumeRenderTest, BackwardMatchesFiniteDifferences) {
+TEST_P(VolumeRenderTest, BackwardMatchesFiniteDifferences) {
   for (uint64_t seed : {2, 3, 4, 12, 13, 14}) {
     // Seeds ≥ 10: jittered samples and the spacing-aware α; 14: a ray longer than
     // kMaxRaySamples (the backward's heap buffers).
@@ -201,6 +204,8 @@ TEST(LossTest, SquaredErrorGradient) {
   EXPECT_NEAR(term, 0.04 / 4, 1e-7);
   EXPECT_NEAR(g, 2 * 0.1 * 0.2 / 4, 1e-7);
 }
+
+NGF_INSTANTIATE_PER_ISA(VolumeRenderTest);
 
 }  // namespace
 }  // namespace ngf::render

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "ngf/core/cpu.h"
 
 namespace ngf::bench {
 
@@ -21,9 +22,14 @@ struct BenchOptions {
   std::map<std::string, std::string> extra;  // benchmark-specific --key=value flags
 };
 
-// Prints "RESULT <name> k=v ..." to `out` with the pairs in the given order.
+// Prints "RESULT <name> k=v ..." to `out` with the pairs in the given order, then
+// isa=<ActiveIsa()> (unless the pairs name an isa) and cpu=<HostCpu().Tag()>.
 void PrintResult(std::ostream& out, const std::string& name,
                  const std::vector<std::pair<std::string, std::string>>& kv);
+// With `--isa all` (field and observe): every runnable kernel ISA, best first, which the
+// benchmark runs in turns; otherwise empty (the benchmark runs the active ISA once; `ngf bench
+// --isa X` sets it for the whole run).
+std::vector<Isa> IsasToCompare(const BenchOptions& options);
 // Formats a double with `digits` decimals.
 std::string Fixed(double value, int digits = 3);
 // Median of `values` (mean of the middle two for even sizes; 0 when empty).

@@ -36,6 +36,7 @@
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
 #include "ngf/core/bounds.h"
+#include "ngf/core/cpu.h"
 #include "ngf/core/types.h"
 #include "ngf/field/feature_planes.h"
 #include "ngf/field/field_config.h"
@@ -48,6 +49,10 @@ namespace ngf::field {
 enum Branch : int { kGeometryBranch = 0, kAppearanceBranch = 1, kGraspnessBranch = 2 };
 inline constexpr int kNumBranches = 3;
 const char* BranchName(int branch);  // "geometry", "appearance", "graspness"
+
+// The ISA of the kernels the field runs now (Forward, Backward, FieldGradients, FoldedBranch,
+// SparseAdam): ngf::ActiveIsa() when this build has its kernels.
+Isa KernelIsa();
 
 // Bitmask of heads.
 using HeadMask = uint32_t;

@@ -14,8 +14,12 @@
 #define NGF_RENDER_VOLUME_H_
 
 #include "absl/types/span.h"
+#include "ngf/core/cpu.h"
 
 namespace ngf::render {
+
+// The ISA of the rendering kernels in use (ngf::ActiveIsa() when this build has its kernels).
+Isa KernelIsa();
 
 // Most samples a ray may have.
 inline constexpr int kMaxRaySamples = 256;

@@ -15,3 +15,9 @@ const FoldedKernels& ActiveFoldedKernels() { return NGF_ACTIVE_KERNEL_TABLE(kFol
 const AdamKernels& ActiveAdamKernels() { return NGF_ACTIVE_KERNEL_TABLE(kAdamKernels); }
 
 }  // namespace ngf::field::internal
+
+namespace ngf::field {
+
+Isa KernelIsa() { return *ParseIsa(internal::ActiveTileKernels().isa); }
+
+}  // namespace ngf::field

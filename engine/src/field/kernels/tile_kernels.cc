@@ -36,15 +36,20 @@ void ComputeCorners(const PlaneMap* maps, const double (*coord)[kMaxTile], int n
     float* __restrict w01 = c->w[2][p];
     float* __restrict w11 = c->w[3][p];
     uint32_t* __restrict base = c->base[p];
-    const int last_u = m.width - 2, last_v = static_cast<int>(m.max_v) - 1;
+    // The map in locals: the stores below could alias `maps` for all the compiler knows, and
+    // re-reading its fields inside the loop would keep it from vectorising.
+    const double lo_u = m.lo_u, lo_v = m.lo_v, scale_u = m.scale_u, scale_v = m.scale_v;
+    const double max_u = m.max_u, max_v = m.max_v;
+    const int width = m.width, last_u = m.width - 2, last_v = static_cast<int>(m.max_v) - 1;
+    const uint32_t offset = m.offset;
     // Branch-free over contiguous arrays (every load unconditional), so it vectorises.
     for (int j = 0; j < n; ++j) {
-      double u = (pu[j] - m.lo_u) * m.scale_u;
-      double v = (pv[j] - m.lo_v) * m.scale_v;
+      double u = (pu[j] - lo_u) * scale_u;
+      double v = (pv[j] - lo_v) * scale_v;
       u = u > 0 ? u : 0;
       v = v > 0 ? v : 0;
-      u = u < m.max_u ? u : m.max_u;
-      v = v < m.max_v ? v : m.max_v;
+      u = u < max_u ? u : max_u;
+      v = v < max_v ? v : max_v;
       int iu = static_cast<int>(u), iv = static_cast<int>(v);
       iu = iu < last_u ? iu : last_u;
       iv = iv < last_v ? iv : last_v;
@@ -53,7 +58,7 @@ void ComputeCorners(const PlaneMap* maps, const double (*coord)[kMaxTile], int n
       w10[j] = fu * (1 - fv);
       w01[j] = (1 - fu) * fv;
       w11[j] = fu * fv;
-      base[j] = m.offset + static_cast<uint32_t>(iv * m.width + iu);
+      base[j] = offset + static_cast<uint32_t>(iv * width + iu);
     }
   }
 }
@@ -163,8 +168,9 @@ void WeightGrad(const float* d, const float* x, float* dw, float* db, int n) {
   for (int q = 0; q < kHP; ++q) Store(db + q * kLanes, Load(db + q * kLanes) + (s0[q] + s1[q]));
 }
 
-// Samples × native output vectors per register block of Layer1InputGrad (8 accumulators).
-constexpr int kInputGradSamples = kBytes == 64 ? 2 : 1;
+// Samples × native output vectors per register block of Layer1InputGrad (8 accumulators; two
+// samples share each weight load).
+constexpr int kInputGradSamples = 2;
 constexpr int kInputGradParts = kF / kLanes;
 constexpr int kInputGradChunk =
     kInputGradParts < 8 / kInputGradSamples ? kInputGradParts : 8 / kInputGradSamples;
@@ -262,14 +268,13 @@ void DecoderBackward(const float* params, float* dparams, int out_dim, int n, co
   }
 }
 
-// acc[0..kC) ← (keep ? acc : 0) + w·d, branch-free: the accumulators are loaded unconditionally
-// and blended (a stale texel's first touch in an epoch reads zeros instead of its old values).
+// acc[0..kC) ← (keep ? acc : 0) + w·d, branch-free (a stale texel's first touch in an epoch
+// reads zeros instead of its old values; LoadIf does not wait for its cold line then).
 NGF_KERNEL_INLINE void AccumulateTexel(float* __restrict acc, bool keep, float w,
                                        const float* __restrict d) {
-  const VI mask = MaskOf(keep);
   const VF ws = Splat(w);
   for (int q = 0; q < kCP; ++q) {
-    const VF a = KeepIf(mask, Load(acc + q * kLanes));
+    const VF a = LoadIf(keep, acc + q * kLanes);
     Store(acc + q * kLanes, Fma(ws, Load(d + q * kLanes), a));
   }
 }

@@ -9,3 +9,9 @@ NGF_DECLARE_KERNEL_TABLE(VolumeKernels, kVolumeKernels)
 const VolumeKernels& ActiveVolumeKernels() { return NGF_ACTIVE_KERNEL_TABLE(kVolumeKernels); }
 
 }  // namespace ngf::render::internal
+
+namespace ngf::render {
+
+Isa KernelIsa() { return *ParseIsa(internal::ActiveVolumeKernels().isa); }
+
+}  // namespace ngf::render
