@@ -22,6 +22,11 @@ set(NGF_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Path of the share
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_SOURCE_DIR}/cmake")
 
 add_compile_options(-Wall -Wextra)
+# No implicit FMA contraction (GCC contracts a·b + c by default whenever the target has FMA,
+# also in ISO mode): results then do not depend on -march (the default baseline build, an
+# NGF_NATIVE build and the -march=x86-64-v3 CI tree compute the same), and the kernels use FMA
+# exactly where they say so (engine/src/core/kernel_simd.h).
+add_compile_options(-ffp-contract=off)
 if(NGF_NATIVE)
   add_compile_options(-march=native)
 endif()
