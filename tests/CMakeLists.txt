@@ -1,7 +1,9 @@
 # One GoogleTest executable per folder under tests/ that holds *_test.cc files;
-# ctest runs every test case (gtest_discover_tests).
+# ctest runs every test case (gtest_discover_tests). NGF_TEST_FOLDERS limits the build to some
+# folders (the second CI tree builds only the kernel suites).
 include(GoogleTest)
-
+set(NGF_TEST_FOLDERS "" CACHE STRING
+    "Test folders to build, relative to tests/ (e.g. engine/field;engine/render); empty: all")
 
 add_library(ngf_testing STATIC testing/test_paths.cc testing/sphere_scene.cc testing/isa.cc
                            testing/cli_runner.cc)
@@ -19,11 +21,14 @@ list(REMOVE_DUPLICATES NGF_TEST_DIRS)
 
 foreach(dir ${NGF_TEST_DIRS})
   file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${dir})
+  if(NGF_TEST_FOLDERS AND NOT rel IN_LIST NGF_TEST_FOLDERS)
+    continue()
+  endif()
   string(REPLACE "/" "_" name ${rel})
   file(GLOB srcs CONFIGURE_DEPENDS ${dir}/*_test.cc)
   add_executable(${name}_test ${srcs})
   target_link_libraries(${name}_test PRIVATE ngf_testing ngf_engine GTest::gtest_main TBB::tbb)
-  if(TARGET ngf_cli_lib)
+  if(rel STREQUAL "clients")  # the CLI's commands, driven in-process
     target_link_libraries(${name}_test PRIVATE ngf_cli_lib)
   endif()
   if(name STREQUAL "engine_core")
@@ -32,3 +37,12 @@ foreach(dir ${NGF_TEST_DIRS})
   endif()
   gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+
+# The per-ISA kernel copies stay apart from the baseline code (tests/isa_isolation_test.sh):
+# only meaningful when the rest of the build is baseline x86-64.
+if(NGF_KERNEL_ISAS MATCHES "avx" AND NOT NGF_NATIVE AND NOT CMAKE_CXX_FLAGS MATCHES "-march"
+   AND TARGET ngf AND TARGET engine_field_test)
+  add_test(NAME IsaIsolation.KernelSymbolsAndBaselineCode
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/isa_isolation_test.sh ${CMAKE_BINARY_DIR}
+                   $<TARGET_FILE:ngf> $<TARGET_FILE:engine_field_test>)
+endif()

@@ -10,12 +10,12 @@
 #ifdef NGF_KERNELS_AVX2
 #define NGF_KERNEL_TABLE_AVX2(name) (&avx2::name)
 #else
-#define NGF_KERNEL_TABLE_AVX2(name) nullptr
+#define NGF_KERNEL_TABLE_AVX2(name) static_cast<decltype(&generic::name)>(nullptr)
 #endif
 #ifdef NGF_KERNELS_AVX512
 #define NGF_KERNEL_TABLE_AVX512(name) (&avx512::name)
 #else
-#define NGF_KERNEL_TABLE_AVX512(name) nullptr
+#define NGF_KERNEL_TABLE_AVX512(name) static_cast<decltype(&generic::name)>(nullptr)
 #endif
 
 // Declares the per-ISA tables `name` of type `Type` in the current namespace's generic, avx2 and
