@@ -16,6 +16,7 @@
 #include "ngf/field/field.h"
 #include "ngf/field/sparse_adam.h"
 #include "ngf/reference/field_optim.h"
+#include "ngf/reference/gradient_checker.h"
 #include "ngf/reference/reference_field.h"
 #include "testing/isa.h"
 
@@ -257,47 +258,31 @@ TEST_P(FastGradientTest, FloatFiniteDifferences) {
   FieldGradients grads(field);
   field.Backward(ws, batch.grads(), &grads);
   // Central differences in float with steps h = 1e-3 and h/4. A ReLU kink within the step
-  // makes the loss non-smooth there, which shows as disagreement between the two steps (by more
-  // than a quarter of the tolerance): such parameters are skipped and counted (they must stay
-  // rare). Float rounding of the loss (≈ 1e-7 relative) over h/4 stays near 1e-4 absolute.
-  int checked = 0, kinks = 0;
-  auto fd_at = [&](float* param, float h) {
-    const float saved = *param;
-    *param = saved + h;
-    const float up = *param;
-    const double lp = loss();
-    *param = saved - h;
-    const float down = *param;
-    const double lm = loss();
-    *param = saved;
-    return (lp - lm) / (double(up) - down);
-  };
-  auto check = [&](float* param, double analytic, const std::string& what) {
-    const double tol = 2e-3 + 1e-2 * std::abs(analytic);
-    const double fd = fd_at(param, 1e-3f), fd4 = fd_at(param, 2.5e-4f);
-    if (std::abs(fd - fd4) > tol / 4) {
-      ++kinks;
-      return;
-    }
-    ++checked;
-    EXPECT_NEAR(fd4, analytic, tol) << what << " fd(h)=" << fd;
-  };
+  // makes the loss non-smooth there, which shows as disagreement between the two steps: such
+  // parameters are skipped and counted (they must stay rare). Float rounding of the loss
+  // (≈ 1e-7 relative) over h/4 stays near 1e-4 absolute.
+  reference::GradientChecker check(loss, {.step = 1e-3,
+                                          .abs_tol = 2e-3,
+                                          .rel_tol = 1e-2,
+                                          .kink_ratio = 0.25,
+                                          .max_kink_fraction = 0.1,
+                                          .min_checked = 100});
   for (int b = 0; b < kNumBranches; ++b) {
     const auto touched = grads.touched_texels(b);
     ASSERT_FALSE(touched.empty());
     for (size_t k = 0; k < touched.size(); k += touched.size() / 10 + 1) {
       const size_t i = size_t{touched[k]} * kChannels + k % kChannels;
-      check(&field.planes(b).data()[i], grads.plane_grad(b)[i],
-            absl::StrCat(BranchName(b), " plane value ", i));
+      check.Check(&field.planes(b).data()[i], grads.plane_grad(b)[i],
+                  absl::StrCat(BranchName(b), " plane value ", i));
     }
     for (int i = 0; i < field.decoder(b).num_params(); i += 37) {
-      check(&field.decoder(b).params()[i], grads.decoder_grad(b)[i],
-            absl::StrCat(BranchName(b), " decoder param ", i));
+      check.Check(&field.decoder(b).params()[i], grads.decoder_grad(b)[i],
+                  absl::StrCat(BranchName(b), " decoder param ", i));
     }
   }
-  EXPECT_GT(checked, 100);
-  EXPECT_LE(kinks, checked / 10);
-  std::printf("float FD: %d parameters checked, %d skipped at ReLU kinks\n", checked, kinks);
+  EXPECT_TRUE(check.status().ok()) << check.status();
+  std::printf("float FD: %d parameters checked, %d skipped at ReLU kinks\n", check.checked(),
+              check.kinks());
 }
 
 std::vector<uint32_t> SortedTouched(const FieldGradients& g, int b) {

@@ -9,7 +9,9 @@
 #include <cmath>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "field_test_util.h"
+#include "ngf/reference/gradient_checker.h"
 #include "ngf/reference/reference_field.h"
 
 namespace ngf::field {
@@ -56,23 +58,15 @@ ReferenceField::Gradients Analytic(const ReferenceField& ref, const std::vector<
   return g;
 }
 
-constexpr double kH = 1e-6;
-
+// Central differences in double, h = 1e-6 (see the file comment for the tolerance).
 ::testing::AssertionResult CheckParam(ReferenceField& ref, std::vector<double>& params, size_t i,
                                       double analytic, const std::vector<Sample>& samples,
                                       HeadMask heads) {
-  const double saved = params[i];
-  params[i] = saved + kH;
-  const double lp = Loss(ref, samples, heads);
-  params[i] = saved - kH;
-  const double lm = Loss(ref, samples, heads);
-  params[i] = saved;
-  const double fd = (lp - lm) / (2 * kH);
-  if (std::abs(fd - analytic) <= 1e-6 * (std::abs(analytic) + 1e-3)) {
-    return ::testing::AssertionSuccess();
-  }
-  return ::testing::AssertionFailure()
-         << "param " << i << ": finite difference " << fd << " vs analytic " << analytic;
+  reference::GradientChecker check([&] { return Loss(ref, samples, heads); },
+                                   {.step = 1e-6, .abs_tol = 1e-9, .rel_tol = 1e-6});
+  check.Check(&params[i], analytic, absl::StrCat("param ", i));
+  if (check.status().ok()) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << check.status().message();
 }
 
 class ReferenceGradientTest : public ::testing::TestWithParam<int> {};

@@ -6,7 +6,9 @@
 #include <cmath>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "ngf/core/random.h"
+#include "ngf/reference/gradient_checker.h"
 #include "ngf/render/losses.h"
 #include "testing/isa.h"
 
@@ -144,22 +146,17 @@ TEST_P(VolumeRenderTest, BackwardMatchesFiniteDifferences) {
     const float dbeta =
         RenderRayBackward(r.t, r.s, r.rgb, r.g, r.beta, r.spacing, w, k, absl::MakeSpan(ds),
                           absl::MakeSpan(drgb), absl::MakeSpan(dg));
-    const float h = 1e-3f;
-    auto fd = [&](float* x) {
-      const float x0 = *x;
-      *x = x0 + h;
-      const double lp = Loss(r, k);
-      *x = x0 - h;
-      const double lm = Loss(r, k);
-      *x = x0;
-      return (lp - lm) / (2 * h);
-    };
+    auto loss = [&] { return Loss(r, k); };
+    reference::GradientChecker sdf_beta(loss, {.step = 1e-3, .abs_tol = 2e-3, .rel_tol = 2e-2});
+    reference::GradientChecker values(loss, {.step = 1e-3, .abs_tol = 1e-3});
     for (size_t i = 0; i < r.t.size(); ++i) {
-      EXPECT_NEAR(ds[i], fd(&r.s[i]), 2e-3 + 2e-2 * std::abs(ds[i])) << "sdf " << i;
-      EXPECT_NEAR(dg[i], fd(&r.g[i]), 1e-3) << "grasp " << i;
-      EXPECT_NEAR(drgb[3 * i + 1], fd(&r.rgb[3 * i + 1]), 1e-3) << "rgb " << i;
+      sdf_beta.Check(&r.s[i], ds[i], absl::StrCat("sdf ", i));
+      values.Check(&r.g[i], dg[i], absl::StrCat("grasp ", i));
+      values.Check(&r.rgb[3 * i + 1], drgb[3 * i + 1], absl::StrCat("rgb ", i));
     }
-    EXPECT_NEAR(dbeta, fd(&r.beta), 2e-3 + 2e-2 * std::abs(dbeta));
+    sdf_beta.Check(&r.beta, dbeta, "beta");
+    EXPECT_TRUE(sdf_beta.status().ok()) << "seed " << seed << ": " << sdf_beta.status();
+    EXPECT_TRUE(values.status().ok()) << "seed " << seed << ": " << values.status();
   }
 }
 
@@ -181,15 +178,9 @@ TEST(LossTest, SdfLossGradientsMatchFiniteDifferences) {
   std::vector<float> d(r.t.size(), 0.0f);
   LossTerms terms;
   AccumulateSdfLoss(r.t, r.s, D, tau, counts, w, &terms, absl::MakeSpan(d));
-  for (size_t i = 0; i < r.t.size(); ++i) {
-    const float s0 = r.s[i], h = 1e-3f;
-    r.s[i] = s0 + h;
-    const double lp = total();
-    r.s[i] = s0 - h;
-    const double lm = total();
-    r.s[i] = s0;
-    EXPECT_NEAR(d[i], (lp - lm) / (2 * h), 1e-3 + 1e-2 * std::abs(d[i])) << "sample " << i;
-  }
+  reference::GradientChecker check(total, {.step = 1e-3, .abs_tol = 1e-3, .rel_tol = 1e-2});
+  for (size_t i = 0; i < r.t.size(); ++i) check.Check(&r.s[i], d[i], absl::StrCat("sample ", i));
+  EXPECT_TRUE(check.status().ok()) << check.status();
   // Behind the surface band nothing is penalised; a ray without depth adds nothing.
   EXPECT_EQ(ClassifySample(D + 2 * tau, D, tau), SampleKind::kNone);
   LossTerms none;
