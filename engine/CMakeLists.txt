@@ -72,7 +72,7 @@ ngf_module(render
   SOURCES losses.cc rays.cc samplers.cc volume.cc kernels/dispatch.cc
   KERNELS kernels/volume_kernels.cc)
 ngf_module(mapping
-  SOURCES field_mesh.cc keyframes.cc mapper.cc
+  SOURCES field_mesh.cc keyframes.cc mapper.cc train_batch.cc train_tile.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(graspness)
 ngf_module(grasp

@@ -10,6 +10,8 @@
 
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
+#include "ngf/mapping/train_batch.h"
+#include "ngf/mapping/train_tile.h"
 #include "ngf/render/rays.h"
 #include "ngf/render/samplers.h"
 #include "ngf/render/volume.h"
@@ -21,126 +23,14 @@ using field::FieldGradients;
 using field::FieldWorkspace;
 using field::kMaxTile;
 
-// One training ray: origin/direction, measured depth (0 = none), targets,
-// and its samples (offset into the batch's sample array).
-struct TrainRay {
-  Vec3f origin, direction;
-  float depth = 0;
-  float rgb[3] = {0, 0, 0};
-  bool has_rgb = false;
-  float grasp = 0;
-  bool has_grasp = false;
-  float t0 = 0, t1 = 0;  // box interval
-  float guide = 0;       // sampling guide: the depth, or the mesh hit (0 = none)
-  uint32_t first_sample = 0;
-};
-
-// Sets the guide of every ray without depth to its mesh hit (0 on a miss).
-void GuideRaysWithoutDepth(const geometry::RayScene& mesh, std::vector<TrainRay>* rays) {
-  std::vector<Vec3f> o, d;
-  std::vector<float> t0, t1, hit;
-  std::vector<size_t> index;
-  for (size_t i = 0; i < rays->size(); ++i) {
-    const TrainRay& r = (*rays)[i];
-    if (r.depth > 0) continue;
-    index.push_back(i);
-    o.push_back(r.origin);
-    d.push_back(r.direction);
-    t0.push_back(r.t0);
-    t1.push_back(r.t1);
-  }
-  if (index.empty()) return;
-  hit.resize(index.size());
-  render::SurfaceGuideDepths(mesh, o, d, t0, t1, absl::MakeSpan(hit));
-  for (size_t j = 0; j < index.size(); ++j) (*rays)[index[j]].guide = hit[j];
-}
-
-struct Batch {
-  std::vector<TrainRay> rays;
-  std::vector<float> t;  // samples, samples_per_ray per ray
-  int samples_per_ray = 0;
-  render::LossCounts counts;
-};
-
-// Per task slot: workspace, gradients and a loss accumulator.
+// Per task slot: the tile step's scratch and the slot's gradient accumulators.
 struct Slot {
-  FieldWorkspace ws;      // geometry at every sample
-  FieldWorkspace ws_aux;  // colour or graspness at the selected samples
+  TileSlot tile;
   std::unique_ptr<FieldGradients> grads;
-  render::LossTerms terms;
-  int64_t samples = 0, head_samples = 0, backward_samples = 0;
 };
 
 // Iterations whose rays and samples are drawn together (in parallel).
 constexpr int kDrawChunk = 10;
-
-// Draws one iteration's training rays (config.rays_per_iteration spread evenly
-// over the window's keyframes, pixels uniform with replacement) and their
-// samples into *batch, from the stream `seed`: pixel draws from Rng(seed), the
-// samples of ray i from Rng(DeriveSeed(seed, i + 1)). Rays without depth take
-// their sampling guide from `guide` (null: none).
-void DrawBatch(const std::vector<Keyframe>& keyframes, const std::vector<int>& window,
-               const Bounds3f& box, const geometry::RayScene* guide, const MapperConfig& config,
-               bool grasp_phase, uint64_t seed, Batch* batch) {
-  const float tau = config.truncation_m;
-  const int spr = config.n_stratified + config.n_surface;
-  batch->samples_per_ray = spr;
-  batch->rays.clear();
-  batch->t.clear();
-  batch->counts = render::LossCounts();
-  Rng rng(seed);
-  const int per_frame = std::max(1, config.rays_per_iteration / static_cast<int>(window.size()));
-  for (int k : window) {
-    const Keyframe& kf = keyframes[k];
-    for (int r = 0; r < per_frame; ++r) {
-      const int u = static_cast<int>(rng.UniformInt(kf.intrinsics.width));
-      const int v = static_cast<int>(rng.UniformInt(kf.intrinsics.height));
-      const render::Ray ray = render::PixelRay(kf.intrinsics, kf.T_W_C, u, v);
-      float t0, t1;
-      if (!render::IntersectBox(ray.origin, ray.direction, box, &t0, &t1)) continue;
-      const float D = kf.depth_m(u, v);
-      if (D > 0 && t1 < D) continue;  // depth beyond the box
-      TrainRay tr;
-      tr.origin = ray.origin;
-      tr.direction = ray.direction;
-      tr.depth = D;
-      tr.t0 = t0;
-      tr.t1 = t1;
-      tr.guide = D;
-      if (!kf.rgb.empty()) {
-        for (int c = 0; c < 3; ++c) tr.rgb[c] = kf.rgb.at(u, v, c) / 255.0f;
-        tr.has_rgb = true;
-      }
-      if (kf.has_graspness()) {
-        tr.grasp = D > 0 ? kf.graspness(u, v) : 0.0f;
-        tr.has_grasp = true;
-      }
-      batch->rays.push_back(tr);
-    }
-  }
-  // Rays without depth sample around the current mesh (Embree), if any.
-  if (guide != nullptr) GuideRaysWithoutDepth(*guide, &batch->rays);
-  batch->t.resize(batch->rays.size() * spr);
-  for (size_t i = 0; i < batch->rays.size(); ++i) {
-    TrainRay& tr = batch->rays[i];
-    tr.first_sample = static_cast<uint32_t>(i * spr);
-    Rng ray_rng(DeriveSeed(seed, i + 1));
-    const absl::Span<float> ts = absl::MakeSpan(batch->t).subspan(tr.first_sample, spr);
-    render::GuidedRaySamples(tr.t0, tr.t1, tr.guide, config.n_stratified, config.n_surface, tau,
-                             &ray_rng, ts);
-    // This ray's share of the SDF-loss normalisers (phase A only).
-    if (!grasp_phase && tr.depth > 0) {
-      render::LossCounts c;
-      c.AddSamples(ts, tr.depth, tau);
-      batch->counts.free_space += c.free_space;
-      batch->counts.center += c.center;
-      batch->counts.tail += c.tail;
-    }
-    batch->counts.depth_rays += tr.depth > 0;
-    batch->counts.color_rays += tr.has_rgb;
-    batch->counts.grasp_rays += tr.has_grasp;
-  }
-}
 
 }  // namespace
 
@@ -298,7 +188,6 @@ absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const Float
 PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool grasp_phase) {
   PhaseStats ps;
   Timer timer;
-  const float tau = config_.truncation_m;
   const int spr = config_.n_stratified + config_.n_surface;
   const int rays_per_tile = std::max(1, kMaxTile / spr);
   const int num_slots =
@@ -306,12 +195,14 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
   if (train_ == nullptr || static_cast<int>(train_->slots.size()) != num_slots) {
     train_ = std::make_unique<TrainBuffers>();
     train_->slots.resize(num_slots);
-    for (Slot& s : train_->slots) s.grads = std::make_unique<FieldGradients>(*field_);
+    for (Slot& s : train_->slots) {
+      s.grads = std::make_unique<FieldGradients>(*field_);
+      s.tile.grads = s.grads.get();
+    }
   }
   std::vector<Slot>& slots = train_->slots;
-  const Bounds3f& box = field_->bounds_W();
-  const render::LossWeights& lw = config_.weights;
-  std::vector<Batch> batches(kDrawChunk);
+  const TileOptions options = TileOptions::FromConfig(config_, grasp_phase);
+  std::vector<TrainBatch> batches(kDrawChunk);
 
   for (int it = 0; it < iterations; ++it) {
     // 1. Rays and samples, drawn for kDrawChunk iterations at a time in
@@ -324,255 +215,56 @@ PhaseStats Mapper::RunPhase(const std::vector<int>& window, int iterations, bool
       std::vector<uint64_t> seeds(m);
       for (uint64_t& sd : seeds) sd = rng_.NextU64();
       tbb::parallel_for(0, m, [&](int j) {
-        DrawBatch(keyframes_, window, box, surface_guide_.get(), config_, grasp_phase, seeds[j],
-                  &batches[j]);
+        DrawTrainBatch(keyframes_, window, field_->bounds_W(), surface_guide_.get(), config_,
+                       grasp_phase, seeds[j], &batches[j]);
       });
     }
-    const Batch& batch = batches[it % kDrawChunk];
+    const TrainBatch& batch = batches[it % kDrawChunk];
     const int num_rays = static_cast<int>(batch.rays.size());
     ps.sampling_s += stage.ElapsedSeconds();
     if (num_rays == 0) continue;
     stage.Reset();
-    const int num_tiles = (num_rays + rays_per_tile - 1) / rays_per_tile;
 
-    // 2. Fused forward → render → loss → backward per tile, static slot partition.
-    const field::HeadMask aux_head = grasp_phase ? field::kGraspness : field::kColor;
-    const float thr = config_.head_weight_threshold;
-    const float spacing = config_.spacing_unit();
-    const double skip = grasp_phase ? 0.0 : config_.geometry_backward_skip;
-    const bool early_stop = grasp_phase && thr > 0 && config_.phase_b_early_termination;
+    // 2. The tile steps (forward → render → loss → backward), tiles round-robin
+    // over the slots (rays are grouped by keyframe, so contiguous halves would
+    // give the slots unequal work); a fixed assignment keeps the result
+    // independent of scheduling.
+    const int num_tiles = (num_rays + rays_per_tile - 1) / rays_per_tile;
     tbb::parallel_for(
         tbb::blocked_range<int>(0, num_slots, 1),
         [&](const tbb::blocked_range<int>& sr) {
           for (int s = sr.begin(); s != sr.end(); ++s) {
-            Slot& slot = slots[s];
+            TileSlot& slot = slots[s].tile;
             slot.terms = render::LossTerms();
             slot.samples = slot.head_samples = slot.backward_samples = 0;
-            Vec3f pts[kMaxTile], sel_pts[kMaxTile];
-            float sdf[kMaxTile], rgb[3 * kMaxTile], grasp[kMaxTile], w[kMaxTile];
-            float d_sdf[kMaxTile], d_rgb[3 * kMaxTile], d_grasp[kMaxTile];
-            float aux[3 * kMaxTile], d_aux[3 * kMaxTile];
-            int sel[kMaxTile], keep[kMaxTile];
-            const int aux_dim = grasp_phase ? 1 : 3;
-            float* aux_full = grasp_phase ? grasp : rgb;
-            float* d_aux_full = grasp_phase ? d_grasp : d_rgb;
-            // Tiles round-robin over the slots (rays are grouped by keyframe,
-            // so contiguous halves would give the slots unequal work); a
-            // fixed assignment keeps the result independent of scheduling.
             for (int tile = s; tile < num_tiles; tile += num_slots) {
               const int r_lo = tile * rays_per_tile;
               const int r_hi = std::min(num_rays, r_lo + rays_per_tile);
-              const int n = (r_hi - r_lo) * spr;
-              for (int r = r_lo; r < r_hi; ++r) {
-                const TrainRay& tr = batch.rays[r];
-                for (int i = 0; i < spr; ++i) {
-                  pts[(r - r_lo) * spr + i] =
-                      tr.origin + batch.t[tr.first_sample + i] * tr.direction;
-                }
-              }
-              auto weights = [&](int r) {
-                const TrainRay& tr = batch.rays[r];
-                const int o = (r - r_lo) * spr;
-                render::RenderRay(absl::MakeConstSpan(batch.t).subspan(tr.first_sample, spr),
-                                  absl::MakeConstSpan(sdf + o, spr), {}, {}, field_->beta(),
-                                  spacing, absl::MakeSpan(w + o, spr));
-              };
-              // Geometry at the samples that can matter; the weights then pick
-              // those whose colour / graspness can (head_weight_threshold).
-              int evaluated = n;
-              if (grasp_phase && !early_stop) {
-                // Geometry frozen: the folded branch, no workspace for a backward.
-                folded_geometry_.Evaluate(absl::MakeConstSpan(pts, n), absl::MakeSpan(sdf, n));
-                for (int r = r_lo; r < r_hi; ++r) weights(r);
-              } else if (!early_stop) {
-                field_->Forward(absl::MakeConstSpan(pts, n), field::kGeometry, slot.ws,
-                                {absl::MakeSpan(sdf, n), {}, {}});
-                for (int r = r_lo; r < r_hi; ++r) weights(r);
+              if (grasp_phase) {
+                TrainGraspnessTile(*field_, folded_geometry_, batch, r_lo, r_hi, options, &slot);
               } else {
-                // Phase B (MapperConfig::phase_b_early_termination): first the
-                // samples up to τ behind each ray's guide, then the rest only of
-                // rays whose transmittance there is still ≥ thr. Past that point
-                // every weight is < thr, so those samples never reach the
-                // graspness head: the result is the same. Geometry is frozen,
-                // so it is evaluated through the folded branch.
-                float part[kMaxTile];
-                int prefix[kMaxTile];
-                int np = 0;
-                for (int r = r_lo; r < r_hi; ++r) {
-                  const TrainRay& tr = batch.rays[r];
-                  const int o = (r - r_lo) * spr;
-                  const float* ts = batch.t.data() + tr.first_sample;
-                  const int pr =
-                      tr.guide > 0
-                          ? static_cast<int>(std::upper_bound(ts, ts + spr, tr.guide + tau) - ts)
-                          : spr;
-                  prefix[r - r_lo] = pr;
-                  for (int i = 0; i < spr; ++i) {
-                    if (i < pr) {
-                      sel_pts[np] = pts[o + i];
-                      keep[np++] = o + i;
-                    } else {
-                      sdf[o + i] = 1.0f;  // placeholder: free space
-                    }
-                  }
-                }
-                folded_geometry_.Evaluate(absl::MakeConstSpan(sel_pts, np),
-                                          absl::MakeSpan(part, np));
-                for (int j = 0; j < np; ++j) sdf[keep[j]] = part[j];
-                int ns = 0;
-                bool more[kMaxTile];
-                for (int r = r_lo; r < r_hi; ++r) {
-                  const int o = (r - r_lo) * spr, pr = prefix[r - r_lo];
-                  weights(r);
-                  double absorbed = 0;
-                  for (int i = 0; i < pr; ++i) absorbed += w[o + i];
-                  more[r - r_lo] = pr < spr && 1.0 - absorbed >= thr;
-                  if (!more[r - r_lo]) continue;
-                  for (int i = pr; i < spr; ++i) {
-                    sel_pts[ns] = pts[o + i];
-                    keep[ns++] = o + i;
-                  }
-                }
-                if (ns > 0) {
-                  folded_geometry_.Evaluate(absl::MakeConstSpan(sel_pts, ns),
-                                            absl::MakeSpan(part, ns));
-                  for (int j = 0; j < ns; ++j) sdf[keep[j]] = part[j];
-                  for (int r = r_lo; r < r_hi; ++r) {
-                    if (more[r - r_lo]) weights(r);
-                  }
-                }
-                evaluated = np + ns;
-              }
-              int m = 0;
-              for (int i = 0; i < n; ++i) {
-                if (thr <= 0 || w[i] >= thr) sel[m++] = i;
-              }
-              slot.samples += evaluated;
-              slot.head_samples += m;
-              std::fill(aux_full, aux_full + aux_dim * n, 0.0f);
-              if (m > 0) {
-                for (int j = 0; j < m; ++j) sel_pts[j] = pts[sel[j]];
-                field::FieldOutputs ao;
-                (grasp_phase ? ao.grasp : ao.rgb) = absl::MakeSpan(aux, aux_dim * m);
-                field_->Forward(absl::MakeConstSpan(sel_pts, m), aux_head, slot.ws_aux, ao);
-                for (int j = 0; j < m; ++j) {
-                  for (int c = 0; c < aux_dim; ++c) {
-                    aux_full[aux_dim * sel[j] + c] = aux[aux_dim * j + c];
-                  }
-                }
-              }
-              std::fill(d_sdf, d_sdf + n, 0.0f);
-              float d_beta = 0;
-              for (int r = r_lo; r < r_hi; ++r) {
-                const TrainRay& tr = batch.rays[r];
-                const int o = (r - r_lo) * spr;
-                absl::Span<const float> ts =
-                    absl::MakeConstSpan(batch.t).subspan(tr.first_sample, spr);
-                absl::Span<const float> s_ray(sdf + o, spr);
-                absl::Span<const float> rgb_ray =
-                    grasp_phase ? absl::Span<const float>()
-                                : absl::Span<const float>(rgb + 3 * o, 3 * spr);
-                absl::Span<const float> g_ray = grasp_phase
-                                                    ? absl::Span<const float>(grasp + o, spr)
-                                                    : absl::Span<const float>();
-                // The weights from the selection pass; only the composite is new.
-                const render::RayRender rr =
-                    render::CompositeRay(ts, absl::MakeConstSpan(w + o, spr), rgb_ray, g_ray);
-                render::RayRenderGrad g;
-                if (grasp_phase) {
-                  if (tr.has_grasp) {
-                    g.graspness =
-                        render::SquaredErrorGrad(rr.graspness, tr.grasp, batch.counts.grasp_rays,
-                                                 lw.graspness, &slot.terms.graspness);
-                  }
-                } else {
-                  render::AccumulateSdfLoss(ts, s_ray, tr.depth, tau, batch.counts, lw, &slot.terms,
-                                            absl::MakeSpan(d_sdf + o, spr));
-                  if (tr.depth > 0) {
-                    g.depth = render::SquaredErrorGrad(rr.depth, tr.depth, batch.counts.depth_rays,
-                                                       lw.depth, &slot.terms.depth);
-                  }
-                  if (tr.has_rgb) {
-                    for (int c = 0; c < 3; ++c) {
-                      g.rgb[c] = render::SquaredErrorGrad(rr.rgb[c], tr.rgb[c],
-                                                          3 * batch.counts.color_rays, lw.color,
-                                                          &slot.terms.color);
-                    }
-                  }
-                }
-                if (grasp_phase) {
-                  // Geometry and β are frozen: only dL/dg_i = dL/dĝ·w_i is needed
-                  // (what RenderRayBackward would give for the graspness).
-                  for (int i = 0; i < spr; ++i) d_grasp[o + i] = g.graspness * w[o + i];
-                  continue;
-                }
-                float ds_render[kMaxTile];
-                d_beta += render::RenderRayBackward(
-                    ts, s_ray, rgb_ray, g_ray, field_->beta(), spacing,
-                    absl::MakeConstSpan(w + o, spr), g, absl::MakeSpan(ds_render, spr),
-                    absl::MakeSpan(d_rgb + 3 * o, 3 * spr), absl::Span<float>());
-                for (int i = 0; i < spr; ++i) d_sdf[o + i] += ds_render[i];
-              }
-              if (!grasp_phase) {
-                // Skip the backward of samples whose pre-tanh gradient is below
-                // skip × the tile's mean (MapperConfig::geometry_backward_skip).
-                int nb = n;
-                if (skip > 0) {
-                  float g[kMaxTile];
-                  double mass = 0;
-                  for (int i = 0; i < n; ++i) {
-                    g[i] = std::abs(d_sdf[i]) * (1.0f - sdf[i] * sdf[i]);
-                    mass += g[i];
-                  }
-                  // A non-finite gradient keeps every sample (it must not
-                  // vanish silently into a skip).
-                  if (std::isfinite(mass)) {
-                    const float cut = static_cast<float>(skip * mass / n);
-                    nb = 0;
-                    for (int i = 0; i < n; ++i) {
-                      if (g[i] >= cut && g[i] > 0) {
-                        keep[nb] = i;
-                        d_sdf[nb++] = d_sdf[i];
-                      }
-                    }
-                    if (nb < n) slot.ws.Compact(absl::MakeConstSpan(keep, nb));
-                  }
-                }
-                slot.backward_samples += nb;
-                field_->Backward(slot.ws, {absl::MakeConstSpan(d_sdf, nb), {}, {}},
-                                 slot.grads.get());
-                slot.grads->beta_grad() += d_beta;
-              }
-              if (m > 0) {
-                for (int j = 0; j < m; ++j) {
-                  for (int c = 0; c < aux_dim; ++c) {
-                    d_aux[aux_dim * j + c] = d_aux_full[aux_dim * sel[j] + c];
-                  }
-                }
-                field::FieldOutputGrads dg;
-                (grasp_phase ? dg.grasp : dg.rgb) = absl::MakeConstSpan(d_aux, aux_dim * m);
-                field_->Backward(slot.ws_aux, dg, slot.grads.get());
+                TrainGeometryTile(*field_, batch, r_lo, r_hi, options, &slot);
               }
             }
           }
         },
         tbb::simple_partitioner());
-
     ps.field_s += stage.ElapsedSeconds();
     stage.Reset();
+
     // 3. Ordered reduction of the slot gradients and the Adam step, in one pass.
     std::vector<FieldGradients*> parts;
     render::LossTerms terms;
     for (Slot& s : slots) {
       parts.push_back(s.grads.get());
-      terms.Add(s.terms);
-      ps.samples += s.samples;
-      ps.head_samples += s.head_samples;
-      ps.backward_samples += s.backward_samples;
+      terms.Add(s.tile.terms);
+      ps.samples += s.tile.samples;
+      ps.head_samples += s.tile.head_samples;
+      ps.backward_samples += s.tile.backward_samples;
     }
     adam_->StepAndClear(parts, field_.get());  // ordered reduction fused with the step
     ps.optimizer_s += stage.ElapsedSeconds();
-    const double loss = terms.Total(lw);
+    const double loss = terms.Total(config_.weights);
     if (ps.iterations == 0) ps.first_loss = loss;
     ps.last_loss = loss;
     ps.last_terms = terms;

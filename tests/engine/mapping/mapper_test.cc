@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "mapping_test_util.h"
 #include "testing/isa.h"
 #include "testing/sphere_scene.h"
 
@@ -14,25 +15,8 @@ namespace {
 
 using ::ngf::testing::SphereScene;
 
-MapperConfig SmallConfig() {
-  MapperConfig c;
-  c.field.bounds_W = Bounds3f(Vec3f(-0.15f, -0.15f, -0.01f), Vec3f(0.15f, 0.15f, 0.15f));
-  c.first_view_iterations = 20;
-  c.iterations_per_phase = 10;
-  c.train_graspness = true;
-  c.seed = 3;
-  c.num_slots = 2;
-  return c;
-}
-
-// A graspness target: `value` on the frame's object pixels, 0 elsewhere.
-FloatImage ObjectTarget(const RgbdFrame& f, float value) {
-  FloatImage target(f.depth_m.width(), f.depth_m.height(), 1, 0.0f);
-  for (size_t i = 0; i < target.num_pixels(); ++i) {
-    target.data()[i] = f.label.data()[i] ? value : 0.0f;
-  }
-  return target;
-}
+using testing::ObjectTarget;
+using testing::SmallConfig;
 
 TEST(MapperTest, RejectsBadFramesAndKeepsState) {
   auto mapper = Mapper::Create(SmallConfig());

@@ -55,6 +55,7 @@ class ReferenceField {
   std::vector<double>& decoder(int branch) { return decoders_[branch]; }
   const std::vector<double>& decoder(int branch) const { return decoders_[branch]; }
   double beta() const { return beta_; }
+  double& beta() { return beta_; }
 
  private:
   struct Corner {
