@@ -22,6 +22,7 @@
 #include "ngf/core/timer.h"
 #include "ngf/geometry/mesh_ops.h"
 #include "ngf/geometry/ray_caster.h"
+#include "ngf/reference/ray_casts.h"
 
 namespace ngf::bench {
 namespace {
@@ -100,7 +101,7 @@ absl::Status RunRaycastBench(const BenchOptions& options, std::ostream& out) {
   RayHits fast, per_ray, serial;
   // Warm-up (first touches of the BVH and of the output arrays, TBB workers).
   scene->CastCamera(camera, T_W_C, &fast);
-  scene->CastCameraPerRayParallel(camera, T_W_C, &per_ray);
+  reference::CastCameraPerRayParallel(*scene, camera, T_W_C, &per_ray);
   serial = per_ray;  // first-touch the serial output outside its timing
 
   // Interleaved rounds, so that both sides of the ratio see the same machine
@@ -113,10 +114,10 @@ absl::Status RunRaycastBench(const BenchOptions& options, std::ostream& out) {
     for (int k = 0; k < fast_per_round; ++k) {
       fast_t.Time([&] { scene->CastCamera(camera, T_W_C, &fast); });
     }
-    per_ray_t.Time([&] { scene->CastCameraPerRayParallel(camera, T_W_C, &per_ray); });
+    per_ray_t.Time([&] { reference::CastCameraPerRayParallel(*scene, camera, T_W_C, &per_ray); });
   }
   for (int r = 0; r < serial_reps; ++r) {
-    serial_t.Time([&] { scene->CastCameraReference(camera, T_W_C, &serial); });
+    serial_t.Time([&] { reference::CastCameraReference(*scene, camera, T_W_C, &serial); });
   }
   const double fast_s = fast_t.wall_s(), per_ray_s = per_ray_t.wall_s();
   const double serial_s = serial_t.wall_s();

@@ -13,6 +13,7 @@
 #include "ngf/core/random.h"
 #include "ngf/geometry/mesh_ops.h"
 #include "ngf/geometry/ray_caster.h"
+#include "ngf/reference/ray_casts.h"
 
 namespace ngf::geometry {
 namespace {
@@ -48,7 +49,7 @@ void RunCamera(benchmark::State& state, Cast cast) {
   const SE3 T_W_C = CameraPose();
   RayHits hits;
   for (auto _ : state) {
-    (scene.*cast)(camera, T_W_C, &hits, 0.0f, std::numeric_limits<float>::infinity());
+    cast(scene, camera, T_W_C, &hits);
     benchmark::DoNotOptimize(hits.t.data());
   }
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(hits.size()));
@@ -56,7 +57,11 @@ void RunCamera(benchmark::State& state, Cast cast) {
       static_cast<double>(state.iterations()) * hits.size() * 1e-6, benchmark::Counter::kIsRate);
 }
 
-void BM_CastCamera(benchmark::State& state) { RunCamera(state, &RayScene::CastCamera); }
+void BM_CastCamera(benchmark::State& state) {
+  RunCamera(state, [](const RayScene& s, const CameraIntrinsics& k, const SE3& T, RayHits* h) {
+    s.CastCamera(k, T, h);
+  });
+}
 // The same mesh as a posed instance (two-level traversal, normals rotated).
 void BM_CastCameraInstanced(benchmark::State& state) {
   static const std::shared_ptr<const RayScene> scene = [] {
@@ -77,10 +82,14 @@ void BM_CastCameraInstanced(benchmark::State& state) {
 }
 BENCHMARK(BM_CastCameraInstanced)->Arg(640)->UseRealTime()->Unit(benchmark::kMillisecond);
 void BM_CastCameraPerRayParallel(benchmark::State& state) {
-  RunCamera(state, &RayScene::CastCameraPerRayParallel);
+  RunCamera(state, [](const RayScene& s, const CameraIntrinsics& k, const SE3& T, RayHits* h) {
+    reference::CastCameraPerRayParallel(s, k, T, h);
+  });
 }
 void BM_CastCameraReference(benchmark::State& state) {
-  RunCamera(state, &RayScene::CastCameraReference);
+  RunCamera(state, [](const RayScene& s, const CameraIntrinsics& k, const SE3& T, RayHits* h) {
+    reference::CastCameraReference(s, k, T, h);
+  });
 }
 BENCHMARK(BM_CastCamera)
     ->Arg(320)
@@ -129,7 +138,7 @@ void BM_CastRaysReference(benchmark::State& state) {
   const RandomRays rays(static_cast<size_t>(state.range(0)));
   RayHits hits;
   for (auto _ : state) {
-    scene.CastRaysReference(rays.origins, rays.directions, &hits);
+    reference::CastRaysReference(scene, rays.origins, rays.directions, &hits);
     benchmark::DoNotOptimize(hits.t.data());
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));

@@ -17,14 +17,30 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "geometry/ray_caster_internal.h"
 #include "ngf/core/status.h"
 
 namespace ngf::geometry {
-namespace {
 
-constexpr int kTileSize = 8;                        // camera tiles are 8×8 pixels
-constexpr int kStreamSize = kTileSize * kTileSize;  // rays per rtcIntersect1M call
-constexpr float kInf = std::numeric_limits<float>::infinity();
+using internal::ArraysOf;
+using internal::CameraRays;
+using internal::HitArrays;
+using internal::InitRay;
+using internal::InitRayHit;
+using internal::InstanceData;
+using internal::kInf;
+using internal::kStreamSize;
+using internal::kTileSize;
+using internal::NormalizeRange;
+using internal::PrepareCamera;
+using internal::RayValid;
+using internal::ScopedFlushDenormals;
+using internal::StoreMiss;
+using internal::StoreMisses;
+using internal::Tile;
+using internal::TileAt;
+
+namespace {
 
 // ---------------------------------------------------------------------------
 // The process-wide Embree device.
@@ -89,152 +105,10 @@ absl::Status CheckEmbree(RTCDevice device, absl::string_view what) {
                   t_last_embree_error.empty() ? EmbreeErrorName(code) : t_last_embree_error);
 }
 
-// Sets flush-to-zero and denormals-are-zero (Embree's recommendation for
-// tracing threads) for the scope, restoring the caller's MXCSR afterwards so
-// that other work on the same TBB worker is unaffected.
-class ScopedFlushDenormals {
- public:
-  ScopedFlushDenormals() : saved_(_mm_getcsr()) {
-    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
-    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
-  }
-  ~ScopedFlushDenormals() { _mm_setcsr(saved_); }
-  ScopedFlushDenormals(const ScopedFlushDenormals&) = delete;
-  ScopedFlushDenormals& operator=(const ScopedFlushDenormals&) = delete;
-
- private:
-  unsigned int saved_;
-};
-
-// ---------------------------------------------------------------------------
-// Rays and hits.
-
-bool RayValid(const Vec3f& o, const Vec3f& d) {
-  return o.allFinite() && d.allFinite() && (d.x() != 0.0f || d.y() != 0.0f || d.z() != 0.0f);
-}
-
-// Normalises [t_near, t_far]; false when the interval is empty or NaN.
-bool NormalizeRange(float* t_near, float* t_far) {
-  if (!(*t_near <= *t_far)) return false;
-  *t_near = std::max(*t_near, 0.0f);
-  return *t_near <= *t_far;
-}
-
-// Fills a ray with three 16-byte stores (org+tnear, dir+time,
-// tfar+mask+id+flags): Embree loads these groups as single 16-byte vectors,
-// and a vector load of several separate scalar stores cannot be
-// store-forwarded (Embree's performance recommendations).
-inline void InitRay(const float o[3], const float d[3], float t_near, float t_far, RTCRay* r) {
-  static_assert(offsetof(RTCRay, tnear) == 12 && offsetof(RTCRay, time) == 28 &&
-                offsetof(RTCRay, flags) == 44 && alignof(RTCRay) >= 16);
-  float* f = &r->org_x;
-  _mm_store_ps(f, _mm_setr_ps(o[0], o[1], o[2], t_near));
-  _mm_store_ps(f + 4, _mm_setr_ps(d[0], d[1], d[2], 0.0f));
-  // tfar, mask = all ones, id = 0, flags = 0.
-  _mm_store_ps(f + 8, _mm_castsi128_ps(_mm_setr_epi32(std::bit_cast<int32_t>(t_far), -1, 0, 0)));
-}
-
-inline void InitRayHit(const float o[3], const float d[3], float t_near, float t_far,
-                       RTCRayHit* rh) {
-  InitRay(o, d, t_near, t_far, &rh->ray);
-  rh->hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh->hit.primID = RTC_INVALID_GEOMETRY_ID;
-  rh->hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-}
-
-// Raw pointers into a RayHits, for the inner loops.
-struct HitArrays {
-  float* t;
-  uint32_t* primitive_id;
-  uint32_t* geometry_id;
-  Vec3f* normal;
-  Vec2f* uv;
-};
-
-HitArrays ArraysOf(RayHits* hits) {
-  return {hits->t.data(), hits->primitive_id.data(), hits->geometry_id.data(), hits->normal.data(),
-          hits->uv.data()};
-}
-
-inline void StoreMiss(const HitArrays& out, size_t i) {
-  out.t[i] = kInf;
-  out.primitive_id[i] = kInvalidId;
-  out.geometry_id[i] = kInvalidId;
-  out.normal[i].setZero();
-  out.uv[i].setZero();
-}
-
-void StoreMisses(const HitArrays& out, size_t begin, size_t end) {
-  for (size_t i = begin; i < end; ++i) StoreMiss(out, i);
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------
 // Private state.
-
-struct MeshShape::Impl {
-  RTCScene scene = nullptr;
-  // x, y, z per vertex plus one float of padding: Embree reads every vertex
-  // with 16-byte loads, so a shared FLOAT3 vertex buffer must be padded.
-  std::vector<float> vertices;
-
-  Impl() = default;
-  Impl(const Impl&) = delete;
-  Impl& operator=(const Impl&) = delete;
-  ~Impl() {
-    if (scene != nullptr) rtcReleaseScene(scene);
-  }
-};
-
-namespace {
-
-// Per-instance data the hit and closest-point code needs.
-struct InstanceData {
-  Mat3f R_W_O = Mat3f::Identity();
-  Mat3f R_O_W = Mat3f::Identity();
-  Vec3f t_W_O = Vec3f::Zero();
-  bool identity = true;
-  uint32_t geometry_id = 0;
-  const float* vertices = nullptr;  // MeshShape::Impl::vertices (padded xyz)
-  const Triangle* faces = nullptr;
-};
-
-}  // namespace
-
-struct RayScene::Impl {
-  // The top-level scene of instances, or (one instance at the identity pose)
-  // that shape's own scene; then Embree reports no instance id and hits
-  // belong to instance 0.
-  RTCScene scene = nullptr;
-  std::vector<InstanceData> instances;
-
-  Impl() = default;
-  Impl(const Impl&) = delete;
-  Impl& operator=(const Impl&) = delete;
-  ~Impl() {
-    if (scene != nullptr) rtcReleaseScene(scene);
-  }
-
-  // Writes the hit (or miss) of `rh` to entry i.
-  void StoreHit(const RTCRayHit& rh, const HitArrays& out, size_t i) const {
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
-      StoreMiss(out, i);
-      return;
-    }
-    const uint32_t inst = rh.hit.instID[0] == RTC_INVALID_GEOMETRY_ID ? 0 : rh.hit.instID[0];
-    const InstanceData& x = instances[inst];
-    // Embree reports Ng = (v1 − v0) × (v2 − v0) in the instanced (object) frame.
-    Vec3f n(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
-    if (!x.identity) n = x.R_W_O * n;
-    const float len2 = n.squaredNorm();
-    out.t[i] = rh.ray.tfar;
-    out.primitive_id[i] = rh.hit.primID;
-    out.geometry_id[i] = x.geometry_id;
-    out.normal[i] = len2 > 0.0f ? Vec3f(n / std::sqrt(len2)) : Vec3f::Zero();
-    out.uv[i] = Vec2f(rh.hit.u, rh.hit.v);
-  }
-};
 
 void RayHits::Resize(size_t n) {
   t.resize(n);
@@ -459,121 +333,8 @@ void RayScene::CastRays(absl::Span<const Vec3f> origins, absl::Span<const Vec3f>
   });
 }
 
-void RayScene::CastRaysReference(absl::Span<const Vec3f> origins,
-                                 absl::Span<const Vec3f> directions, RayHits* hits, float t_near,
-                                 float t_far) const {
-  const size_t n = std::min(origins.size(), directions.size());
-  const size_t n_out = std::max(origins.size(), directions.size());
-  hits->Resize(n_out);
-  const HitArrays out = ArraysOf(hits);
-  StoreMisses(out, n, n_out);
-  if (!NormalizeRange(&t_near, &t_far)) {
-    StoreMisses(out, 0, n);
-    return;
-  }
-  ScopedFlushDenormals flush;
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  for (size_t i = 0; i < n; ++i) {
-    if (!RayValid(origins[i], directions[i])) {
-      StoreMiss(out, i);
-      continue;
-    }
-    RTCRayHit rh;
-    InitRayHit(origins[i].data(), directions[i].data(), t_near, t_far, &rh);
-    rtcIntersect1(impl_->scene, &context, &rh);
-    impl_->StoreHit(rh, out, i);
-  }
-}
-
 // ---------------------------------------------------------------------------
 // Camera rays.
-
-namespace {
-
-// Ray generation shared by every camera path, so all of them trace bit-identical
-// rays: direction(u, v) = float(column[u] + row[v]) with the per-column and
-// per-row terms of R_W_C·((u−cx)/fx, (v−cy)/fy, 1) computed once per call (in
-// double, by this one piece of code). The per-ray work is a single double add
-// per component, which cannot be contracted into an FMA, so the result does
-// not depend on inlining or vectorisation of the caller.
-class CameraRays {
- public:
-  // False when the intrinsics or the pose are unusable.
-  bool Init(const CameraIntrinsics& in, const SE3& T_W_C) {
-    if (!in.Validate().ok()) return false;
-    width_ = in.width;
-    height_ = in.height;
-    if (!T_W_C.R().allFinite() || !T_W_C.t().allFinite()) return false;
-    const Mat3d& R = T_W_C.R();
-    column_.resize(static_cast<size_t>(width_));
-    row_.resize(static_cast<size_t>(height_));
-    for (int u = 0; u < width_; ++u) column_[u] = R.col(0) * ((u - in.cx) / in.fx);
-    for (int v = 0; v < height_; ++v) row_[v] = R.col(1) * ((v - in.cy) / in.fy) + R.col(2);
-    for (int k = 0; k < 3; ++k) origin_[k] = static_cast<float>(T_W_C.t()(k));
-    return true;
-  }
-  int width() const { return width_; }
-  int height() const { return height_; }
-
-  void Make(int u, int v, float t_near, float t_far, RTCRayHit* rh) const {
-    const Vec3d d = column_[u] + row_[v];
-    const float dir[3] = {static_cast<float>(d.x()), static_cast<float>(d.y()),
-                          static_cast<float>(d.z())};
-    InitRayHit(origin_, dir, t_near, t_far, rh);
-  }
-
- private:
-  int width_ = 0;
-  int height_ = 0;
-  float origin_[3] = {0, 0, 0};
-  std::vector<Vec3d> column_;
-  std::vector<Vec3d> row_;
-};
-
-// Pixel rectangle of the tile with linear index `tile`. Tiles are visited in
-// blocks of kTileGroup×kTileGroup tiles (64×64 pixels), row-major within a
-// block and blocks row-major, so that consecutive tiles (and TBB's contiguous
-// sub-ranges) cover compact image regions whose BVH nodes stay in cache
-// (measured ~10% faster than plain row-major tiles at 1280x720).
-constexpr int kTileGroup = 8;
-struct Tile {
-  int u0, v0, w, h;
-};
-inline Tile TileAt(size_t tile, int tiles_x, int tiles_y, int width, int height) {
-  const size_t group_row_tiles = static_cast<size_t>(kTileGroup) * tiles_x;
-  const int gr = static_cast<int>(tile / group_row_tiles);
-  const int hg = std::min(kTileGroup, tiles_y - gr * kTileGroup);  // tile rows in this block row
-  const size_t in_row = tile - gr * group_row_tiles;
-  const int full_groups = tiles_x / kTileGroup;
-  const int gc = std::min(static_cast<int>(in_row / (kTileGroup * hg)), full_groups);
-  const int local = static_cast<int>(in_row - static_cast<size_t>(gc) * kTileGroup * hg);
-  const int wg = std::min(kTileGroup, tiles_x - gc * kTileGroup);  // tile columns in this block
-  const int tx = gc * kTileGroup + local % wg;
-  const int ty = gr * kTileGroup + local / wg;
-  Tile t{tx * kTileSize, ty * kTileSize, 0, 0};
-  t.w = std::min(kTileSize, width - t.u0);
-  t.h = std::min(kTileSize, height - t.v0);
-  return t;
-}
-
-// Shared front matter of the camera paths: sizes `hits`; false when there is
-// nothing to trace (all entries already written as misses).
-bool PrepareCamera(const CameraIntrinsics& intrinsics, const SE3& T_W_C, float* t_near,
-                   float* t_far, RayHits* hits, CameraRays* rays) {
-  if (!intrinsics.Validate().ok()) {
-    hits->Resize(0);
-    return false;
-  }
-  hits->Resize(static_cast<size_t>(intrinsics.width) * intrinsics.height);
-  if (!rays->Init(intrinsics, T_W_C) || !NormalizeRange(t_near, t_far)) {
-    StoreMisses(ArraysOf(hits), 0, hits->size());
-    return false;
-  }
-  return true;
-}
-
-}  // namespace
 
 void RayScene::CastCamera(const CameraIntrinsics& intrinsics, const SE3& T_W_C, RayHits* hits,
                           float t_near, float t_far) const {
@@ -609,52 +370,6 @@ void RayScene::CastCamera(const CameraIntrinsics& intrinsics, const SE3& T_W_C, 
       }
       rtcIntersect1M(impl.scene, &context, rays, m, sizeof(RTCRayHit));
       for (unsigned int k = 0; k < m; ++k) impl.StoreHit(rays[k], out, index[k]);
-    }
-  });
-}
-
-void RayScene::CastCameraReference(const CameraIntrinsics& intrinsics, const SE3& T_W_C,
-                                   RayHits* hits, float t_near, float t_far) const {
-  CameraRays gen;
-  if (!PrepareCamera(intrinsics, T_W_C, &t_near, &t_far, hits, &gen)) return;
-  const HitArrays out = ArraysOf(hits);
-  ScopedFlushDenormals flush;
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  for (int v = 0; v < gen.height(); ++v) {
-    for (int u = 0; u < gen.width(); ++u) {
-      RTCRayHit rh;
-      gen.Make(u, v, t_near, t_far, &rh);
-      rtcIntersect1(impl_->scene, &context, &rh);
-      impl_->StoreHit(rh, out, static_cast<size_t>(v) * gen.width() + u);
-    }
-  }
-}
-
-void RayScene::CastCameraPerRayParallel(const CameraIntrinsics& intrinsics, const SE3& T_W_C,
-                                        RayHits* hits, float t_near, float t_far) const {
-  CameraRays gen;
-  if (!PrepareCamera(intrinsics, T_W_C, &t_near, &t_far, hits, &gen)) return;
-  const HitArrays out = ArraysOf(hits);
-  const Impl& impl = *impl_;
-  const int width = gen.width(), height = gen.height();
-  const int tiles_x = (width + kTileSize - 1) / kTileSize;
-  const int tiles_y = (height + kTileSize - 1) / kTileSize;
-  const size_t num_tiles = static_cast<size_t>(tiles_x) * tiles_y;
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, num_tiles), [&](const auto& range) {
-    ScopedFlushDenormals flush;
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    for (size_t tile = range.begin(); tile != range.end(); ++tile) {
-      const Tile t = TileAt(tile, tiles_x, tiles_y, width, height);
-      for (int v = t.v0; v < t.v0 + t.h; ++v) {
-        for (int u = t.u0; u < t.u0 + t.w; ++u) {
-          RTCRayHit rh;
-          gen.Make(u, v, t_near, t_far, &rh);
-          rtcIntersect1(impl.scene, &context, &rh);
-          impl.StoreHit(rh, out, static_cast<size_t>(v) * width + u);
-        }
-      }
     }
   });
 }
@@ -818,41 +533,6 @@ void RayScene::ComputeClosestPoints(absl::Span<const Vec3f> points, ClosestPoint
 
 // ---------------------------------------------------------------------------
 // Brute force and misc.
-
-bool BruteForceIntersect(const TriangleMesh& mesh, const Vec3f& origin, const Vec3f& direction,
-                         float t_near, float t_far, BruteForceHit* hit) {
-  // Möller–Trumbore in double precision over every triangle.
-  const Vec3d o = origin.cast<double>();
-  const Vec3d d = direction.cast<double>();
-  double best_t = std::numeric_limits<double>::infinity();
-  bool found = false;
-  for (size_t f = 0; f < mesh.faces.size(); ++f) {
-    const Triangle& tri = mesh.faces[f];
-    const Vec3d v0 = mesh.vertices[tri[0]].cast<double>();
-    const Vec3d e1 = mesh.vertices[tri[1]].cast<double>() - v0;
-    const Vec3d e2 = mesh.vertices[tri[2]].cast<double>() - v0;
-    const Vec3d pvec = d.cross(e2);
-    const double det = e1.dot(pvec);
-    if (det == 0.0) continue;  // ray parallel to the plane (or degenerate face)
-    const double inv_det = 1.0 / det;
-    const Vec3d tvec = o - v0;
-    const double u = tvec.dot(pvec) * inv_det;
-    if (u < 0.0 || u > 1.0) continue;
-    const Vec3d qvec = tvec.cross(e1);
-    const double v = d.dot(qvec) * inv_det;
-    if (v < 0.0 || u + v > 1.0) continue;
-    const double t = e2.dot(qvec) * inv_det;
-    if (t < t_near || t > t_far || !(t < best_t)) continue;
-    best_t = t;
-    found = true;
-    if (hit != nullptr) {
-      hit->t = static_cast<float>(t);
-      hit->primitive_id = static_cast<uint32_t>(f);
-      hit->uv = Vec2f(static_cast<float>(u), static_cast<float>(v));
-    }
-  }
-  return found;
-}
 
 int RayCasterThreads() {
   // The current arena's concurrency, capped by any active tbb::global_control.

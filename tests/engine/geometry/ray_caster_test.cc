@@ -13,6 +13,7 @@
 
 #include "ngf/core/random.h"
 #include "ngf/geometry/mesh_ops.h"
+#include "ngf/reference/ray_casts.h"
 
 namespace ngf::geometry {
 namespace {
@@ -118,14 +119,14 @@ TEST(RayCasterTest, CastRaysMatchesReferenceAndBruteForceOnOneMesh) {
   const Rays rays = RandomRays(20000, 2.0f, 5);
   RayHits fast, ref;
   scene.CastRays(rays.origins, rays.directions, &fast);
-  scene.CastRaysReference(rays.origins, rays.directions, &ref);
+  reference::CastRaysReference(scene, rays.origins, rays.directions, &ref);
   ExpectSameHits(fast, ref, "CastRays vs CastRaysReference");
 
   int hits = 0, disagreements = 0;
   for (size_t i = 0; i < fast.size(); ++i) {
-    BruteForceHit bf;
+    reference::BruteForceHit bf;
     const bool bf_hit =
-        BruteForceIntersect(*mesh, rays.origins[i], rays.directions[i], 0.0f, kInf, &bf);
+        reference::BruteForceIntersect(*mesh, rays.origins[i], rays.directions[i], 0.0f, kInf, &bf);
     if (bf_hit != fast.hit(i) || (bf_hit && bf.primitive_id != fast.primitive_id[i])) {
       // Only edge and silhouette grazing rays may disagree.
       ++disagreements;
@@ -152,17 +153,18 @@ TEST(RayCasterTest, CastRaysMatchesReferenceAndBruteForceOnInstances) {
   const Rays rays = RandomRays(10000, 2.5f, 9);
   RayHits fast, ref;
   scene->CastRays(rays.origins, rays.directions, &fast);
-  scene->CastRaysReference(rays.origins, rays.directions, &ref);
+  reference::CastRaysReference(*scene, rays.origins, rays.directions, &ref);
   ExpectSameHits(fast, ref, "instanced CastRays vs CastRaysReference");
 
   int hits = 0, disagreements = 0;
   for (size_t i = 0; i < fast.size(); ++i) {
     float best_t = kInf;
     size_t best_inst = 0;
-    BruteForceHit best{};
+    reference::BruteForceHit best{};
     for (size_t k = 0; k < world.size(); ++k) {
-      BruteForceHit h;
-      if (BruteForceIntersect(world[k], rays.origins[i], rays.directions[i], 0, kInf, &h) &&
+      reference::BruteForceHit h;
+      if (reference::BruteForceIntersect(world[k], rays.origins[i], rays.directions[i], 0, kInf,
+                                         &h) &&
           h.t < best_t) {
         best_t = h.t;
         best = h;
@@ -198,8 +200,8 @@ TEST(RayCasterTest, CastCameraMatchesReferenceForAnyImageSize) {
     std::fill(fast.t.begin(), fast.t.end(), -1.0f);
     std::fill(fast.primitive_id.begin(), fast.primitive_id.end(), 12345u);
     scene->CastCamera(in, T_W_C, &fast);
-    scene->CastCameraReference(in, T_W_C, &ref);
-    scene->CastCameraPerRayParallel(in, T_W_C, &per_ray);
+    reference::CastCameraReference(*scene, in, T_W_C, &ref);
+    reference::CastCameraPerRayParallel(*scene, in, T_W_C, &per_ray);
     ASSERT_EQ(fast.size(), static_cast<size_t>(w * h));
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
     ExpectSameHits(fast, ref, "CastCamera vs reference " + size);
@@ -303,7 +305,7 @@ TEST(RayCasterTest, InstancedBoxNormalsAreRotatedFaceNormals) {
   }
   RayHits hits, ref;
   scene->CastRays(o, d, &hits);
-  scene->CastRaysReference(o, d, &ref);
+  reference::CastRaysReference(*scene, o, d, &ref);
   ExpectSameHits(hits, ref, "box rays");
   for (size_t i = 0; i < o.size(); ++i) {
     ASSERT_TRUE(hits.hit(i)) << "ray " << i;
@@ -561,7 +563,7 @@ TEST(RayCasterTest, InvalidRaysAndSizeMismatchAreMisses) {
                           Vec3f(0, kInf, 1)};  // one fewer than origins
   RayHits hits, ref;
   scene->CastRays(o, d, &hits);
-  scene->CastRaysReference(o, d, &ref);
+  reference::CastRaysReference(*scene, o, d, &ref);
   ASSERT_EQ(hits.size(), 5u);
   EXPECT_TRUE(hits.hit(0));
   for (size_t i = 1; i < 5; ++i) {
@@ -597,14 +599,17 @@ TEST(RayCasterTest, InvalidRaysAndSizeMismatchAreMisses) {
 
 TEST(RayCasterTest, BruteForceIntersectFindsNearestInRange) {
   const TriangleMesh box = MakeBox(Vec3f(-1, -1, -1), Vec3f(1, 1, 1));
-  BruteForceHit h;
-  ASSERT_TRUE(BruteForceIntersect(box, Vec3f(0.1f, 0.2f, -3), Vec3f(0, 0, 2), 0, kInf, &h));
+  reference::BruteForceHit h;
+  ASSERT_TRUE(
+      reference::BruteForceIntersect(box, Vec3f(0.1f, 0.2f, -3), Vec3f(0, 0, 2), 0, kInf, &h));
   EXPECT_NEAR(h.t, 1.0f, 1e-6f);
   EXPECT_EQ(FaceNormal(box, h.primitive_id), Vec3f(0, 0, -1));
-  ASSERT_TRUE(BruteForceIntersect(box, Vec3f(0.1f, 0.2f, -3), Vec3f(0, 0, 2), 1.5f, kInf, &h));
+  ASSERT_TRUE(
+      reference::BruteForceIntersect(box, Vec3f(0.1f, 0.2f, -3), Vec3f(0, 0, 2), 1.5f, kInf, &h));
   EXPECT_NEAR(h.t, 2.0f, 1e-6f);
-  EXPECT_FALSE(BruteForceIntersect(box, Vec3f(0.1f, 0.2f, -3), Vec3f(0, 0, 2), 0, 0.9f, &h));
-  EXPECT_FALSE(BruteForceIntersect(box, Vec3f(3, 0, -3), Vec3f(0, 0, 1), 0, kInf, &h));
+  EXPECT_FALSE(
+      reference::BruteForceIntersect(box, Vec3f(0.1f, 0.2f, -3), Vec3f(0, 0, 2), 0, 0.9f, &h));
+  EXPECT_FALSE(reference::BruteForceIntersect(box, Vec3f(3, 0, -3), Vec3f(0, 0, 1), 0, kInf, &h));
   EXPECT_GE(RayCasterThreads(), 1);
   {
     tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "ngf/reference/ray_casts.h"
 #include "ngf/sim/perception_space.h"
 #include "sim_test_util.h"
 
@@ -42,7 +43,8 @@ TEST(RgbdSensorTest, NoiseFreeDepthEqualsRayCastDepth) {
     ASSERT_TRUE(frame.ok()) << frame.status();
     ASSERT_TRUE(frame->Validate().ok());
     geometry::RayHits ref;
-    world->ray_scene().CastCameraReference(sensor.config().intrinsics, space->pose(view), &ref);
+    reference::CastCameraReference(world->ray_scene(), sensor.config().intrinsics,
+                                   space->pose(view), &ref);
     int objects = 0;
     for (int v = 0; v < frame->depth_m.height(); ++v) {
       for (int u = 0; u < frame->depth_m.width(); ++u) {

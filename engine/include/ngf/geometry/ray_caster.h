@@ -14,8 +14,9 @@
 // hit triangle (they face the side the winding makes "outside").
 // Fast paths: camera rays are traced as coherent 8×8 pixel tiles (64-ray
 // streams with the COHERENT flag) over TBB; arbitrary ray batches as 64-ray
-// streams. The *Reference functions trace each ray with rtcIntersect1 in a
-// plain loop and exist to test the fast paths.
+// streams. The references that trace each ray with rtcIntersect1 in a plain
+// loop, and a brute-force intersector, live in the test-support library
+// (ngf/reference/ray_casts.h).
 //
 // Input handling (all queries): t_near < 0 is treated as 0, and when
 // !(t_near <= t_far) every ray misses. A ray whose origin or direction is not
@@ -115,27 +116,15 @@ class RayScene {
   // over TBB (INCOHERENT flag).
   void CastRays(absl::Span<const Vec3f> origins, absl::Span<const Vec3f> directions, RayHits* hits,
                 float t_near = 0.0f, float t_far = std::numeric_limits<float>::infinity()) const;
-  void CastRaysReference(absl::Span<const Vec3f> origins, absl::Span<const Vec3f> directions,
-                         RayHits* hits, float t_near = 0.0f,
-                         float t_far = std::numeric_limits<float>::infinity()) const;
 
   // Primary rays of a pinhole camera at pose T_W_C, one per pixel centre
   // (integer u, v), row-major: ray index v·width + u. Directions are
   // R_W_C·((u−cx)/fx, (v−cy)/fy, 1), so hits->t is z-depth in metres.
   // Invalid intrinsics (CameraIntrinsics::Validate fails) give an empty
   // `hits`; a non-finite pose gives all misses. The fast path and both per-ray
-  // versions generate bit-identical rays.
+  // versions (ngf/reference/ray_casts.h) generate bit-identical rays.
   void CastCamera(const CameraIntrinsics& intrinsics, const SE3& T_W_C, RayHits* hits,
                   float t_near = 0.0f, float t_far = std::numeric_limits<float>::infinity()) const;
-  void CastCameraReference(const CameraIntrinsics& intrinsics, const SE3& T_W_C, RayHits* hits,
-                           float t_near = 0.0f,
-                           float t_far = std::numeric_limits<float>::infinity()) const;
-  // The per-ray baseline for benchmarks: the same 8×8 tiles over TBB as
-  // CastCamera, but each ray traced alone with rtcIntersect1 (no stream, no
-  // coherent traversal). Same results as CastCameraReference.
-  void CastCameraPerRayParallel(const CameraIntrinsics& intrinsics, const SE3& T_W_C, RayHits* hits,
-                                float t_near = 0.0f,
-                                float t_far = std::numeric_limits<float>::infinity()) const;
 
   // occluded[i] = 1 when anything is hit on [t_near, t_far] (rtcOccluded1M
   // streams). Size mismatch as in CastRays: the extra entries are 0.
@@ -150,6 +139,7 @@ class RayScene {
                             float max_distance = std::numeric_limits<float>::infinity()) const;
 
   struct Impl;
+  const Impl& impl() const { return *impl_; }  // internals, for the reference casts
 
  private:
   RayScene() = default;
@@ -176,16 +166,6 @@ class RaySceneHolder {
   mutable std::mutex mu_;
   std::shared_ptr<const RayScene> scene_;
 };
-
-// Brute-force reference for tiny meshes: Möller–Trumbore over every triangle.
-// Returns the nearest hit with t in [t_near, t_far] or false.
-struct BruteForceHit {
-  float t;
-  uint32_t primitive_id;
-  Vec2f uv;
-};
-bool BruteForceIntersect(const TriangleMesh& mesh, const Vec3f& origin, const Vec3f& direction,
-                         float t_near, float t_far, BruteForceHit* hit);
 
 // Number of threads ray queries use (TBB default: hardware concurrency).
 int RayCasterThreads();
