@@ -46,3 +46,14 @@ if(NGF_KERNEL_ISAS MATCHES "avx" AND NOT NGF_NATIVE AND NOT CMAKE_CXX_FLAGS MATC
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/isa_isolation_test.sh ${CMAKE_BINARY_DIR}
                    $<TARGET_FILE:ngf> $<TARGET_FILE:engine_field_test>)
 endif()
+
+# The engine's module layering (DESIGN §2), from the same dependency table the build links by.
+set(layering_args -DENGINE_DIR=${NGF_ENGINE_SOURCE_DIR})
+string(REPLACE ";" "\\;" modules_arg "${NGF_MODULES}")
+list(APPEND layering_args "-DMODULES=${modules_arg}")
+foreach(m ${NGF_MODULES})
+  string(REPLACE ";" "\\;" deps_arg "${NGF_DEPS_${m}}")
+  list(APPEND layering_args "-DDEPS_${m}=${deps_arg}")
+endforeach()
+add_test(NAME Layering.EngineModulesIncludeOnlyLowerModules
+         COMMAND ${CMAKE_COMMAND} ${layering_args} -P ${CMAKE_SOURCE_DIR}/cmake/check_layering.cmake)
