@@ -13,6 +13,7 @@ PACKAGES=(
   libgrpc++-dev protobuf-compiler-grpc
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-dnn-dev
   libgtest-dev libgmock-dev
+  qemu-user  # tests: the default build on emulated older CPUs (no AVX, no AVX-512)
   libbenchmark-dev
 )
 

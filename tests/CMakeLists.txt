@@ -47,6 +47,19 @@ if(NGF_KERNEL_ISAS MATCHES "avx" AND NOT NGF_NATIVE AND NOT CMAKE_CXX_FLAGS MATC
                    $<TARGET_FILE:ngf> $<TARGET_FILE:engine_field_test>)
 endif()
 
+# The default build on older CPUs, emulated (tests/emulated_cpu_test.sh; skipped without QEMU).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND NOT NGF_NATIVE
+   AND NOT CMAKE_CXX_FLAGS MATCHES "-march" AND TARGET ngf AND TARGET engine_field_test)
+  foreach(cpu_isa "Nehalem;generic" "Haswell;avx2")
+    list(GET cpu_isa 0 cpu)
+    list(GET cpu_isa 1 isa)
+    add_test(NAME EmulatedCpu.${cpu}RunsThe_${isa}_Kernels
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/emulated_cpu_test.sh ${cpu} ${isa}
+                     $<TARGET_FILE:ngf> $<TARGET_FILE:engine_field_test>)
+    set_tests_properties(EmulatedCpu.${cpu}RunsThe_${isa}_Kernels PROPERTIES SKIP_RETURN_CODE 77)
+  endforeach()
+endif()
+
 # The engine's module layering (DESIGN §2), from the same dependency table the build links by.
 set(layering_args -DENGINE_DIR=${NGF_ENGINE_SOURCE_DIR})
 string(REPLACE ";" "\\;" modules_arg "${NGF_MODULES}")
