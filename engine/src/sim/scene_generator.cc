@@ -235,6 +235,21 @@ class Generator {
   std::shared_ptr<const geometry::RayScene> scene_;
 };
 
+// min over the vertices of (Rf·v).z, with four independent minima (a single running minimum is
+// one long dependency chain: at baseline x86-64, where the loop does not vectorise, that chain
+// made this the hot loop of scene generation). Exact: a minimum does not round.
+double LowestZ(const Eigen::Matrix3f& Rf, const std::vector<Vec3f>& verts) {
+  const Eigen::RowVector3f r = Rf.row(2);
+  float z[4] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
+                std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
+  size_t i = 0;
+  for (; i + 4 <= verts.size(); i += 4) {
+    for (int k = 0; k < 4; ++k) z[k] = std::min(z[k], r.dot(verts[i + k]));
+  }
+  for (; i < verts.size(); ++i) z[0] = std::min(z[0], r.dot(verts[i]));
+  return std::min(std::min(z[0], z[1]), std::min(z[2], z[3]));
+}
+
 }  // namespace
 
 Mat3d SettleOnPlane(const LibraryObject& object, const Mat3d& initial, double support_tolerance_m) {
@@ -242,9 +257,8 @@ Mat3d SettleOnPlane(const LibraryObject& object, const Mat3d& initial, double su
   const auto& verts = object.mesh->vertices;
   std::vector<Vec2d> support;
   for (int it = 0; it < 400; ++it) {
-    double zmin = std::numeric_limits<double>::max();
     const Eigen::Matrix3f Rf = R.cast<float>();
-    for (const Vec3f& v : verts) zmin = std::min<double>(zmin, Rf.row(2).dot(v));
+    const double zmin = LowestZ(Rf, verts);
     support.clear();
     Vec3d lowest = Vec3d::Zero();
     for (const Vec3f& v : verts) {

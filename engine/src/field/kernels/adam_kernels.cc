@@ -76,15 +76,14 @@ void UpdateRange(const StampedGrad* parts, int num_parts, uint32_t lo, uint32_t 
       }
       const uint32_t t = list[i];
       const size_t base = size_t{t} * kChannels;
-      // The parts in order, as Reduce sums them; a part that did not touch t adds zeros (its
-      // accumulators are loaded and masked), which can only change the sign of a zero sum.
+      // The parts in order, as Reduce sums them; a part that did not touch t adds zeros (a
+      // masked load: its stale or never-written accumulators are not read), which can only
+      // change the sign of a zero sum.
       VF g[kCP];
       for (int q = 0; q < kCP; ++q) g[q] = Zero();
       for (int s = 0; s < num_parts; ++s) {
-        const VI touched = MaskOf(parts[s].stamp[t] == parts[s].epoch);
-        for (int q = 0; q < kCP; ++q) {
-          g[q] += KeepIf(touched, Load(parts[s].grad + base + q * kLanes));
-        }
+        const bool touched = parts[s].stamp[t] == parts[s].epoch;
+        for (int q = 0; q < kCP; ++q) g[q] += LoadIf(touched, parts[s].grad + base + q * kLanes);
       }
       UpdateTexel(p + base, m + base, v + base, g, k);
     }

@@ -21,10 +21,11 @@ void AddTexels(const uint32_t* order, uint32_t begin, uint32_t end, const uint8_
   for (uint32_t i = begin; i < end; ++i) {
     const uint32_t t = order[i];
     const size_t o = size_t{t} * kChannels;
-    // fresh: 0 + g, as when accumulating into zeroed storage (dst is loaded either way).
-    const VI keep = MaskOf(!fresh[t]);
+    // fresh: 0 + g, as when accumulating into zeroed storage (a masked load: dst's stale or
+    // never-written values are not read).
+    const bool keep = !fresh[t];
     for (int q = 0; q < kCP; ++q) {
-      const VF d = KeepIf(keep, Load(dst + o + q * kLanes));
+      const VF d = LoadIf(keep, dst + o + q * kLanes);
       Store(dst + o + q * kLanes, d + Load(src + o + q * kLanes));
     }
   }

@@ -84,18 +84,18 @@ void Gather(const float* data, const int* width, int n, const TileCorners& tile,
       }
       float* f = features + j * kF + level * kC;
       for (int q = 0; q < kCP; ++q) {
-        // Two chains (the corner rows) over the level's three planes.
-        VF row0 = Zero(), row1 = Zero();
+        // Four short chains (one per corner) over the level's three planes.
+        VF c[4];
         for (int axes = 0; axes < kPlanesPerLevel; ++axes) {
           const int p = level * kPlanesPerLevel + axes;
           const float* a = t00[axes] + q * kLanes;
           const float* b = a + stride[p];
-          row0 = Fma(w[0][axes], Load(a), row0);
-          row0 = Fma(w[1][axes], Load(a + kC), row0);
-          row1 = Fma(w[2][axes], Load(b), row1);
-          row1 = Fma(w[3][axes], Load(b + kC), row1);
+          const float* corner[4] = {a, a + kC, b, b + kC};
+          for (int k = 0; k < 4; ++k) {
+            c[k] = axes == 0 ? w[k][0] * Load(corner[k]) : Fma(w[k][axes], Load(corner[k]), c[k]);
+          }
         }
-        Store(f + q * kLanes, row0 + row1);
+        Store(f + q * kLanes, (c[0] + c[1]) + (c[2] + c[3]));
       }
     }
   }
