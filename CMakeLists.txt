@@ -41,6 +41,9 @@ if(NGF_BUILD_BENCH)
   find_package(benchmark REQUIRED)
 endif()
 
+# Kernel ISAs and ngf_add_kernels (the flags and NGF_KERNELS_* definitions for every directory).
+set(NGF_ENGINE_SOURCE_DIR ${CMAKE_SOURCE_DIR}/engine)
+include(NgfKernels)
 add_subdirectory(engine)
 add_subdirectory(tests/reference)  # ngf_reference: used by the tests and the benchmarks
 add_subdirectory(bench)

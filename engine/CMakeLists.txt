@@ -2,8 +2,6 @@
 # NGF_MODULES lists them lowest first; NGF_DEPS_<module> is each module's allowed engine
 # dependencies, used both for linking and by the layering test (cmake/check_layering.cmake),
 # which fails when a source includes a header of a module it may not use.
-set(NGF_ENGINE_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "")
-include(NgfKernels)
 
 set(NGF_MODULES core io geometry field render mapping graspness grasp sim eval scene
     CACHE INTERNAL "engine modules, lowest first")

@@ -34,6 +34,8 @@ foreach(dir ${NGF_TEST_DIRS})
   if(name STREQUAL "engine_core")
     string(REPLACE ";" "," isas "${NGF_KERNEL_ISAS}")
     target_compile_definitions(${name}_test PRIVATE NGF_TEST_KERNEL_ISAS="${isas}")
+    # The kernels' vector math, compiled once per ISA into the test (simd_math_test.cc).
+    ngf_add_kernels(${name}_test ${dir}/simd_math_kernels.cc)
   endif()
   gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()

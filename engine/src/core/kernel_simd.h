@@ -208,11 +208,12 @@ NGF_KERNEL_INLINE VF Exp(VF x) {
 }
 
 // tanh(x) within a few ulp: the odd Taylor polynomial to x⁹ for |x| < 0.25 (truncation
-// < 1e-8 relative), 1 − 2/(e^{2|x|} + 1) above, the sign restored; ±1 beyond |x| = 9.
+// < 1e-8 relative), 1 − 2/(e^{2|x|} + 1) above (|x| clamped to 44, where that rounds to 1), the
+// sign restored.
 NGF_KERNEL_INLINE VF Tanh(VF x) {
   const VI sign = AsInt(x) & SplatI(INT32_MIN);
   const VF ax = AsFloat(AsInt(x) & SplatI(INT32_MAX));
-  const VF big = Splat(1.0f) - Splat(2.0f) / (Exp(Splat(2.0f) * Clamp(ax, 0.0f, 9.0f)) + 1.0f);
+  const VF big = Splat(1.0f) - Splat(2.0f) / (Exp(Splat(2.0f) * Clamp(ax, 0.0f, 44.0f)) + 1.0f);
   const VF x2 = ax * ax;
   VF small = Splat(62.0f / 2835);
   small = small * x2 - Splat(17.0f / 315);
