@@ -19,11 +19,12 @@
 // if-converts `y[i] = mask[i] > 0 ? a[i] : 0` in a loop whose 16-float rows are vectorised as
 // two 8-float halves into masked loads (vmaskmovps) of `a` and gives the second half's load the
 // first half's mask, so upper-half values are zeroed wherever the lower half's mask is off (the
-// reduced reproducer is in docs/KERNELS.md). The rule here: a kernel never loads under a
-// condition. Values are loaded unconditionally and combined with Select (a bitwise blend of two
-// values already in registers); there is no scalar `cond ? load : 0` loop for the vectoriser to
-// if-convert. Kernels are compiled with -ffp-contract=off, so FMA happens only where Fma says so
-// and every ISA's result is deterministic.
+// reduced reproducer is in docs/KERNELS.md). The rule here: the compiler never gets a load under
+// a condition to if-convert. Values are loaded unconditionally and combined with Select (a
+// bitwise blend of two values already in registers), or loaded with LoadIf, an explicit masked
+// load instruction whose mask this code computes for each native vector; there is no scalar
+// `cond ? a[i] : 0` loop for the vectoriser. The build uses -ffp-contract=off, so FMA happens
+// only where Fma says so and every ISA's result is deterministic.
 #ifndef NGF_SRC_CORE_KERNEL_SIMD_H_
 #define NGF_SRC_CORE_KERNEL_SIMD_H_
 
