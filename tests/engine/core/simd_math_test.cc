@@ -107,11 +107,17 @@ TEST_P(SimdMathTest, LaneSum) {
   std::vector<float> v(lanes);
   double want = 0;
   for (int i = 0; i < lanes; ++i) {
-    v[i] = 0.25f * (i + 1);  // exact in float: the sum is exact in any order
+    v[i] = 0.25f * static_cast<float>(i + 1);  // exact in float: the sum is exact in any order
     want += v[i];
   }
   EXPECT_EQ(fns.sum(v.data()), want);
-  EXPECT_EQ(lanes, GetParam() == Isa::kAvx512 ? 16 : (GetParam() == Isa::kAvx2 ? 8 : 4));
+  // The generic copy is as wide as the build's own flags allow (4 at baseline x86-64, 8 in the
+  // -march=x86-64-v3 tree).
+  if (GetParam() == Isa::kGeneric) {
+    EXPECT_TRUE(lanes == 4 || lanes == 8 || lanes == 16) << lanes;
+  } else {
+    EXPECT_EQ(lanes, GetParam() == Isa::kAvx512 ? 16 : 8);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Isa, SimdMathTest, ::testing::ValuesIn(RunnableIsas()),
