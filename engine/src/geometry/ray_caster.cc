@@ -33,6 +33,7 @@ using internal::kStreamSize;
 using internal::kTileSize;
 using internal::NormalizeRange;
 using internal::PrepareCamera;
+using internal::PrepareRays;
 using internal::RayValid;
 using internal::ScopedFlushDenormals;
 using internal::StoreMiss;
@@ -298,15 +299,9 @@ absl::StatusOr<std::shared_ptr<const RayScene>> RayScene::FromMesh(
 
 void RayScene::CastRays(absl::Span<const Vec3f> origins, absl::Span<const Vec3f> directions,
                         RayHits* hits, float t_near, float t_far) const {
-  const size_t n = std::min(origins.size(), directions.size());
-  const size_t n_out = std::max(origins.size(), directions.size());
-  hits->Resize(n_out);
+  const size_t n = PrepareRays(origins, directions, &t_near, &t_far, hits);
+  if (n == 0) return;
   const HitArrays out = ArraysOf(hits);
-  StoreMisses(out, n, n_out);
-  if (!NormalizeRange(&t_near, &t_far)) {
-    StoreMisses(out, 0, n);
-    return;
-  }
   const Impl& impl = *impl_;
   const size_t num_streams = (n + kStreamSize - 1) / kStreamSize;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, num_streams), [&](const auto& range) {

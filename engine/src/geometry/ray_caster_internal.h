@@ -200,6 +200,23 @@ inline bool PrepareCamera(const CameraIntrinsics& intrinsics, const SE3& T_W_C, 
   return true;
 }
 
+// Shared front matter of the ray-batch paths: sizes `hits` to max(origins, directions), writes
+// misses past the shorter span, normalises the range; returns the number of rays to trace (0
+// when the range is empty: then every entry is a miss already).
+inline size_t PrepareRays(absl::Span<const Vec3f> origins, absl::Span<const Vec3f> directions,
+                          float* t_near, float* t_far, RayHits* hits) {
+  const size_t n = std::min(origins.size(), directions.size());
+  const size_t n_out = std::max(origins.size(), directions.size());
+  hits->Resize(n_out);
+  const HitArrays out = ArraysOf(hits);
+  StoreMisses(out, n, n_out);
+  if (!NormalizeRange(t_near, t_far)) {
+    StoreMisses(out, 0, n);
+    return 0;
+  }
+  return n;
+}
+
 }  // namespace internal
 
 struct MeshShape::Impl {

@@ -16,15 +16,9 @@ using namespace ::ngf::geometry::internal;  // NOLINT(build/namespaces)
 void CastRaysReference(const RayScene& scene, absl::Span<const Vec3f> origins,
                        absl::Span<const Vec3f> directions, RayHits* hits, float t_near,
                        float t_far) {
-  const size_t n = std::min(origins.size(), directions.size());
-  const size_t n_out = std::max(origins.size(), directions.size());
-  hits->Resize(n_out);
+  const size_t n = PrepareRays(origins, directions, &t_near, &t_far, hits);
+  if (n == 0) return;
   const HitArrays out = ArraysOf(hits);
-  StoreMisses(out, n, n_out);
-  if (!NormalizeRange(&t_near, &t_far)) {
-    StoreMisses(out, 0, n);
-    return;
-  }
   ScopedFlushDenormals flush;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);

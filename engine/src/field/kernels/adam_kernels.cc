@@ -23,6 +23,13 @@ NGF_KERNEL_INLINE void PrefetchTexel(const float* t) {
   __builtin_prefetch(t + 16, kWrite, 3);
 }
 
+// Prefetches texel o's parameters and both moments for writing.
+NGF_KERNEL_INLINE void PrefetchState(float* p, float* m, float* v, size_t o) {
+  PrefetchTexel<1>(p + o);
+  PrefetchTexel<1>(m + o);
+  PrefetchTexel<1>(v + o);
+}
+
 // m ← β1·m + (1−β1)·g;  v ← β2·v + (1−β2)·g²;  p ← p − step·m / (√v / √bc2 + ε).
 NGF_KERNEL_INLINE void UpdateTexel(float* p, float* m, float* v, const VF (&g)[kCP],
                                    const AdamConsts& k) {
@@ -44,9 +51,7 @@ void UpdateList(const uint32_t* list, size_t count, float* p, float* m, float* v
   for (size_t i = 0; i < count; ++i) {
     if (i + kPrefetchTexels < count) {
       const size_t o = size_t{list[i + kPrefetchTexels]} * kChannels;
-      PrefetchTexel<1>(p + o);
-      PrefetchTexel<1>(m + o);
-      PrefetchTexel<1>(v + o);
+      PrefetchState(p, m, v, o);
       PrefetchTexel<0>(g + o);
     }
     const size_t base = size_t{list[i]} * kChannels;
@@ -69,9 +74,7 @@ void UpdateRange(const StampedGrad* parts, int num_parts, uint32_t lo, uint32_t 
     for (uint32_t i = 0; i < count; ++i) {
       if (i + kPrefetchTexels < count) {
         const size_t o = size_t{list[i + kPrefetchTexels]} * kChannels;
-        PrefetchTexel<1>(p + o);
-        PrefetchTexel<1>(m + o);
-        PrefetchTexel<1>(v + o);
+        PrefetchState(p, m, v, o);
         for (int s = 0; s < num_parts; ++s) PrefetchTexel<0>(parts[s].grad + o);
       }
       const uint32_t t = list[i];
