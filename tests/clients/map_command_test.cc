@@ -54,7 +54,7 @@ TEST(MapCommandTest, BadFlagsAreUsageErrors) {
   EXPECT_NE(r.err.find("magic"), std::string::npos) << r.err;
   r = RunMap({"--rays", "0", "--views", "0"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("rays_per_iteration"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--rays=0 is out of range [1, 100000]"), std::string::npos) << r.err;
   r = RunMap({"--itertions", "3"});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("itertions"), std::string::npos) << r.err;
@@ -63,10 +63,10 @@ TEST(MapCommandTest, BadFlagsAreUsageErrors) {
   EXPECT_NE(r.err.find("nerf"), std::string::npos) << r.err;
   r = RunMap({"--backward-skip", "2", "--views", "0"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("geometry_backward_skip"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--backward-skip=2"), std::string::npos) << r.err;
   r = RunMap({"--sdf-tail", "-1", "--views", "0"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("weights.sdf_tail"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--sdf-tail=-1"), std::string::npos) << r.err;
   r = RunMap({"--sdf-center", "many", "--views", "0"});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("sdf-center"), std::string::npos) << r.err;

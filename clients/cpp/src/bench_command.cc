@@ -7,8 +7,24 @@
 namespace ngf::cli {
 
 int RunBenchCommand(int argc, char** argv) {
-  const Args args = Args::Parse(argc, argv, 2, {"quick", "help"});
   const auto& all = bench::AllBenchmarks();
+  // The benchmark's name first, then its flags: the common ones and those it declares.
+  const std::string wanted = argc > 2 && argv[2][0] != '-' ? argv[2] : "";
+  FlagSpecs specs = {{"quick", BoolFlag()},
+                     {"threads", IntFlag(0, 256)},
+                     {"objects", StringFlag()},
+                     {"isa", StringFlag()}};
+  for (const auto& b : all) {
+    if (b.name != wanted) continue;
+    for (const std::string& f : b.flags) specs.emplace(f, StringFlag());
+    for (const std::string& f : b.switches) specs.emplace(f, BoolFlag());
+  }
+  const absl::StatusOr<Args> parsed = Args::Parse(argc, argv, 2, specs, /*max_positional=*/1);
+  if (!parsed.ok()) {
+    std::cerr << "ngf bench: " << parsed.status().message() << "\n";
+    return 2;
+  }
+  const Args& args = *parsed;
   if (args.positional().empty() || args.GetBool("help")) {
     std::cout << "usage: ngf bench <name> [--quick] [--threads N] [--objects DIR] [--isa ISA]\n"
                  "                  [--key=value]\n"
@@ -40,8 +56,8 @@ int RunBenchCommand(int argc, char** argv) {
           return 2;
         }
       } else {
-        absl::StatusOr<Isa> parsed = ParseIsa(isa);
-        absl::Status st = parsed.ok() ? SetActiveIsa(*parsed) : parsed.status();
+        const absl::StatusOr<Isa> chosen = ParseIsa(isa);
+        const absl::Status st = chosen.ok() ? SetActiveIsa(*chosen) : chosen.status();
         if (!st.ok()) {
           std::cerr << "ngf bench: --isa: " << st.message() << "\n";
           return 2;
@@ -49,7 +65,8 @@ int RunBenchCommand(int argc, char** argv) {
       }
     }
     for (const auto& [k, v] : args.flags()) {
-      if (k != "quick" && k != "threads" && k != "objects" && (k != "isa" || v == "all")) {
+      if (k != "quick" && k != "threads" && k != "objects" && k != "help" &&
+          (k != "isa" || v == "all")) {
         opt.extra[k] = v;
       }
     }

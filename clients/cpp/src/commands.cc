@@ -2,7 +2,9 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <iostream>
+#include <new>
 #include <string>
 
 #include "absl/strings/str_join.h"
@@ -55,7 +57,9 @@ std::string ResolveObjectsDir(const Args& args) {
   return std::string(NGF_DEFAULT_SHARED_DIR) + "/data/objects";
 }
 
-int Main(int argc, char** argv) {
+namespace {
+
+int Dispatch(int argc, char** argv) {
   if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "help") == 0) {
     PrintUsage();
     return argc < 2 ? 2 : 0;
@@ -78,6 +82,25 @@ int Main(int argc, char** argv) {
   std::cerr << "ngf: unknown command '" << cmd << "'\n";
   PrintUsage();
   return 2;
+}
+
+}  // namespace
+
+int Main(int argc, char** argv) {
+  // The engine reports errors as Status; an exception reaching here is a bug (or memory
+  // exhaustion) and ends the command with a message, not an abort.
+  try {
+    return Dispatch(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::cerr << "ngf: out of memory\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "ngf: internal error: " << e.what() << "\n";
+    return 3;
+  } catch (...) {
+    std::cerr << "ngf: internal error (unknown exception)\n";
+    return 3;
+  }
 }
 
 }  // namespace ngf::cli

@@ -21,7 +21,14 @@
 namespace ngf::cli {
 
 int RunDemoCommand(int argc, char** argv) {
-  const Args args = Args::Parse(argc, argv, 2, {"help", "no-noise", "all", "no-eval"});
+  auto fail = [](const absl::Status& st) {
+    std::cerr << "ngf demo: " << st.message() << "\n";
+    return st.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
+  };
+  const absl::StatusOr<Args> parsed =
+      Args::Parse(argc, argv, 2, MergeFlags({SceneFlags(), MapFlags(), {{"out", StringFlag()}}}));
+  if (!parsed.ok()) return fail(parsed.status());
+  const Args& args = *parsed;
   if (args.GetBool("help")) {
     std::cout << "usage: ngf demo [--out DIR] [--scene ID] [--seed N] [--walk START:STEPS]\n"
                  "                [--graspness gt|none] [map flags, see ngf map --help]\n"
@@ -31,13 +38,6 @@ int RunDemoCommand(int argc, char** argv) {
                  "  (the true scene) and scene.ngfscene to DIR (default ngf_demo_out).\n";
     return 0;
   }
-  std::set<std::string> known = {"out", "scene", "seed", "split", "objects", "help"};
-  known.insert(MapFlags().begin(), MapFlags().end());
-  auto fail = [](const absl::Status& st) {
-    std::cerr << "ngf demo: " << st.message() << "\n";
-    return st.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
-  };
-  if (auto st = args.CheckKnown(known); !st.ok()) return fail(st);
   Timer total;
   auto in = MapInputsFromArgs(args, {0, 3});
   if (!in.ok()) return fail(in.status());

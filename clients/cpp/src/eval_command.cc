@@ -42,9 +42,22 @@ constexpr const char* kUsage =
     "FILE.npy is an (N,17) GraspNet grasp array (score, width, height, depth, R, t, object id).\n"
     "Widths above 0.1 m are clipped; non-finite or non-orthonormal rows are rejected.\n";
 
-const std::set<std::string> kFlags = {"grasps",     "scene", "split",         "seed",   "objects",
-                                      "view",       "frame", "graspnet-root", "camera", "models",
-                                      "per-object", "top-k", "show",          "json",   "help"};
+// --scene takes any GraspNet-1Billion id with --graspnet-root, so its range is checked by the
+// simulated path (SetUpScene) or the folder reader.
+FlagSpecs EvalFlags() {
+  return MergeFlags({SceneFlags(),
+                     {{"grasps", StringFlag()},
+                      {"scene", IntFlag(0, 9999)},
+                      {"view", IntFlag(0, 9999)},
+                      {"frame", StringFlag()},
+                      {"graspnet-root", StringFlag()},
+                      {"camera", StringFlag()},
+                      {"models", StringFlag()},
+                      {"per-object", IntFlag(1, 100000)},
+                      {"top-k", IntFlag(1, 100000)},
+                      {"show", IntFlag(0, 100000)},
+                      {"json", BoolFlag()}}});
+}
 
 int Fail(const absl::Status& st) {
   std::cerr << "ngf eval: " << st.message() << "\n";
@@ -65,8 +78,7 @@ struct Prepared {
 
 absl::StatusOr<int> GetNonNegativeInt(const Args& args, const std::string& key) {
   if (!args.Has(key)) return InvalidArgument("--", key, " is required");
-  NGF_ASSIGN_OR_RETURN(const int64_t v, args.GetInt(key, 0));
-  if (v < 0 || v > 1000000) return InvalidArgument("--", key, " must be >= 0, got ", v);
+  NGF_ASSIGN_OR_RETURN(const int64_t v, args.GetInt(key, 0));  // range checked by Parse
   return static_cast<int>(v);
 }
 
@@ -147,7 +159,9 @@ absl::StatusOr<Prepared> Prepare(const Args& args) {
 }  // namespace
 
 int RunEvalCommand(int argc, char** argv) {
-  const Args args = Args::Parse(argc, argv, 2, {"help", "json"});
+  const absl::StatusOr<Args> parsed = Args::Parse(argc, argv, 2, EvalFlags());
+  if (!parsed.ok()) return Fail(parsed.status());
+  const Args& args = *parsed;
   if (args.GetBool("help")) {
     std::cout << kUsage;
     return 0;
@@ -156,28 +170,16 @@ int RunEvalCommand(int argc, char** argv) {
     std::cerr << kUsage;
     return 2;
   }
-  if (!args.positional().empty()) {
-    return Fail(InvalidArgument("unexpected argument '", args.positional()[0], "'"));
-  }
-  if (auto st = args.CheckKnown(kFlags); !st.ok()) return Fail(st);
 
   eval::EvalConfig config;
   auto per_object = args.GetInt("per-object", config.max_grasps_per_object);
   if (!per_object.ok()) return Fail(per_object.status());
-  if (*per_object < 1 || *per_object > 100000) {
-    return Fail(InvalidArgument("--per-object must be >= 1 (10 = graspnetAPI, 5 = active), got ",
-                                *per_object));
-  }
   config.max_grasps_per_object = static_cast<int>(*per_object);
   auto top_k = args.GetInt("top-k", config.top_k);
   if (!top_k.ok()) return Fail(top_k.status());
-  if (*top_k < 1 || *top_k > 100000) {
-    return Fail(InvalidArgument("--top-k must be >= 1, got ", *top_k));
-  }
   config.top_k = static_cast<int>(*top_k);
   auto show = args.GetInt("show", 10);
   if (!show.ok()) return Fail(show.status());
-  if (*show < 0) return Fail(InvalidArgument("--show must be >= 0, got ", *show));
 
   Timer setup_timer;
   auto prepared = Prepare(args);

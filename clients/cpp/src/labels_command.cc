@@ -34,15 +34,20 @@ int Fail(const absl::Status& st) {
 }  // namespace
 
 int RunLabelsCommand(int argc, char** argv) {
-  const Args args = Args::Parse(argc, argv, 2, {"help"});
+  const absl::StatusOr<Args> parsed =
+      Args::Parse(argc, argv, 2,
+                  {{"split", StringFlag()},
+                   {"ids", IntListFlag(0, 100000, 10000)},
+                   {"scenes", IntListFlag(0, sim::kNumGraspNetScenes - 1, 190)},
+                   {"seed", IntFlag(0, kMaxFlagInteger)},
+                   {"cache", StringFlag()},
+                   {"max-points", IntFlag(1, 100000)},
+                   {"objects", StringFlag()}});
+  if (!parsed.ok()) return Fail(parsed.status());
+  const Args& args = *parsed;
   if (args.GetBool("help")) {
     std::cout << kUsage;
     return 0;
-  }
-  if (auto st = args.CheckKnown(
-          {"split", "ids", "scenes", "seed", "cache", "max-points", "objects", "help"});
-      !st.ok()) {
-    return Fail(st);
   }
   auto library = sim::ObjectLibrary::Load(ResolveObjectsDir(args));
   if (!library.ok()) return Fail(library.status());
@@ -50,7 +55,6 @@ int RunLabelsCommand(int argc, char** argv) {
   cfg.cache_dir = args.GetString("cache", sim::DefaultCacheDir());
   auto max_points = args.GetInt("max-points", cfg.label_params.max_points);
   if (!max_points.ok()) return Fail(max_points.status());
-  if (*max_points < 1) return Fail(InvalidArgument("--max-points must be >= 1, got ", *max_points));
   cfg.label_params.max_points = static_cast<int>(*max_points);
   auto seed = args.GetInt("seed", 0);
   if (!seed.ok()) return Fail(seed.status());

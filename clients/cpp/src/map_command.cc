@@ -11,7 +11,18 @@
 namespace ngf::cli {
 
 int RunMapCommand(int argc, char** argv) {
-  const Args args = Args::Parse(argc, argv, 2, {"help", "no-noise", "all", "no-eval"});
+  auto fail = [](const absl::Status& st) {
+    std::cerr << "ngf map: " << st.message() << "\n";
+    return st.code() == absl::StatusCode::kInvalidArgument ||
+                   st.code() == absl::StatusCode::kOutOfRange
+               ? 2
+               : 1;
+  };
+  const absl::StatusOr<Args> parsed = Args::Parse(
+      argc, argv, 2,
+      MergeFlags({SceneFlags(), MapFlags(), {{"out", StringFlag()}, {"save", StringFlag()}}}));
+  if (!parsed.ok()) return fail(parsed.status());
+  const Args& args = *parsed;
   if (args.GetBool("help")) {
     std::cout
         << "usage: ngf map [scene flags] [--views LIST | --all | --even N | --walk START:STEPS]\n"
@@ -33,16 +44,6 @@ int RunMapCommand(int argc, char** argv) {
            "  Evaluation: --eval-downsample F (default 4) of the 1280x720 camera.\n";
     return 0;
   }
-  std::set<std::string> known = {"scene", "split", "seed", "objects", "help", "out", "save"};
-  known.insert(MapFlags().begin(), MapFlags().end());
-  auto fail = [](const absl::Status& st) {
-    std::cerr << "ngf map: " << st.message() << "\n";
-    return st.code() == absl::StatusCode::kInvalidArgument ||
-                   st.code() == absl::StatusCode::kOutOfRange
-               ? 2
-               : 1;
-  };
-  if (auto st = args.CheckKnown(known); !st.ok()) return fail(st);
   Timer total;
   auto in = MapInputsFromArgs(args, {0, 10});
   if (!in.ok()) return fail(in.status());

@@ -15,16 +15,37 @@
 
 namespace ngf::cli {
 
-const std::set<std::string>& MapFlags() {
-  static const std::set<std::string> flags = {
-      "views",           "all",         "walk",          "even",
-      "walk-seed",       "graspness",   "cache",         "iterations-first",
-      "iterations",      "rays",        "stratified",    "surface",
-      "beta-init",       "mapper-seed", "threads",       "voxel",
-      "downsample",      "no-noise",    "sensor-seed",   "no-eval",
-      "eval-downsample", "alpha",       "backward-skip", "sdf-center",
-      "sdf-tail",        "free-space"};
-  return flags;
+// Upper bounds keep one flag from asking for unbounded work or memory (a batch of rays costs
+// ≈ 2.4 KB per ray over the 10 iterations drawn together; a task slot ≈ 10 MB).
+constexpr int64_t kMaxIterations = 100000;
+constexpr int64_t kMaxRays = 100000;
+constexpr int64_t kMaxWalkSteps = 10000;
+
+FlagSpecs MapFlags() {
+  return MergeFlags({SensorFlags(),
+                     {{"views", IntListFlag(0, 255, 256)},
+                      {"all", BoolFlag()},
+                      {"walk", StringFlag()},
+                      {"even", IntFlag(1, 256)},
+                      {"walk-seed", IntFlag(0, kMaxFlagInteger)},
+                      {"graspness", StringFlag()},
+                      {"cache", StringFlag()},
+                      {"iterations-first", IntFlag(0, kMaxIterations)},
+                      {"iterations", IntFlag(0, kMaxIterations)},
+                      {"rays", IntFlag(1, kMaxRays)},
+                      {"stratified", IntFlag(2, 127)},
+                      {"surface", IntFlag(0, 126)},
+                      {"beta-init", NumberFlag(1e-3, 1e3)},
+                      {"mapper-seed", IntFlag(0, kMaxFlagInteger)},
+                      {"threads", IntFlag(0, 256)},
+                      {"voxel", NumberFlag(1e-3, 0.1)},
+                      {"no-eval", BoolFlag()},
+                      {"eval-downsample", IntFlag(1, 64)},
+                      {"alpha", StringFlag()},
+                      {"backward-skip", NumberFlag(0, 0.999)},
+                      {"sdf-center", NumberFlag(0, 1e9)},
+                      {"sdf-tail", NumberFlag(0, 1e9)},
+                      {"free-space", NumberFlag(0, 1e9)}}});
 }
 
 absl::StatusOr<std::vector<int>> MapViewsFromArgs(const Args& args,
@@ -34,7 +55,7 @@ absl::StatusOr<std::vector<int>> MapViewsFromArgs(const Args& args,
   if (given > 1) return InvalidArgument("give only one of --views, --all, --even and --walk");
   if (args.Has("even")) {
     NGF_ASSIGN_OR_RETURN(const int64_t n, args.GetInt("even", 0));
-    if (n < 1 || n > space.size()) {
+    if (n > space.size()) {
       return InvalidArgument("--even must be in [1, ", space.size(), "], got ", n);
     }
     std::vector<int> v;
@@ -59,6 +80,11 @@ absl::StatusOr<std::vector<int>> MapViewsFromArgs(const Args& args,
     if (parts.size() != 2 || !absl::SimpleAtoi(parts[0], &walk.first) ||
         !absl::SimpleAtoi(parts[1], &walk.second)) {
       return InvalidArgument("--walk must be START:STEPS, got '", w, "'");
+    }
+    if (walk.first < 0 || walk.first >= space.size() || walk.second < 0 ||
+        walk.second > kMaxWalkSteps) {
+      return InvalidArgument("--walk=", w, ": START must be in [0, ", space.size() - 1,
+                             "] and STEPS in [0, ", kMaxWalkSteps, "]");
     }
   }
   NGF_ASSIGN_OR_RETURN(const int64_t seed, args.GetInt("walk-seed", 0));

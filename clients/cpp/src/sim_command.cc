@@ -33,11 +33,20 @@ constexpr const char* kUsage =
     "scene flags: --scene ID (default 100; 0-99 train, 100-129 test-seen, 130-159\n"
     "  test-similar, 160-189 test-novel), --split, --seed, --objects DIR\n";
 
-const std::set<std::string> kSceneFlags = {"scene", "split", "seed", "objects",
-                                           "help",  "json",  "ply"};
-const std::set<std::string> kRenderFlags = {"scene",    "split",       "seed", "objects",
-                                            "help",     "views",       "out",  "downsample",
-                                            "no-noise", "sensor-seed", "root", "json"};
+// The flags of each subcommand.
+FlagSpecs SubcommandFlags(const std::string& sub) {
+  if (sub == "scene") {
+    return MergeFlags({SceneFlags(), {{"json", BoolFlag()}, {"ply", StringFlag()}}});
+  }
+  if (sub == "views") return {{"json", BoolFlag()}};
+  if (sub == "render") {
+    return MergeFlags({SceneFlags(),
+                       SensorFlags(),
+                       {{"views", IntListFlag(0, 255, 256)}, {"out", StringFlag()}}});
+  }
+  return MergeFlags(
+      {SceneFlags(), SensorFlags(), {{"views", IntListFlag(0, 255, 256)}, {"root", StringFlag()}}});
+}
 
 int Fail(const std::string& sub, const absl::Status& st) {
   std::cerr << "ngf sim " << sub << ": " << st.message() << "\n";
@@ -48,7 +57,6 @@ int Fail(const std::string& sub, const absl::Status& st) {
 }
 
 int SceneCommand(const Args& args) {
-  if (auto st = args.CheckKnown(kSceneFlags); !st.ok()) return Fail("scene", st);
   auto setup = SetUpScene(args);
   if (!setup.ok()) return Fail("scene", setup.status());
   if (args.Has("ply")) {
@@ -77,7 +85,6 @@ int SceneCommand(const Args& args) {
 }
 
 int ViewsCommand(const Args& args) {
-  if (auto st = args.CheckKnown({"json", "help"}); !st.ok()) return Fail("views", st);
   auto space = sim::PerceptionSpace::Create();
   if (!space.ok()) return Fail("views", space.status());
   size_t min_n = 1000, max_n = 0, sum_n = 0, five = 0;
@@ -121,7 +128,6 @@ int ViewsCommand(const Args& args) {
 }
 
 int RenderCommand(const Args& args) {
-  if (auto st = args.CheckKnown(kRenderFlags); !st.ok()) return Fail("render", st);
   auto setup = SetUpScene(args);
   if (!setup.ok()) return Fail("render", setup.status());
   auto cfg = SensorConfigFromArgs(args);
@@ -156,7 +162,6 @@ int RenderCommand(const Args& args) {
 }
 
 int ExportCommand(const Args& args) {
-  if (auto st = args.CheckKnown(kRenderFlags); !st.ok()) return Fail("export-graspnet", st);
   if (!args.Has("root")) {
     return Fail("export-graspnet", InvalidArgument("--root DIR is required"));
   }
@@ -188,18 +193,26 @@ int ExportCommand(const Args& args) {
 }  // namespace
 
 int RunSimCommand(int argc, char** argv) {
-  const Args args = Args::Parse(argc, argv, 2, {"help", "json", "no-noise"});
-  if (args.positional().empty() || args.GetBool("help")) {
+  const std::string sub = argc > 2 ? argv[2] : "";
+  if (sub.empty() || sub == "--help" || sub == "help") {
     std::cout << kUsage;
-    return args.GetBool("help") ? 0 : 2;
+    return sub.empty() ? 2 : 0;
   }
-  const std::string sub = args.positional()[0];
+  if (sub != "scene" && sub != "views" && sub != "render" && sub != "export-graspnet") {
+    std::cerr << "ngf sim: unknown subcommand '" << sub << "'\n" << kUsage;
+    return 2;
+  }
+  const absl::StatusOr<Args> parsed = Args::Parse(argc, argv, 3, SubcommandFlags(sub));
+  if (!parsed.ok()) return Fail(sub, parsed.status());
+  const Args& args = *parsed;
+  if (args.GetBool("help")) {
+    std::cout << kUsage;
+    return 0;
+  }
   if (sub == "scene") return SceneCommand(args);
   if (sub == "views") return ViewsCommand(args);
   if (sub == "render") return RenderCommand(args);
-  if (sub == "export-graspnet") return ExportCommand(args);
-  std::cerr << "ngf sim: unknown subcommand '" << sub << "'\n" << kUsage;
-  return 2;
+  return ExportCommand(args);
 }
 
 }  // namespace ngf::cli

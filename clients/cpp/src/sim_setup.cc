@@ -6,12 +6,24 @@
 
 namespace ngf::cli {
 
+FlagSpecs SceneFlags() {
+  return {{"objects", StringFlag()},
+          {"scene", IntFlag(0, sim::kNumGraspNetScenes - 1)},
+          {"split", StringFlag()},
+          {"seed", IntFlag(0, kMaxFlagInteger)}};
+}
+
+FlagSpecs SensorFlags() {
+  return {{"downsample", IntFlag(1, 64)},
+          {"no-noise", BoolFlag()},
+          {"sensor-seed", IntFlag(0, kMaxFlagInteger)}};
+}
+
 absl::StatusOr<SimSetup> SetUpScene(const Args& args) {
   SimSetup s;
   NGF_ASSIGN_OR_RETURN(s.library, sim::ObjectLibrary::Load(ResolveObjectsDir(args)));
   NGF_ASSIGN_OR_RETURN(const int64_t id, args.GetInt("scene", 100));
   NGF_ASSIGN_OR_RETURN(const int64_t seed, args.GetInt("seed", 0));
-  if (seed < 0) return InvalidArgument("--seed must be >= 0, got ", seed);
   Timer timer;
   if (args.Has("split")) {
     NGF_ASSIGN_OR_RETURN(const sim::ObjectSplit split,

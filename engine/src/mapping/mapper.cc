@@ -49,12 +49,22 @@ absl::Status MapperConfig::Validate() const {
     return InvalidArgument("mapper needs n_stratified >= 2, n_surface >= 0 and their sum <= ",
                            kMaxTile, "; got ", n_stratified, " and ", n_surface);
   }
-  if (rays_per_iteration < 1) {
-    return InvalidArgument("mapper rays_per_iteration must be >= 1, got ", rays_per_iteration);
+  // Upper bounds: one setting must not ask for unbounded memory (a batch holds ≈ 2.4 KB per ray
+  // over the iterations drawn together; a task slot ≈ 10 MB) or work.
+  constexpr int kMaxRays = 100000, kMaxIterations = 1000000, kMaxSlots = 256;
+  if (rays_per_iteration < 1 || rays_per_iteration > kMaxRays) {
+    return InvalidArgument("mapper rays_per_iteration must be in [1, ", kMaxRays, "], got ",
+                           rays_per_iteration);
   }
-  if (first_view_iterations < 0 || iterations_per_phase < 0) {
-    return InvalidArgument("mapper iterations must be >= 0, got first_view_iterations=",
-                           first_view_iterations, " iterations_per_phase=", iterations_per_phase);
+  if (first_view_iterations < 0 || iterations_per_phase < 0 ||
+      first_view_iterations > kMaxIterations || iterations_per_phase > kMaxIterations) {
+    return InvalidArgument("mapper iterations must be in [0, ", kMaxIterations,
+                           "], got first_view_iterations=", first_view_iterations,
+                           " iterations_per_phase=", iterations_per_phase);
+  }
+  if (num_slots < 0 || num_slots > kMaxSlots) {
+    return InvalidArgument("mapper num_slots must be in [0, ", kMaxSlots,
+                           "] (0: one per core), got ", num_slots);
   }
   if (!(first_view_lr_factor > 0) || !(plane_lr >= 0) || !(decoder_lr >= 0)) {
     return InvalidArgument(
@@ -81,8 +91,9 @@ absl::Status MapperConfig::Validate() const {
                              value);
     }
   }
-  if (max_window_random < 0) {
-    return InvalidArgument("mapper max_window_random must be >= 0, got ", max_window_random);
+  if (max_window_random < 0 || max_window_random > 10000) {
+    return InvalidArgument("mapper max_window_random must be in [0, 10000], got ",
+                           max_window_random);
   }
   return absl::OkStatus();
 }

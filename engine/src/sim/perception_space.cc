@@ -89,7 +89,10 @@ std::vector<int> PerceptionSpace::Neighbors(int i, double min_m, double max_m) c
 absl::StatusOr<std::vector<int>> PerceptionSpace::RandomWalk(int start, int steps,
                                                              uint64_t seed) const {
   NGF_RETURN_IF_ERROR(Pose(start).status());
-  if (steps < 0) return OutOfRange("random walk steps must be >= 0, got ", steps);
+  constexpr int kMaxSteps = 100000;  // a walk longer than this is a caller's error, not work
+  if (steps < 0 || steps > kMaxSteps) {
+    return OutOfRange("random walk steps must be in [0, ", kMaxSteps, "], got ", steps);
+  }
   Rng rng(seed);
   std::vector<int> walk = {start};
   std::vector<bool> visited(size(), false);

@@ -47,6 +47,10 @@ struct BenchInfo {
   std::string name;
   std::string summary;
   std::function<absl::Status(const BenchOptions&, std::ostream&)> run;
+  // The benchmark's own --key=value flags and bare --switches (BenchOptions::extra; the
+  // benchmark parses the values); `ngf bench` refuses any other.
+  std::vector<std::string> flags;
+  std::vector<std::string> switches;
 };
 // Every macro benchmark, in the order `ngf bench --help` lists them.
 const std::vector<BenchInfo>& AllBenchmarks();

@@ -43,9 +43,9 @@ absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::Si
 // --voxel M on top of the DESIGN defaults.
 absl::StatusOr<scene::SceneConfig> SceneConfigFromArgs(const Args& args);
 
-// The flags the helpers in this file read (also --downsample, --no-noise,
-// --sensor-seed, --no-eval, --eval-downsample).
-const std::set<std::string>& MapFlags();
+// The flags the helpers in this file read (the view choice, graspness, mapper, sensor and
+// evaluation flags), with their ranges.
+FlagSpecs MapFlags();
 
 // One mapping run from flags: sensor (--downsample default 2), scene config,
 // graspness model, then MapSimViews over `views` printing one line per view

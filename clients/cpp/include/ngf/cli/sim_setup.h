@@ -15,8 +15,13 @@
 
 namespace ngf::cli {
 
-// Flags: --objects DIR, --scene ID (default 100), --split NAME (default: from
+// The scene flags: --objects DIR, --scene ID (0-189, default 100), --split NAME (default: from
 // the id), --seed N (default 0).
+FlagSpecs SceneFlags();
+// The sensor flags: --downsample F (1-64), --no-noise, --sensor-seed N.
+FlagSpecs SensorFlags();
+
+// Flags: SceneFlags().
 struct SimSetup {
   std::shared_ptr<sim::ObjectLibrary> library;
   sim::SimScene scene;
