@@ -54,7 +54,7 @@ ngf_module(core
               absl::span)
 target_compile_definitions(ngf_core PUBLIC EIGEN_MPL2_ONLY)
 ngf_module(io
-  SOURCES file_util.cc graspnet_scene.cc image_io.cc json.cc npy.cc ply.cc
+  SOURCES file.cc file_util.cc graspnet_scene.cc image_io.cc json.cc npy.cc ply.cc
   PRIVATE_LIBS ngf::opencv)
 ngf_module(geometry
   SOURCES marching_cubes.cc marching_cubes_tables.cc mesh_ops.cc point_index.cc ray_caster.cc

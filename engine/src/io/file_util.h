@@ -11,11 +11,10 @@
 
 namespace ngf::io::internal {
 
-// Reads the whole file. NotFound when it does not exist; other errors name
-// the path and the OS reason.
+// ReadFile (ngf/io/file.h): the whole regular file, size-limited.
 absl::StatusOr<std::string> ReadFileToString(const std::string& path);
 
-// Writes `data` to `path` (truncating). Errors name the path and the OS reason.
+// WriteFileAtomic (ngf/io/file.h): temporary file, fsync, rename.
 absl::Status WriteStringToFile(const std::string& path, std::string_view data);
 
 // Debian's abseil has its own string_view type; StrCat needs this conversion.

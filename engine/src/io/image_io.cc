@@ -12,6 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "ngf/core/colormap.h"
 #include "ngf/core/status.h"
+#include "ngf/io/file.h"
 
 namespace ngf::io {
 namespace {
@@ -39,37 +40,57 @@ std::string DescribeMat(const cv::Mat& m) {
   return absl::StrCat(bits, "-bit ", m.channels(), "-channel");
 }
 
+// The largest image ngf decodes: 16384 × 16384 pixels (a RealSense frame is 1280 × 720). A
+// PNG's header is read before decoding, so a forged size cannot allocate.
+constexpr uint64_t kMaxImagePixels = uint64_t{16384} * 16384;
+constexpr uint64_t kMaxImageFileBytes = uint64_t{1} << 30;
+
+// Width and height from a PNG's IHDR chunk (big-endian at bytes 16 and 20).
+absl::Status CheckPngHeader(const std::string& path, const std::string& data) {
+  static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (data.size() < 24 || std::memcmp(data.data(), kSignature, 8) != 0 ||
+      std::memcmp(data.data() + 12, "IHDR", 4) != 0) {
+    return DataLoss(path, ": not a PNG file (", data.size(), " bytes, no PNG signature/IHDR)");
+  }
+  auto be32 = [&](size_t o) {
+    const auto* b = reinterpret_cast<const unsigned char*>(data.data() + o);
+    return (uint32_t{b[0]} << 24) | (uint32_t{b[1]} << 16) | (uint32_t{b[2]} << 8) | b[3];
+  };
+  const uint64_t w = be32(16), h = be32(20);
+  if (w == 0 || h == 0 || w * h > kMaxImagePixels) {
+    return InvalidArgument(path, ": PNG size ", w, "x", h, " is outside 1 .. ", kMaxImagePixels,
+                           " pixels");
+  }
+  return absl::OkStatus();
+}
+
 // Decodes `path` unchanged; errors name the path.
 absl::StatusOr<cv::Mat> ReadUnchanged(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    if (std::filesystem::exists(path, ec)) return InvalidArgument(path, ": not a regular file");
-    return NotFound(path, ": file not found");
-  }
+  NGF_ASSIGN_OR_RETURN(const std::string data, ReadFile(path, kMaxImageFileBytes));
+  NGF_RETURN_IF_ERROR(CheckPngHeader(path, data));
   cv::Mat m;
   try {
-    m = cv::imread(path, cv::IMREAD_UNCHANGED);
+    const cv::Mat buf(1, static_cast<int>(data.size()), CV_8U, const_cast<char*>(data.data()));
+    m = cv::imdecode(buf, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {
     return DataLoss(path, ": cannot decode image: ", e.what());
   }
-  if (m.empty()) return DataLoss(path, ": cannot decode image (corrupt or not a PNG)");
+  if (m.empty()) return DataLoss(path, ": cannot decode image (corrupt PNG)");
   return m;
 }
 
+// Encodes in memory, then writes atomically (a failed write leaves the old file).
 absl::Status WritePng(const std::string& path, const cv::Mat& m) {
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  std::error_code ec;
-  if (!parent.empty() && !std::filesystem::is_directory(parent, ec)) {
-    return NotFound(path, ": cannot write PNG, directory ", parent.string(), " does not exist");
-  }
+  std::vector<uchar> png;
   bool ok = false;
   try {
-    ok = cv::imwrite(path, m, {cv::IMWRITE_PNG_COMPRESSION, 1});
+    ok = cv::imencode(".png", m, png, {cv::IMWRITE_PNG_COMPRESSION, 1});
   } catch (const cv::Exception& e) {
-    return Internal(path, ": cannot write PNG: ", e.what());
+    return Internal(path, ": cannot encode PNG: ", e.what());
   }
-  if (!ok) return Internal(path, ": cannot write PNG (OpenCV imwrite failed)");
-  return absl::OkStatus();
+  if (!ok) return Internal(path, ": cannot encode PNG (OpenCV imencode failed)");
+  return WriteFileAtomic(path,
+                         absl::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
 }
 
 template <typename T>

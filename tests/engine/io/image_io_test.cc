@@ -181,7 +181,7 @@ TEST(ImageIoTest, ErrorsNameThePathAndTheProblem) {
   ngf::testing::WriteFileBytes(dir + "/junk.png", "this is not a png");
   auto junk = ReadColorPng(dir + "/junk.png");
   ASSERT_FALSE(junk.ok());
-  EXPECT_THAT(junk.status().message(), HasSubstr(dir + "/junk.png: cannot decode"));
+  EXPECT_THAT(junk.status().message(), HasSubstr(dir + "/junk.png: not a PNG file"));
 
   absl::Status s = WriteDepthPng(dir + "/x.png", DepthImage(4, 4, 3));
   EXPECT_THAT(s.message(), HasSubstr("x.png: depth image must have 1 channel(s), has 3"));
