@@ -48,7 +48,7 @@ function(ngf_module name)
 endfunction()
 
 ngf_module(core
-  SOURCES colormap.cc cpu.cc depth_units.cc intrinsics.cc random.cc rgbd_frame.cc se3.cc
+  SOURCES colormap.cc cpu.cc depth_units.cc intrinsics.cc random.cc rgbd_frame.cc se3.cc warning.cc
           status.cc triangle_mesh.cc
   PUBLIC_LIBS Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format
               absl::span)

@@ -14,6 +14,7 @@
 #include "ngf/cli/sim_setup.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
+#include "ngf/io/file.h"
 #include "ngf/io/image_io.h"
 #include "ngf/io/ply.h"
 #include "ngf/sim/perception_space.h"
@@ -43,7 +44,7 @@ int RunDemoCommand(int argc, char** argv) {
   if (!in.ok()) return fail(in.status());
   const SimSetup& setup = in->setup;
   const std::string out = args.GetString("out", "ngf_demo_out");
-  std::filesystem::create_directories(out);
+  if (auto st = io::EnsureDirectory(out); !st.ok()) return fail(Annotate(st, "--out"));
 
   const auto& sc = setup.scene;
   std::cout << absl::StrFormat("ngf demo: scene %d (%s objects), %d objects placed in %.3f s\n",

@@ -15,6 +15,7 @@
 #include "ngf/eval/eval_scene.h"
 #include "ngf/eval/evaluator.h"
 #include "ngf/grasp/grasp.h"
+#include "ngf/io/file.h"
 #include "ngf/io/graspnet_scene.h"
 #include "ngf/sim/perception_space.h"
 
@@ -86,7 +87,7 @@ absl::StatusOr<Prepared> Prepare(const Args& args) {
   if (!args.Has("grasps")) return InvalidArgument("--grasps FILE.npy is required");
   if (!args.Has("scene")) return InvalidArgument("--scene ID is required");
   const std::string path = args.GetString("grasps", "");
-  if (!std::filesystem::exists(path)) return NotFound("--grasps: no such file: ", path);
+  NGF_RETURN_IF_ERROR(io::CheckRegularFile(path, "--grasps"));
   NGF_ASSIGN_OR_RETURN(grasp::GraspGroup grasps, grasp::ReadGraspNpy(path));
 
   Prepared p;

@@ -6,7 +6,9 @@
 #include "ngf/cli/commands.h"
 #include "ngf/cli/map_setup.h"
 #include "ngf/cli/sim_setup.h"
+#include "ngf/core/status.h"
 #include "ngf/core/timer.h"
+#include "ngf/io/file.h"
 
 namespace ngf::cli {
 
@@ -44,6 +46,14 @@ int RunMapCommand(int argc, char** argv) {
            "  Evaluation: --eval-downsample F (default 4) of the 1280x720 camera.\n";
     return 0;
   }
+  // The outputs are checked before the mapping work, not after it.
+  const std::string out = args.GetString("out", "ngf_map_out");
+  if (auto st = io::EnsureDirectory(out); !st.ok()) return fail(Annotate(st, "--out"));
+  if (args.Has("save")) {
+    if (auto st = io::CheckOutputFile(args.GetString("save", "")); !st.ok()) {
+      return fail(Annotate(st, "--save"));
+    }
+  }
   Timer total;
   auto in = MapInputsFromArgs(args, {0, 10});
   if (!in.ok()) return fail(in.status());
@@ -55,7 +65,6 @@ int RunMapCommand(int argc, char** argv) {
       "  memory: planes %.1f MB, Adam ≤ %.1f MB, keyframes %.1f MB, mesh %.1f MB, folded geometry "
       "%.1f MB\n",
       mem.planes / 1e6, mem.adam / 1e6, mem.keyframes / 1e6, mem.mesh / 1e6, mem.folded / 1e6);
-  const std::string out = args.GetString("out", "ngf_map_out");
   if (auto st = WriteMappingOutputs(out, *scene, in->views, session->result); !st.ok())
     return fail(st);
   if (args.Has("save")) {

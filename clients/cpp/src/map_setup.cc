@@ -9,6 +9,7 @@
 #include "absl/strings/str_split.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
+#include "ngf/io/file.h"
 #include "ngf/io/image_io.h"
 #include "ngf/io/ply.h"
 #include "ngf/sim/ground_truth_model.h"
@@ -204,7 +205,7 @@ void PrintQuality(std::ostream& out, const scene::SimMappingResult& r) {
 absl::Status WriteMappingOutputs(const std::string& dir, const scene::Scene& scene,
                                  const std::vector<int>& views,
                                  const scene::SimMappingResult& result) {
-  std::filesystem::create_directories(dir);
+  NGF_RETURN_IF_ERROR(Annotate(io::EnsureDirectory(dir), "--out"));
   NGF_RETURN_IF_ERROR(
       scene.ExportMeshPly(dir + "/mesh_graspness.ply", scene::MeshColoring::kGraspness));
   NGF_RETURN_IF_ERROR(scene.ExportMeshPly(dir + "/mesh_rgb.ply", scene::MeshColoring::kAppearance));

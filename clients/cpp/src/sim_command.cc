@@ -9,6 +9,7 @@
 #include "ngf/cli/sim_setup.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
+#include "ngf/io/file.h"
 #include "ngf/io/image_io.h"
 #include "ngf/io/ply.h"
 #include "ngf/sim/graspnet_export.h"
@@ -61,6 +62,7 @@ int SceneCommand(const Args& args) {
   if (!setup.ok()) return Fail("scene", setup.status());
   if (args.Has("ply")) {
     const std::string path = args.GetString("ply", "scene.ply");
+    if (auto st = io::CheckOutputFile(path); !st.ok()) return Fail("scene", Annotate(st, "--ply"));
     if (auto st = io::WritePly(path, setup->world->SceneMesh(true)); !st.ok()) {
       return Fail("scene", st);
     }
@@ -137,7 +139,7 @@ int RenderCommand(const Args& args) {
   auto space = sim::PerceptionSpace::Create();
   if (!space.ok()) return Fail("render", space.status());
   const std::string out = args.GetString("out", "ngf_render");
-  std::filesystem::create_directories(out);
+  if (auto st = io::EnsureDirectory(out); !st.ok()) return Fail("render", Annotate(st, "--out"));
   const sim::RgbdSensor sensor(*cfg);
   Progress progress("render", static_cast<int>(views->size()));
   int done = 0;

@@ -10,19 +10,23 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <type_traits>
 #include <unordered_map>
 
+#include "ngf/core/checksum.h"
 #include "ngf/core/random.h"
 #include "ngf/core/status.h"
+#include "ngf/core/warning.h"
 #include "ngf/geometry/mesh_ops.h"
 #include "ngf/geometry/point_index.h"
 #include "ngf/grasp/gripper.h"
+#include "ngf/io/file.h"
 
 namespace ngf::grasp {
 namespace {
 
-constexpr uint64_t kFnvOffset = 0xcbf29ce484222325ull;
-constexpr uint64_t kFnvPrime = 0x100000001b3ull;
+constexpr uint64_t kFnvOffset = kFnv1aOffset;
+constexpr uint64_t kFnvPrime = kFnv1aPrime;
 
 uint64_t Fnv(uint64_t h, const void* data, size_t n) {
   const auto* p = static_cast<const uint8_t*>(data);
@@ -144,32 +148,74 @@ void CheckCollisions(const std::vector<Vec3f>& nearby, const Eigen::Matrix3f& R_
   }
 }
 
+// Cache files: magic, version, payload, then the FNV-1a checksum of everything before it. A
+// reader verifies the checksum before it parses anything.
 template <typename T>
-void WritePod(std::ofstream& f, const T& v) {
-  f.write(reinterpret_cast<const char*>(&v), sizeof(T));
+void WritePod(std::string* out, const T& v) {
+  static_assert(std::is_trivially_copyable_v<T>);
+  out->append(reinterpret_cast<const char*>(&v), sizeof(T));
 }
 template <typename T>
-void WriteVec(std::ofstream& f, const std::vector<T>& v) {
+void WriteVec(std::string* out, const std::vector<T>& v) {
   const uint64_t n = v.size();
-  WritePod(f, n);
-  f.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+  WritePod(out, n);
+  out->append(reinterpret_cast<const char*>(v.data()), n * sizeof(T));
 }
-template <typename T>
-bool ReadPod(std::ifstream& f, T* v) {
-  return static_cast<bool>(f.read(reinterpret_cast<char*>(v), sizeof(T)));
+
+// Reads plain values from a checked byte range.
+class CacheReader {
+ public:
+  CacheReader(const std::string& data, size_t end) : data_(data), end_(end) {}
+  template <typename T>
+  bool Pod(T* v) {
+    if (end_ - pos_ < sizeof(T)) return false;
+    std::memcpy(v, data_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return true;
+  }
+  // A length-prefixed array of at most max_elems, checked against the bytes present before
+  // anything is allocated.
+  template <typename T>
+  bool Vec(std::vector<T>* v, uint64_t max_elems) {
+    uint64_t n = 0;
+    if (!Pod(&n) || n > max_elems || n > (end_ - pos_) / sizeof(T)) return false;
+    v->resize(n);
+    std::memcpy(static_cast<void*>(v->data()), data_.data() + pos_, n * sizeof(T));
+    pos_ += n * sizeof(T);
+    return true;
+  }
+  bool AtEnd() const { return pos_ == end_; }
+
+ private:
+  const std::string& data_;
+  size_t end_;
+  size_t pos_ = 0;
+};
+
+// The payload of a cache file after its checksum is verified (the checksum's bytes excluded).
+absl::StatusOr<size_t> VerifiedCacheSize(const std::string& path, const std::string& data) {
+  if (data.size() < 8 + sizeof(uint32_t) + sizeof(uint64_t)) {
+    return DataLoss(path, ": cache file too short (", data.size(), " bytes)");
+  }
+  const size_t body = data.size() - sizeof(uint64_t);
+  uint64_t stored = 0;
+  std::memcpy(&stored, data.data() + body, sizeof(stored));
+  if (Fnv1a64(data.data(), body) != stored) {
+    return DataLoss(path, ": cache checksum mismatch (corrupt or truncated file)");
+  }
+  return body;
 }
-template <typename T>
-bool ReadVec(std::ifstream& f, std::vector<T>* v, uint64_t max_elems) {
-  uint64_t n = 0;
-  if (!ReadPod(f, &n) || n > max_elems) return false;
-  v->resize(n);
-  return static_cast<bool>(
-      f.read(reinterpret_cast<char*>(v->data()), static_cast<std::streamsize>(n * sizeof(T))));
+
+absl::Status WriteCacheFile(const std::string& path, std::string* data) {
+  const uint64_t checksum = Fnv1a64(data->data(), data->size());
+  WritePod(data, checksum);
+  return io::WriteFileAtomic(path, *data);
 }
 
 constexpr char kLabelMagic[8] = {'N', 'G', 'F', 'G', 'L', 'B', 'L', '1'};
 constexpr char kCollisionMagic[8] = {'N', 'G', 'F', 'S', 'C', 'O', 'L', '1'};
-constexpr uint32_t kFormatVersion = 1;
+// 2: with the checksum trailer.
+constexpr uint32_t kFormatVersion = 2;
 
 }  // namespace
 
@@ -296,44 +342,37 @@ absl::StatusOr<ObjectGraspLabels> ComputeObjectGraspLabels(
 }
 
 absl::Status SaveObjectGraspLabels(const std::string& path, const ObjectGraspLabels& l) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    if (!f) return NotFound("cannot write grasp label cache ", tmp);
-    f.write(kLabelMagic, sizeof(kLabelMagic));
-    WritePod(f, kFormatVersion);
-    WritePod(f, l.mesh_hash);
-    WritePod(f, l.params_hash);
-    WritePod(f, l.params);
-    WriteVec(f, l.points);
-    WriteVec(f, l.normals);
-    WriteVec(f, l.collision_points);
-    WriteVec(f, l.labels);
-    if (!f) return DataLoss("short write to grasp label cache ", tmp);
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return Internal("cannot rename ", tmp, " to ", path, ": ", ec.message());
-  return absl::OkStatus();
+  std::string data(kLabelMagic, sizeof(kLabelMagic));
+  WritePod(&data, kFormatVersion);
+  WritePod(&data, l.mesh_hash);
+  WritePod(&data, l.params_hash);
+  WritePod(&data, l.params);
+  WriteVec(&data, l.points);
+  WriteVec(&data, l.normals);
+  WriteVec(&data, l.collision_points);
+  WriteVec(&data, l.labels);
+  return WriteCacheFile(path, &data);
 }
 
 absl::StatusOr<ObjectGraspLabels> LoadObjectGraspLabels(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return NotFound("grasp label cache ", path, " not found");
-  char magic[8];
-  uint32_t version = 0;
-  if (!f.read(magic, 8) || std::memcmp(magic, kLabelMagic, 8) != 0) {
+  NGF_ASSIGN_OR_RETURN(const std::string data, io::ReadFile(path));
+  if (data.size() < 8 || std::memcmp(data.data(), kLabelMagic, 8) != 0) {
     return DataLoss(path, ": not an ngf grasp label file (bad magic)");
   }
-  if (!ReadPod(f, &version) || version != kFormatVersion) {
+  NGF_ASSIGN_OR_RETURN(const size_t body, VerifiedCacheSize(path, data));
+  CacheReader r(data, body);
+  char magic[8];
+  uint32_t version = 0;
+  r.Pod(&magic);
+  if (!r.Pod(&version) || version != kFormatVersion) {
     return DataLoss(path, ": grasp label format version ", version, ", expected ", kFormatVersion);
   }
   ObjectGraspLabels l;
   const uint64_t kMax = 1ull << 32;
-  if (!ReadPod(f, &l.mesh_hash) || !ReadPod(f, &l.params_hash) || !ReadPod(f, &l.params) ||
-      !ReadVec(f, &l.points, kMax) || !ReadVec(f, &l.normals, kMax) ||
-      !ReadVec(f, &l.collision_points, kMax) || !ReadVec(f, &l.labels, kMax)) {
-    return DataLoss(path, ": truncated grasp label file");
+  if (!r.Pod(&l.mesh_hash) || !r.Pod(&l.params_hash) || !r.Pod(&l.params) ||
+      !r.Vec(&l.points, kMax) || !r.Vec(&l.normals, kMax) || !r.Vec(&l.collision_points, kMax) ||
+      !r.Vec(&l.labels, kMax) || !r.AtEnd()) {
+    return DataLoss(path, ": malformed grasp label file");
   }
   if (l.normals.size() != l.points.size() ||
       l.labels.size() != l.points.size() * kNumGraspsPerPoint) {
@@ -350,17 +389,19 @@ absl::StatusOr<std::shared_ptr<const ObjectGraspLabels>> LoadOrComputeObjectGras
   char suffix[64];
   std::snprintf(suffix, sizeof(suffix), "_%016llx_%016llx.ngl", static_cast<unsigned long long>(mh),
                 static_cast<unsigned long long>(ph));
+  NGF_RETURN_IF_ERROR(io::ValidatePathComponent(name, "grasp label cache name"));
   const std::string path = cache_dir + "/" + name + suffix;
   if (std::filesystem::exists(path)) {
     auto loaded = LoadObjectGraspLabels(path);
     if (loaded.ok() && loaded->mesh_hash == mh && loaded->params_hash == ph) {
       return std::make_shared<const ObjectGraspLabels>(std::move(*loaded));
     }
+    Warn(loaded.ok() ? absl::StrCat(path, ": cache is for another mesh or parameters; recomputing")
+                     : absl::StrCat(loaded.status().message(), "; recomputing"));
   }
   NGF_ASSIGN_OR_RETURN(ObjectGraspLabels computed,
                        ComputeObjectGraspLabels(mesh, params, progress));
-  std::error_code ec;
-  std::filesystem::create_directories(cache_dir, ec);
+  NGF_RETURN_IF_ERROR(io::EnsureDirectory(cache_dir));
   NGF_RETURN_IF_ERROR(SaveObjectGraspLabels(path, computed));
   return std::make_shared<const ObjectGraspLabels>(std::move(computed));
 }
@@ -471,45 +512,39 @@ SceneCollisionLabels ComputeSceneCollisionLabels(const std::vector<PosedLabels>&
 }
 
 absl::Status SaveSceneCollisionLabels(const std::string& path, const SceneCollisionLabels& c) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    if (!f) return NotFound("cannot write scene collision cache ", tmp);
-    f.write(kCollisionMagic, sizeof(kCollisionMagic));
-    WritePod(f, kFormatVersion);
-    WritePod(f, c.scene_hash);
-    const uint64_t n = c.bits.size();
-    WritePod(f, n);
-    for (const auto& b : c.bits) WriteVec(f, b);
-    if (!f) return DataLoss("short write to scene collision cache ", tmp);
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return Internal("cannot rename ", tmp, " to ", path, ": ", ec.message());
-  return absl::OkStatus();
+  std::string data(kCollisionMagic, sizeof(kCollisionMagic));
+  WritePod(&data, kFormatVersion);
+  WritePod(&data, c.scene_hash);
+  const uint64_t n = c.bits.size();
+  WritePod(&data, n);
+  for (const auto& b : c.bits) WriteVec(&data, b);
+  return WriteCacheFile(path, &data);
 }
 
 absl::StatusOr<SceneCollisionLabels> LoadSceneCollisionLabels(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return NotFound("scene collision cache ", path, " not found");
-  char magic[8];
-  uint32_t version = 0;
-  if (!f.read(magic, 8) || std::memcmp(magic, kCollisionMagic, 8) != 0) {
+  NGF_ASSIGN_OR_RETURN(const std::string data, io::ReadFile(path));
+  if (data.size() < 8 || std::memcmp(data.data(), kCollisionMagic, 8) != 0) {
     return DataLoss(path, ": not an ngf scene collision file (bad magic)");
   }
-  if (!ReadPod(f, &version) || version != kFormatVersion) {
+  NGF_ASSIGN_OR_RETURN(const size_t body, VerifiedCacheSize(path, data));
+  CacheReader r(data, body);
+  char magic[8];
+  uint32_t version = 0;
+  r.Pod(&magic);
+  if (!r.Pod(&version) || version != kFormatVersion) {
     return DataLoss(path, ": scene collision format version ", version, ", expected ",
                     kFormatVersion);
   }
   SceneCollisionLabels c;
   uint64_t n = 0;
-  if (!ReadPod(f, &c.scene_hash) || !ReadPod(f, &n) || n > 4096) {
-    return DataLoss(path, ": truncated scene collision file");
+  if (!r.Pod(&c.scene_hash) || !r.Pod(&n) || n > 4096) {
+    return DataLoss(path, ": malformed scene collision file");
   }
   c.bits.resize(n);
   for (auto& b : c.bits) {
-    if (!ReadVec(f, &b, 1ull << 32)) return DataLoss(path, ": truncated scene collision file");
+    if (!r.Vec(&b, 1ull << 32)) return DataLoss(path, ": malformed scene collision file");
   }
+  if (!r.AtEnd()) return DataLoss(path, ": malformed scene collision file (trailing bytes)");
   return c;
 }
 

@@ -248,6 +248,25 @@ absl::Status AtomicFile::Commit() {
   return absl::OkStatus();
 }
 
+absl::Status CheckOutputFile(const std::string& path) {
+  if (path.empty()) return InvalidArgument("output path is empty");
+  if (path.back() == '/') return InvalidArgument(path, ": an output file path names a folder");
+  const std::string dir = ParentDir(path);
+  struct stat st;
+  if (stat(dir.c_str(), &st) != 0) {
+    return NotFound(path, ": folder ", dir, " does not exist (", OsError(errno), ")");
+  }
+  if (!S_ISDIR(st.st_mode)) return InvalidArgument(path, ": ", dir, " is not a folder");
+  if (access(dir.c_str(), W_OK) != 0) {
+    return absl::PermissionDeniedError(
+        absl::StrCat(path, ": cannot write in ", dir, ": ", OsError(errno)));
+  }
+  if (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+    return InvalidArgument(path, ": is a directory, cannot be written as a file");
+  }
+  return absl::OkStatus();
+}
+
 absl::Status WriteFileAtomic(const std::string& path, absl::string_view data) {
   NGF_ASSIGN_OR_RETURN(std::unique_ptr<AtomicFile> f, AtomicFile::Create(path));
   f->stream().write(data.data(), static_cast<std::streamsize>(data.size()));

@@ -10,6 +10,7 @@
 #include "ngf/core/status.h"
 #include "ngf/field/field_io.h"
 #include "ngf/io/binary_stream.h"
+#include "ngf/io/file.h"
 #include "ngf/scene/scene.h"
 
 namespace ngf::scene {
@@ -190,7 +191,10 @@ absl::StatusOr<std::unique_ptr<Scene>> ReadScene(
 }  // namespace
 
 absl::Status Scene::Save(const std::string& path) const {
-  std::ostringstream buf(std::ios::binary);
+  // Straight into a temporary file next to `path`, renamed over it when complete: a crash or a
+  // full disk never leaves a torn file or a stale temporary.
+  NGF_ASSIGN_OR_RETURN(std::unique_ptr<io::AtomicFile> file, io::AtomicFile::Create(path));
+  std::ostream& buf = file->stream();
   io::BinaryWriter w(buf);
   w.Bytes(kMagic, sizeof(kMagic));
   w.Pod(kSceneStateVersion);
@@ -204,25 +208,13 @@ absl::Status Scene::Save(const std::string& path) const {
   for (const mapping::Keyframe& kf : mapper_->keyframes()) WriteKeyframe(kf, w);
   NGF_RETURN_IF_ERROR(field::SaveFieldState(mapper_->field(), &mapper_->adam(), buf));
   w.Bytes(kEnd, sizeof(kEnd));
-  if (!w.ok()) return DataLoss("scene state: serialising failed");
-  // Write to a temporary file, then rename: a crash never leaves a torn file.
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return NotFound("cannot open ", tmp, " for writing");
-    const std::string bytes = std::move(buf).str();
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!out) return DataLoss("writing ", tmp, " failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return DataLoss("renaming ", tmp, " to ", path, " failed");
-  }
-  return absl::OkStatus();
+  if (!w.ok()) return DataLoss(path, ": writing the scene state failed");
+  return file->Commit();
 }
 
 absl::StatusOr<std::unique_ptr<Scene>> Scene::Load(
     const std::string& path, std::shared_ptr<const graspness::GraspnessModel> model) {
+  NGF_RETURN_IF_ERROR(io::CheckRegularFile(path, "scene state"));
   std::ifstream in(path, std::ios::binary);
   if (!in) return NotFound("cannot open scene state ", path);
   auto scene = ReadScene(in, std::move(model));

@@ -10,7 +10,9 @@
 
 #include "ngf/core/random.h"
 #include "ngf/core/status.h"
+#include "ngf/core/warning.h"
 #include "ngf/grasp/approach_views.h"
+#include "ngf/io/file.h"
 
 namespace ngf::sim {
 
@@ -58,14 +60,16 @@ absl::StatusOr<std::shared_ptr<const SceneGroundTruth>> SceneGroundTruth::Build(
     if (c.ok() && c->scene_hash == hash && c->bits.size() == gt->objects_.size()) {
       gt->collisions_ = std::move(*c);
       loaded = true;
+    } else {
+      Warn(c.ok() ? absl::StrCat(path, ": cache is for another scene; recomputing")
+                  : absl::StrCat(c.status().message(), "; recomputing"));
     }
   }
   if (!loaded) {
     if (progress) progress("scene collisions", 0, 1);
     gt->collisions_ =
         grasp::ComputeSceneCollisionLabels(gt->objects_, config.label_params.approach_corridor_m);
-    std::error_code ec;
-    std::filesystem::create_directories(config.cache_dir + "/scenes", ec);
+    NGF_RETURN_IF_ERROR(io::EnsureDirectory(config.cache_dir + "/scenes"));
     NGF_RETURN_IF_ERROR(grasp::SaveSceneCollisionLabels(path, gt->collisions_));
     if (progress) progress("scene collisions", 1, 1);
   }

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "ngf/core/warning.h"
 #include "ngf/geometry/mesh_ops.h"
 #include "ngf/grasp/antipodal.h"
 #include "testing/test_paths.h"
@@ -111,6 +112,12 @@ TEST(GraspLabelsTest, LargeSphereHasNoFeasibleGrasp) {
   EXPECT_EQ(feasible, 0u);
 }
 
+GraspLabelParams SmallParams8() {
+  GraspLabelParams params = SmallParams();
+  params.max_points = 8;
+  return params;
+}
+
 TEST(GraspLabelsTest, CacheRoundTripAndErrors) {
   const TriangleMesh cube =
       geometry::MakeBox(Vec3f(-0.025f, -0.025f, -0.025f), Vec3f(0.025f, 0.025f, 0.025f));
@@ -137,12 +144,39 @@ TEST(GraspLabelsTest, CacheRoundTripAndErrors) {
   // Other parameters give another cache key.
   params.width_margin_m = 0.012;
   EXPECT_NE(params.Hash(), SmallParams().Hash());
+  // A flipped byte anywhere is caught by the checksum (it used to load as a hit); the cache is
+  // then recomputed with a warning.
+  const std::string good = testing::ReadFileBytes(path);
+  for (size_t at : {size_t{20}, good.size() / 2, good.size() - 9}) {
+    std::string bad = good;
+    bad[at] = static_cast<char>(bad[at] ^ 0x10);
+    testing::WriteFileBytes(path, bad);
+    auto flipped = LoadObjectGraspLabels(path);
+    ASSERT_FALSE(flipped.ok()) << "byte " << at;
+    EXPECT_NE(flipped.status().message().find("checksum"), std::string::npos) << flipped.status();
+  }
+  std::vector<std::string> warnings;
+  const WarningHandler saved =
+      SetWarningHandler([&](const std::string& w) { warnings.push_back(w); });
+  auto again = LoadOrComputeObjectGraspLabels(dir, "cube", cube, SmallParams8());
+  SetWarningHandler(saved);
+  ASSERT_TRUE(again.ok()) << again.status();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("checksum mismatch"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find("recomputing"), std::string::npos) << warnings[0];
+  EXPECT_EQ(testing::ReadFileBytes(path), good);  // rewritten, identical (deterministic)
   // Truncated file.
   std::filesystem::resize_file(path, std::filesystem::file_size(path) / 2);
   auto t = LoadObjectGraspLabels(path);
   ASSERT_FALSE(t.ok());
-  EXPECT_NE(t.status().message().find("truncated"), std::string::npos) << t.status();
+  EXPECT_NE(t.status().message().find("checksum"), std::string::npos) << t.status();
   EXPECT_NE(t.status().message().find(path), std::string::npos);
+  // A cache name that would leave the cache folder is refused.
+  for (const char* name : {"../../escape", "a/b", ""}) {
+    auto escaped = LoadOrComputeObjectGraspLabels(dir, name, cube, SmallParams8());
+    ASSERT_FALSE(escaped.ok()) << name;
+    EXPECT_NE(escaped.status().message().find("cache name"), std::string::npos) << escaped.status();
+  }
   auto missing = LoadObjectGraspLabels(dir + "/nope.ngl");
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.status().message().find("nope.ngl"), std::string::npos);

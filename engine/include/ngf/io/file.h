@@ -60,6 +60,11 @@ class AtomicFile {
   std::unique_ptr<Impl> impl_;
 };
 
+// OK when `path` can be created or replaced by WriteFileAtomic as far as can be told before
+// writing: its folder exists and is a folder, and `path` is not a folder. For checking an
+// output path before long work.
+absl::Status CheckOutputFile(const std::string& path);
+
 // An output folder: created with its parents when missing. InvalidArgument for an empty path or
 // one that exists and is not a folder; the OS reason otherwise (permissions, read-only, /proc).
 absl::Status EnsureDirectory(const std::string& path);
