@@ -150,13 +150,19 @@ void CheckCollisions(const std::vector<Vec3f>& nearby, const Eigen::Matrix3f& R_
 
 // Cache files: magic, version, payload, then the FNV-1a checksum of everything before it. A
 // reader verifies the checksum before it parses anything.
+// Only scalars and padding-free element types are written as bytes: a struct's padding is
+// indeterminate, so writing one would make the file differ between runs (it did, for the
+// parameters).
 template <typename T>
 void WritePod(std::string* out, const T& v) {
-  static_assert(std::is_trivially_copyable_v<T>);
+  static_assert(std::is_arithmetic_v<T>);
   out->append(reinterpret_cast<const char*>(&v), sizeof(T));
 }
 template <typename T>
 void WriteVec(std::string* out, const std::vector<T>& v) {
+  static_assert(std::is_arithmetic_v<T> || std::is_same_v<T, Vec3f> ||
+                std::is_same_v<T, GraspLabel>);
+  static_assert(sizeof(Vec3f) == 3 * sizeof(float) && sizeof(GraspLabel) == 2);
   const uint64_t n = v.size();
   WritePod(out, n);
   out->append(reinterpret_cast<const char*>(v.data()), n * sizeof(T));
@@ -214,8 +220,18 @@ absl::Status WriteCacheFile(const std::string& path, std::string* data) {
 
 constexpr char kLabelMagic[8] = {'N', 'G', 'F', 'G', 'L', 'B', 'L', '1'};
 constexpr char kCollisionMagic[8] = {'N', 'G', 'F', 'S', 'C', 'O', 'L', '1'};
-// 2: with the checksum trailer.
-constexpr uint32_t kFormatVersion = 2;
+// 2: with the checksum trailer. 3: the parameters field by field (no padding bytes).
+constexpr uint32_t kFormatVersion = 3;
+
+void WriteParams(std::string* out, const GraspLabelParams& p) {
+  WritePod(out, p.point_spacing_m);
+  WritePod(out, static_cast<int32_t>(p.max_points));
+  WritePod(out, p.collision_spacing_m);
+  WritePod(out, p.max_width_m);
+  WritePod(out, p.width_margin_m);
+  WritePod(out, p.approach_corridor_m);
+  WritePod(out, p.seed);
+}
 
 }  // namespace
 
@@ -346,7 +362,7 @@ absl::Status SaveObjectGraspLabels(const std::string& path, const ObjectGraspLab
   WritePod(&data, kFormatVersion);
   WritePod(&data, l.mesh_hash);
   WritePod(&data, l.params_hash);
-  WritePod(&data, l.params);
+  WriteParams(&data, l.params);
   WriteVec(&data, l.points);
   WriteVec(&data, l.normals);
   WriteVec(&data, l.collision_points);
@@ -369,11 +385,16 @@ absl::StatusOr<ObjectGraspLabels> LoadObjectGraspLabels(const std::string& path)
   }
   ObjectGraspLabels l;
   const uint64_t kMax = 1ull << 32;
-  if (!r.Pod(&l.mesh_hash) || !r.Pod(&l.params_hash) || !r.Pod(&l.params) ||
+  int32_t max_points = 0;
+  GraspLabelParams& p = l.params;
+  if (!r.Pod(&l.mesh_hash) || !r.Pod(&l.params_hash) || !r.Pod(&p.point_spacing_m) ||
+      !r.Pod(&max_points) || !r.Pod(&p.collision_spacing_m) || !r.Pod(&p.max_width_m) ||
+      !r.Pod(&p.width_margin_m) || !r.Pod(&p.approach_corridor_m) || !r.Pod(&p.seed) ||
       !r.Vec(&l.points, kMax) || !r.Vec(&l.normals, kMax) || !r.Vec(&l.collision_points, kMax) ||
       !r.Vec(&l.labels, kMax) || !r.AtEnd()) {
     return DataLoss(path, ": malformed grasp label file");
   }
+  p.max_points = max_points;
   if (l.normals.size() != l.points.size() ||
       l.labels.size() != l.points.size() * kNumGraspsPerPoint) {
     return DataLoss(path, ": inconsistent array sizes (", l.points.size(), " points, ",

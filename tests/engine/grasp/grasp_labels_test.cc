@@ -118,6 +118,24 @@ GraspLabelParams SmallParams8() {
   return params;
 }
 
+TEST(GraspLabelsTest, ComputationIsDeterministic) {
+  const TriangleMesh cube =
+      geometry::MakeBox(Vec3f(-0.025f, -0.025f, -0.025f), Vec3f(0.025f, 0.025f, 0.025f));
+  const GraspLabelParams params = SmallParams8();
+  auto a = ComputeObjectGraspLabels(cube, params);
+  ASSERT_TRUE(a.ok()) << a.status();
+  for (int run = 0; run < 4; ++run) {
+    auto b = ComputeObjectGraspLabels(cube, params);
+    ASSERT_TRUE(b.ok()) << b.status();
+    ASSERT_EQ(b->points, a->points);
+    ASSERT_EQ(b->labels.size(), a->labels.size());
+    for (size_t i = 0; i < a->labels.size(); ++i) {
+      ASSERT_EQ(b->labels[i].code, a->labels[i].code) << "run " << run << " label " << i;
+      ASSERT_EQ(b->labels[i].width_mm, a->labels[i].width_mm) << "run " << run << " label " << i;
+    }
+  }
+}
+
 TEST(GraspLabelsTest, CacheRoundTripAndErrors) {
   const TriangleMesh cube =
       geometry::MakeBox(Vec3f(-0.025f, -0.025f, -0.025f), Vec3f(0.025f, 0.025f, 0.025f));
@@ -164,7 +182,8 @@ TEST(GraspLabelsTest, CacheRoundTripAndErrors) {
   ASSERT_EQ(warnings.size(), 1u);
   EXPECT_NE(warnings[0].find("checksum mismatch"), std::string::npos) << warnings[0];
   EXPECT_NE(warnings[0].find("recomputing"), std::string::npos) << warnings[0];
-  EXPECT_EQ(testing::ReadFileBytes(path), good);  // rewritten, identical (deterministic)
+  // Rewritten byte for byte: the labels are deterministic and the file holds no padding.
+  EXPECT_EQ(testing::ReadFileBytes(path), good);
   // Truncated file.
   std::filesystem::resize_file(path, std::filesystem::file_size(path) / 2);
   auto t = LoadObjectGraspLabels(path);
