@@ -55,7 +55,7 @@ ngf_module(core
 target_compile_definitions(ngf_core PUBLIC EIGEN_MPL2_ONLY)
 ngf_module(io
   SOURCES file.cc file_util.cc graspnet_scene.cc image_io.cc json.cc npy.cc ply.cc
-  PRIVATE_LIBS ngf::opencv)
+  PRIVATE_LIBS ngf::opencv nlohmann_json::nlohmann_json tinyxml2::tinyxml2)
 ngf_module(geometry
   SOURCES marching_cubes.cc marching_cubes_tables.cc mesh_ops.cc point_index.cc ray_caster.cc
   PUBLIC_LIBS TBB::tbb

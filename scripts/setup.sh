@@ -12,7 +12,10 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler
   libgrpc++-dev protobuf-compiler-grpc
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-dnn-dev
+  nlohmann-json3-dev  # the JSON parser (objects.json, configs)
+  libtinyxml2-dev     # the XML parser (GraspNet annotations)
   libgtest-dev libgmock-dev
+  clang-14 libclang-rt-14-dev  # tests: the libFuzzer targets (scripts/fuzz.sh)
   qemu-user  # tests: the default build on emulated older CPUs (no AVX, no AVX-512)
   libbenchmark-dev
 )

@@ -3,347 +3,147 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
+#include <optional>
 #include <string_view>
 #include <system_error>
 
 #include "absl/strings/str_cat.h"
 #include "file_util.h"
 #include "ngf/core/status.h"
+#include "nlohmann/json.hpp"
 
 namespace ngf::io {
 namespace {
 
-using internal::AppendUtf8;
 using internal::Av;
 
 constexpr int kMaxDepth = 512;
 
-// Describes the byte at `s[pos]` for an error message.
-std::string DescribeChar(std::string_view s, size_t pos) {
-  if (pos >= s.size()) return "end of input";
-  const unsigned char c = static_cast<unsigned char>(s[pos]);
-  if (c >= 0x21 && c < 0x7f) return absl::StrCat("'", std::string(1, static_cast<char>(c)), "'");
-  static const char kHex[] = "0123456789abcdef";
-  std::string hex = "0x";
-  hex += kHex[c >> 4];
-  hex += kHex[c & 15];
-  return absl::StrCat("byte ", hex);
+// Line and column (1-based, bytes) of byte offset `at`.
+std::string LineColumn(std::string_view text, size_t at) {
+  int line = 1;
+  size_t line_start = 0;
+  for (size_t i = 0; i < at && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      line_start = i + 1;
+    }
+  }
+  return absl::StrCat("line ", line, ", column ", at - line_start + 1);
 }
 
-class Parser {
+// Builds a Json from nlohmann's SAX events and checks what nlohmann does not: duplicate keys,
+// depth and finite numbers. Each open container is a frame; a value goes into the top frame.
+class Builder : public nlohmann::json_sax<nlohmann::json> {
  public:
-  explicit Parser(std::string_view text) : s_(text) {}
-
-  absl::StatusOr<Json> ParseDocument() {
-    SkipWhitespace();
-    Json value;
-    NGF_RETURN_IF_ERROR(ParseValue(&value, 0));
-    SkipWhitespace();
-    if (pos_ != s_.size()) {
-      return Error(pos_, "unexpected ", DescribeChar(s_, pos_), " after the JSON value");
-    }
-    return value;
+  absl::StatusOr<Json> Finish(bool parsed) {
+    if (!error_.ok()) return error_;
+    if (!parsed) return InvalidArgument("malformed JSON");  // parse_error sets error_ first
+    return std::move(root_);
   }
 
- private:
-  template <typename... Args>
-  absl::Status Error(size_t at, const Args&... args) const {
-    int line = 1;
-    size_t line_start = 0;
-    for (size_t i = 0; i < at && i < s_.size(); ++i) {
-      if (s_[i] == '\n') {
-        ++line;
-        line_start = i + 1;
-      }
-    }
-    return InvalidArgument("line ", line, ", column ", at - line_start + 1, ": ", args...);
+  bool null() override { return Put(Json()); }
+  bool boolean(bool v) override { return Put(Json(v)); }
+  bool number_integer(number_integer_t v) override { return Put(Json(static_cast<int64_t>(v))); }
+  bool number_unsigned(number_unsigned_t v) override { return Put(Json(static_cast<uint64_t>(v))); }
+  bool number_float(number_float_t v, const string_t& literal) override {
+    if (!std::isfinite(v)) return Fail("number ", literal, " is out of range for a double");
+    return Put(Json(static_cast<double>(v)));
   }
+  bool string(string_t& v) override { return Put(Json(std::move(v))); }
+  bool binary(binary_t&) override { return Fail("binary values are not JSON"); }
 
-  void SkipWhitespace() {
-    while (pos_ < s_.size()) {
-      const char c = s_[pos_];
-      if (c != ' ' && c != '\t' && c != '\n' && c != '\r') break;
-      ++pos_;
+  bool start_object(std::size_t) override { return Open(Json(Json::Object{})); }
+  bool key(string_t& k) override {
+    Frame& f = stack_.back();
+    if (f.value.as_object().count(k) != 0) {
+      error_ = InvalidArgument("duplicate object key \"", k, "\" in the object at ",
+                               Path(stack_.size() - 1));
+      return false;
     }
+    f.key = std::move(k);
+    return true;
   }
+  bool end_object() override { return Close(); }
+  bool start_array(std::size_t) override { return Open(Json(Json::Array{})); }
+  bool end_array() override { return Close(); }
 
-  bool Consume(char c) {
-    if (pos_ < s_.size() && s_[pos_] == c) {
-      ++pos_;
-      return true;
+  bool parse_error(std::size_t, const std::string&, const nlohmann::json::exception& e) override {
+    // nlohmann's message is "[json.exception.parse_error.101] parse error at line 1, column 4:
+    // syntax error while parsing value - ..." (the location is where its lexer stopped, just
+    // past the offending token); the exception's tag is dropped.
+    std::string_view what = e.what();
+    if (const size_t p = what.find("] "); p != std::string_view::npos) what.remove_prefix(p + 2);
+    constexpr std::string_view kAt = "parse error at ";
+    if (what.substr(0, kAt.size()) == kAt) {
+      what.remove_prefix(kAt.size());
+      error_ = InvalidArgument(internal::Av(what));
+    } else {  // out_of_range ("number overflow parsing '1e999'") has no location
+      error_ = InvalidArgument("at ", Path(stack_.size()), ": ", internal::Av(what));
     }
     return false;
   }
 
-  absl::Status ParseValue(Json* out, int depth) {
-    if (pos_ >= s_.size()) return Error(pos_, "unexpected end of input, expected a value");
-    const char c = s_[pos_];
-    switch (c) {
-      case '{':
-        return ParseObject(out, depth + 1);
-      case '[':
-        return ParseArray(out, depth + 1);
-      case '"': {
-        std::string str;
-        NGF_RETURN_IF_ERROR(ParseString(&str));
-        *out = Json(std::move(str));
-        return absl::OkStatus();
-      }
-      case 't':
-        return ParseLiteral("true", Json(true), out);
-      case 'f':
-        return ParseLiteral("false", Json(false), out);
-      case 'n':
-        return ParseLiteral("null", Json(), out);
-      default:
-        if (c == '-' || (c >= '0' && c <= '9')) return ParseNumber(out);
-        return Error(pos_, "unexpected ", DescribeChar(s_, pos_), ", expected a value");
-    }
-  }
+ private:
+  struct Frame {
+    Json value;
+    std::string key;  // the pending key of an object frame
+  };
 
-  absl::Status ParseLiteral(std::string_view word, Json value, Json* out) {
-    if (s_.substr(pos_, word.size()) != word) {
-      return Error(pos_, "invalid literal, expected '", Av(word), "'");
-    }
-    pos_ += word.size();
-    *out = std::move(value);
-    return absl::OkStatus();
-  }
-
-  absl::Status ParseObject(Json* out, int depth) {
-    if (depth > kMaxDepth) return Error(pos_, "nesting deeper than ", kMaxDepth, " levels");
-    ++pos_;  // '{'
-    Json::Object object;
-    SkipWhitespace();
-    if (Consume('}')) {
-      *out = Json(std::move(object));
-      return absl::OkStatus();
-    }
-    while (true) {
-      SkipWhitespace();
-      if (pos_ >= s_.size() || s_[pos_] != '"') {
-        return Error(pos_, "expected a string key in object, found ", DescribeChar(s_, pos_));
-      }
-      const size_t key_pos = pos_;
-      std::string key;
-      NGF_RETURN_IF_ERROR(ParseString(&key));
-      SkipWhitespace();
-      if (!Consume(':')) {
-        return Error(pos_, "expected ':' after object key, found ", DescribeChar(s_, pos_));
-      }
-      SkipWhitespace();
-      Json value;
-      NGF_RETURN_IF_ERROR(ParseValue(&value, depth));
-      if (!object.emplace(key, std::move(value)).second) {
-        return Error(key_pos, "duplicate object key \"", key, "\"");
-      }
-      SkipWhitespace();
-      if (Consume('}')) break;
-      if (!Consume(',')) {
-        return Error(pos_, "expected ',' or '}' in object, found ", DescribeChar(s_, pos_));
-      }
-    }
-    *out = Json(std::move(object));
-    return absl::OkStatus();
-  }
-
-  absl::Status ParseArray(Json* out, int depth) {
-    if (depth > kMaxDepth) return Error(pos_, "nesting deeper than ", kMaxDepth, " levels");
-    ++pos_;  // '['
-    Json::Array array;
-    SkipWhitespace();
-    if (Consume(']')) {
-      *out = Json(std::move(array));
-      return absl::OkStatus();
-    }
-    while (true) {
-      SkipWhitespace();
-      Json value;
-      NGF_RETURN_IF_ERROR(ParseValue(&value, depth));
-      array.push_back(std::move(value));
-      SkipWhitespace();
-      if (Consume(']')) break;
-      if (!Consume(',')) {
-        return Error(pos_, "expected ',' or ']' in array, found ", DescribeChar(s_, pos_));
-      }
-    }
-    *out = Json(std::move(array));
-    return absl::OkStatus();
-  }
-
-  bool ParseHex4(size_t at, uint32_t* v) const {
-    if (at + 4 > s_.size()) return false;
-    *v = 0;
-    for (size_t i = at; i < at + 4; ++i) {
-      const char c = s_[i];
-      uint32_t d;
-      if (c >= '0' && c <= '9') {
-        d = static_cast<uint32_t>(c - '0');
-      } else if (c >= 'a' && c <= 'f') {
-        d = static_cast<uint32_t>(c - 'a' + 10);
-      } else if (c >= 'A' && c <= 'F') {
-        d = static_cast<uint32_t>(c - 'A' + 10);
+  // The place of the value being read inside the first `frames` open containers, as a JSON
+  // pointer ("/objects/3/name"), for errors found after the syntax.
+  std::string Path(size_t frames) const {
+    std::string path;
+    for (size_t i = 0; i < frames; ++i) {
+      const Frame& f = stack_[i];
+      if (f.value.is_object()) {
+        absl::StrAppend(&path, "/", f.key);
       } else {
-        return false;
+        absl::StrAppend(&path, "/", f.value.as_array().size());
       }
-      *v = *v * 16 + d;
+    }
+    return path.empty() ? "/" : path;
+  }
+
+  template <typename... Args>
+  bool Fail(const Args&... args) {
+    error_ = InvalidArgument("at ", Path(stack_.size()), ": ", args...);
+    return false;
+  }
+
+  bool Put(Json v) {
+    if (stack_.empty()) {
+      root_ = std::move(v);
+      return true;
+    }
+    Frame& f = stack_.back();
+    if (f.value.is_object()) {
+      f.value.as_object().emplace(std::move(f.key), std::move(v));
+    } else {
+      f.value.as_array().push_back(std::move(v));
     }
     return true;
   }
-
-  // Validates one UTF-8 sequence starting at pos_ (a byte >= 0x80) and copies it.
-  absl::Status CopyUtf8(std::string* out) {
-    const auto byte = [&](size_t i) { return static_cast<unsigned char>(s_[i]); };
-    const unsigned char c = byte(pos_);
-    size_t len;
-    uint32_t cp;
-    if (c >= 0xc2 && c <= 0xdf) {
-      len = 2, cp = c & 0x1f;
-    } else if (c >= 0xe0 && c <= 0xef) {
-      len = 3, cp = c & 0x0f;
-    } else if (c >= 0xf0 && c <= 0xf4) {
-      len = 4, cp = c & 0x07;
-    } else {
-      return Error(pos_, "invalid UTF-8 ", DescribeChar(s_, pos_), " in string");
+  bool Open(Json container) {
+    if (static_cast<int>(stack_.size()) >= kMaxDepth) {
+      return Fail("nesting deeper than ", kMaxDepth, " levels");
     }
-    if (pos_ + len > s_.size()) return Error(pos_, "truncated UTF-8 sequence in string");
-    for (size_t i = 1; i < len; ++i) {
-      const unsigned char cc = byte(pos_ + i);
-      if ((cc & 0xc0) != 0x80) return Error(pos_ + i, "invalid UTF-8 continuation in string");
-      cp = (cp << 6) | (cc & 0x3f);
-    }
-    if ((len == 3 && cp < 0x800) || (len == 4 && (cp < 0x10000 || cp > 0x10ffff)) ||
-        (cp >= 0xd800 && cp <= 0xdfff)) {
-      return Error(pos_, "invalid UTF-8 sequence in string");
-    }
-    out->append(s_.data() + pos_, len);
-    pos_ += len;
-    return absl::OkStatus();
+    stack_.push_back(Frame{std::move(container), {}});
+    return true;
+  }
+  bool Close() {
+    Json v = std::move(stack_.back().value);
+    stack_.pop_back();
+    return Put(std::move(v));
   }
 
-  absl::Status ParseString(std::string* out) {
-    const size_t start = pos_;
-    ++pos_;  // opening quote
-    while (true) {
-      if (pos_ >= s_.size()) return Error(start, "unterminated string");
-      const unsigned char c = static_cast<unsigned char>(s_[pos_]);
-      if (c == '"') {
-        ++pos_;
-        return absl::OkStatus();
-      }
-      if (c < 0x20)
-        return Error(pos_, "unescaped control character ", DescribeChar(s_, pos_), " in string");
-      if (c >= 0x80) {
-        NGF_RETURN_IF_ERROR(CopyUtf8(out));
-        continue;
-      }
-      if (c != '\\') {
-        out->push_back(static_cast<char>(c));
-        ++pos_;
-        continue;
-      }
-      const size_t esc = pos_;
-      if (pos_ + 1 >= s_.size()) return Error(start, "unterminated string");
-      const char e = s_[pos_ + 1];
-      pos_ += 2;
-      switch (e) {
-        case '"':
-          out->push_back('"');
-          break;
-        case '\\':
-          out->push_back('\\');
-          break;
-        case '/':
-          out->push_back('/');
-          break;
-        case 'b':
-          out->push_back('\b');
-          break;
-        case 'f':
-          out->push_back('\f');
-          break;
-        case 'n':
-          out->push_back('\n');
-          break;
-        case 'r':
-          out->push_back('\r');
-          break;
-        case 't':
-          out->push_back('\t');
-          break;
-        case 'u': {
-          uint32_t cp;
-          if (!ParseHex4(pos_, &cp)) return Error(esc, "invalid \\u escape (needs 4 hex digits)");
-          pos_ += 4;
-          if (cp >= 0xdc00 && cp <= 0xdfff) {
-            return Error(esc, "lone low surrogate in \\u escape");
-          }
-          if (cp >= 0xd800 && cp <= 0xdbff) {
-            uint32_t lo;
-            if (pos_ + 1 >= s_.size() || s_[pos_] != '\\' || s_[pos_ + 1] != 'u' ||
-                !ParseHex4(pos_ + 2, &lo) || lo < 0xdc00 || lo > 0xdfff) {
-              return Error(esc, "high surrogate in \\u escape not followed by a low surrogate");
-            }
-            pos_ += 6;
-            cp = 0x10000 + ((cp - 0xd800) << 10) + (lo - 0xdc00);
-          }
-          AppendUtf8(cp, out);
-          break;
-        }
-        default:
-          return Error(esc, "invalid escape '\\", std::string(1, e), "' in string");
-      }
-    }
-  }
-
-  absl::Status ParseNumber(Json* out) {
-    const size_t start = pos_;
-    const auto digit = [&](size_t i) { return i < s_.size() && s_[i] >= '0' && s_[i] <= '9'; };
-    size_t i = pos_;
-    if (s_[i] == '-') ++i;
-    if (!digit(i)) return Error(i, "expected a digit in number, found ", DescribeChar(s_, i));
-    if (s_[i] == '0') {
-      ++i;
-      if (digit(i)) return Error(start, "leading zeros are not allowed in numbers");
-    } else {
-      while (digit(i)) ++i;
-    }
-    if (i < s_.size() && s_[i] == '.') {
-      ++i;
-      if (!digit(i)) return Error(i, "expected a digit after '.', found ", DescribeChar(s_, i));
-      while (digit(i)) ++i;
-    }
-    if (i < s_.size() && (s_[i] == 'e' || s_[i] == 'E')) {
-      ++i;
-      if (i < s_.size() && (s_[i] == '+' || s_[i] == '-')) ++i;
-      if (!digit(i)) {
-        return Error(i, "expected a digit in exponent, found ", DescribeChar(s_, i));
-      }
-      while (digit(i)) ++i;
-    }
-    double v = 0;
-    const char* b = s_.data() + start;
-    const char* e = s_.data() + i;
-    const auto [ptr, ec] = std::from_chars(b, e, v);
-    if (ec == std::errc::result_out_of_range) {
-      // Overflow is an error; underflow goes to the nearest representable value.
-      v = std::strtod(std::string(b, e).c_str(), nullptr);
-      if (std::isinf(v)) {
-        return Error(start, "number ", std::string(b, e), " is out of range for a double");
-      }
-    } else if (ec != std::errc() || ptr != e) {
-      return Error(start, "invalid number");
-    }
-    pos_ = i;
-    *out = Json(v);
-    return absl::OkStatus();
-  }
-
-  std::string_view s_;
-  size_t pos_ = 0;
+  std::vector<Frame> stack_;
+  Json root_;
+  absl::Status error_;
 };
 
-void AppendNumber(double x, std::string* out) {
+void AppendDouble(double x, std::string* out) {
   if (!std::isfinite(x)) {
     out->append("null");
     return;
@@ -408,13 +208,54 @@ void Newline(int indent, int level, std::string* out) {
   out->append(static_cast<size_t>(indent) * level, ' ');
 }
 
+}  // namespace
+
+// Reads the number alternatives the public accessors fold into a double.
+class JsonAccess {
+ public:
+  static void AppendNumber(const Json& v, std::string* out) {
+    if (const auto* i = std::get_if<int64_t>(&v.v_)) {
+      absl::StrAppend(out, *i);
+    } else if (const auto* u = std::get_if<uint64_t>(&v.v_)) {
+      absl::StrAppend(out, *u);
+    } else {
+      AppendDouble(std::get<double>(v.v_), out);
+    }
+  }
+  // The value of an integer or an integral double below 2^53, if it is one.
+  static std::optional<long double> IntegralValue(const Json& v) {
+    if (const auto* i = std::get_if<int64_t>(&v.v_)) return static_cast<long double>(*i);
+    if (const auto* u = std::get_if<uint64_t>(&v.v_)) return static_cast<long double>(*u);
+    return std::nullopt;
+  }
+  static bool NumbersEqual(const Json& a, const Json& b) {
+    const auto* ia = std::get_if<int64_t>(&a.v_);
+    const auto* ib = std::get_if<int64_t>(&b.v_);
+    if (ia && ib) return *ia == *ib;
+    const auto* ua = std::get_if<uint64_t>(&a.v_);
+    const auto* ub = std::get_if<uint64_t>(&b.v_);
+    if (ua && ub) return *ua == *ub;
+    if ((ia || ua) && (ib || ub)) return false;  // int64 and uint64 values never overlap
+    // One is a double: compare exactly in long double (64-bit mantissa holds any int64/uint64).
+    return ToLongDouble(a) == ToLongDouble(b);
+  }
+
+ private:
+  static long double ToLongDouble(const Json& v) {
+    if (const auto i = IntegralValue(v)) return *i;
+    return static_cast<long double>(std::get<double>(v.v_));
+  }
+};
+
+namespace {
+
 void DumpValue(const Json& v, int indent, int level, std::string* out) {
   if (v.is_null()) {
     out->append("null");
   } else if (v.is_bool()) {
     out->append(v.as_bool() ? "true" : "false");
   } else if (v.is_number()) {
-    AppendNumber(v.as_number(), out);
+    JsonAccess::AppendNumber(v, out);
   } else if (v.is_string()) {
     AppendString(v.as_string(), out);
   } else if (v.is_array()) {
@@ -448,8 +289,28 @@ const char* Article(const char* type) { return type[0] == 'a' || type[0] == 'o' 
 
 }  // namespace
 
+Json::Json(uint64_t x) {
+  if (x <= static_cast<uint64_t>(std::numeric_limits<int64_t>::max())) {
+    v_ = static_cast<int64_t>(x);
+  } else {
+    v_ = x;
+  }
+}
+
+double Json::as_number() const {
+  if (const auto* i = std::get_if<int64_t>(&v_)) return static_cast<double>(*i);
+  if (const auto* u = std::get_if<uint64_t>(&v_)) return static_cast<double>(*u);
+  return std::get<double>(v_);
+}
+
+bool operator==(const Json& a, const Json& b) {
+  if (a.is_number() && b.is_number()) return JsonAccess::NumbersEqual(a, b);
+  return a.v_ == b.v_;
+}
+
 const char* Json::type_name() const {
-  static const char* const kNames[] = {"null", "bool", "number", "string", "array", "object"};
+  static const char* const kNames[] = {"null",   "bool",   "number", "number",
+                                       "number", "string", "array",  "object"};
   return kNames[v_.index()];
 }
 
@@ -490,6 +351,23 @@ absl::StatusOr<double> Json::GetNumber(const std::string& key) const {
   return v->as_number();
 }
 
+absl::StatusOr<int64_t> Json::GetInt64(const std::string& key, int64_t min, int64_t max) const {
+  NGF_ASSIGN_OR_RETURN(const Json* v, FindTyped(*this, key, "number", &Json::is_number));
+  std::optional<long double> value = JsonAccess::IntegralValue(*v);
+  if (!value) {
+    const double d = v->as_number();
+    if (d == std::floor(d) && std::abs(d) < 9007199254740992.0) value = d;
+  }
+  if (!value) {
+    return InvalidArgument("field '", key, "' is ", v->Dump(), ", expected an integer");
+  }
+  if (*value < static_cast<long double>(min) || *value > static_cast<long double>(max)) {
+    return InvalidArgument("field '", key, "' is ", v->Dump(), ", expected an integer in [", min,
+                           ", ", max, "]");
+  }
+  return static_cast<int64_t>(*value);
+}
+
 absl::StatusOr<std::string> Json::GetString(const std::string& key) const {
   NGF_ASSIGN_OR_RETURN(const Json* v, FindTyped(*this, key, "string", &Json::is_string));
   return v->as_string();
@@ -516,7 +394,18 @@ std::string Json::Dump(int indent) const {
   return out;
 }
 
-absl::StatusOr<Json> Json::Parse(std::string_view text) { return Parser(text).ParseDocument(); }
+absl::StatusOr<Json> Json::Parse(std::string_view text) {
+  // nlohmann's lexer takes a NUL byte for the end of the input (what follows would be
+  // ignored); a raw NUL is never valid JSON.
+  if (const size_t nul = text.find('\0'); nul != std::string_view::npos) {
+    return InvalidArgument(LineColumn(text, nul), ": byte 0x00 in JSON text");
+  }
+  Builder builder;
+  const bool parsed = nlohmann::json::sax_parse(text.begin(), text.end(), &builder,
+                                                nlohmann::json::input_format_t::json,
+                                                /*strict=*/true, /*ignore_comments=*/false);
+  return builder.Finish(parsed);
+}
 
 absl::StatusOr<Json> Json::ReadFile(const std::string& path) {
   NGF_ASSIGN_OR_RETURN(const std::string text, internal::ReadFileToString(path));

@@ -122,34 +122,82 @@ TEST(JsonTest, StringEscapesAndUnicode) {
   EXPECT_EQ(*back, *s);
 }
 
+// Syntax errors come from nlohmann-json's parser, located where its lexer stopped (just past
+// the offending token).
 TEST(JsonTest, ErrorsGiveLineAndColumn) {
-  EXPECT_EQ(ErrorOf("{\"a\": 1,\n  \"b\": }"),
-            "line 2, column 8: unexpected '}', expected a value");
-  EXPECT_EQ(ErrorOf("[1, 2,]"), "line 1, column 7: unexpected ']', expected a value");
-  EXPECT_EQ(ErrorOf("{\"a\": 1,}"), "line 1, column 9: expected a string key in object, found '}'");
-  EXPECT_EQ(ErrorOf("[1 2]"), "line 1, column 4: expected ',' or ']' in array, found '2'");
-  EXPECT_EQ(ErrorOf("{\"a\" 1}"), "line 1, column 6: expected ':' after object key, found '1'");
-  EXPECT_EQ(ErrorOf("\n\n  012"), "line 3, column 3: leading zeros are not allowed in numbers");
-  EXPECT_EQ(ErrorOf("1 2"), "line 1, column 3: unexpected '2' after the JSON value");
-  EXPECT_EQ(ErrorOf("{\"k\":1,\n\"k\":2}"), "line 2, column 1: duplicate object key \"k\"");
-  EXPECT_EQ(ErrorOf("\"abc"), "line 1, column 1: unterminated string");
-  EXPECT_EQ(ErrorOf("\"a\nb\""),
-            "line 1, column 3: unescaped control character byte 0x0a in string");
-  EXPECT_EQ(ErrorOf("\"\\x\""), "line 1, column 2: invalid escape '\\x' in string");
-  EXPECT_EQ(ErrorOf("\"\\ud800\""),
-            "line 1, column 2: high surrogate in \\u escape not followed by a low surrogate");
-  EXPECT_EQ(ErrorOf("\"\\udc00\""), "line 1, column 2: lone low surrogate in \\u escape");
-  EXPECT_EQ(ErrorOf("\"\xff\""), "line 1, column 2: invalid UTF-8 byte 0xff in string");
-  EXPECT_EQ(ErrorOf("tru"), "line 1, column 1: invalid literal, expected 'true'");
-  EXPECT_EQ(ErrorOf("NaN"), "line 1, column 1: unexpected 'N', expected a value");
-  EXPECT_EQ(ErrorOf("-"), "line 1, column 2: expected a digit in number, found end of input");
-  EXPECT_EQ(ErrorOf("1."), "line 1, column 3: expected a digit after '.', found end of input");
-  EXPECT_EQ(ErrorOf("1e+"), "line 1, column 4: expected a digit in exponent, found end of input");
-  EXPECT_EQ(ErrorOf("1e999"), "line 1, column 1: number 1e999 is out of range for a double");
-  EXPECT_EQ(ErrorOf(""), "line 1, column 1: unexpected end of input, expected a value");
-  EXPECT_EQ(ErrorOf("// c\n1"), "line 1, column 1: unexpected '/', expected a value");
+  const auto starts = [](std::string_view text, std::string_view prefix, std::string_view what) {
+    const std::string e = ErrorOf(text);
+    EXPECT_EQ(e.substr(0, prefix.size()), prefix) << text << " -> " << e;
+    EXPECT_THAT(e, HasSubstr(what)) << text;
+  };
+  starts("{\"a\": 1,\n  \"b\": }", "line 2, column 8: ", "unexpected '}'");
+  starts("[1, 2,]", "line 1, column 7: ", "unexpected ']'");  // trailing comma
+  starts("{\"a\": 1,}", "line 1, column 9: ", "expected string literal");
+  starts("[1 2]", "line 1, column 4: ", "expected ']'");
+  starts("{\"a\" 1}", "line 1, column 6: ", "expected ':'");
+  starts("\n\n  012", "line 3, column 5: ", "expected end of input");  // leading zero
+  starts("1 2", "line 1, column 3: ", "expected end of input");
+  starts("\"abc", "line 1, column 5: ", "missing closing quote");
+  // nlohmann counts the raw newline as the start of line 2 (column 0).
+  starts("\"a\nb\"", "line 2, column 0: ", "control character U+000A");
+  starts("\"\\x\"", "line 1, column 3: ", "forbidden character after backslash");
+  starts("\"\\ud800\"", "line 1, column 8: ", "surrogate U+D800..U+DBFF must be followed");
+  starts("\"\\udc00\"", "line 1, column 7: ", "surrogate U+DC00..U+DFFF must follow");
+  starts("\"\xff\"", "line 1, column 2: ", "ill-formed UTF-8 byte");
+  starts("tru", "line 1, column 4: ", "invalid literal");
+  starts("NaN", "line 1, column 1: ", "invalid literal");  // nlohmann reads no further
+  starts("Infinity", "line 1, column 1: ", "invalid literal");
+  starts("-", "line 1, column 2: ", "expected digit after '-'");
+  starts("1.", "line 1, column 3: ", "expected digit after '.'");
+  starts("1e+", "line 1, column 4: ", "expected digit after exponent sign");
+  EXPECT_EQ(ErrorOf("1e999"), "at /: number overflow parsing '1e999'");
+  EXPECT_EQ(ErrorOf("{\"a\": [0, -1e309]}"), "at /a/1: number overflow parsing '-1e309'");
+  starts("", "line 1, column 1: ", "unexpected end of input");
+  starts("// c\n1", "line 1, column 1: ", "invalid literal");  // no comments
+  EXPECT_EQ(ErrorOf(std::string("1\0xyz", 5)), "line 1, column 2: byte 0x00 in JSON text");
+  // What nlohmann does not check: duplicate keys (with where the object is), depth.
+  EXPECT_EQ(ErrorOf("{\"k\":1,\n\"k\":2}"), "duplicate object key \"k\" in the object at /");
+  EXPECT_EQ(ErrorOf(R"({"objects": [{"name": "a"}, {"name": "b", "name": "c"}]})"),
+            "duplicate object key \"name\" in the object at /objects/1");
   EXPECT_THAT(ErrorOf(std::string(1000, '[')), HasSubstr("nesting deeper than 512 levels"));
-  EXPECT_EQ(ErrorOf(std::string(100, '[') + std::string(100, ']')), "OK");
+  EXPECT_EQ(ErrorOf(std::string(512, '[') + std::string(512, ']')), "OK");
+  EXPECT_THAT(ErrorOf(std::string(513, '[') + std::string(513, ']')),
+              HasSubstr("nesting deeper than 512 levels"));
+}
+
+TEST(JsonTest, IntegersStayExact) {
+  // 2^53 + 1 and the 64-bit extremes do not survive a double; they survive here.
+  auto j = Json::Parse(
+      R"({"a": 9007199254740993, "min": -9223372036854775808, "max": 18446744073709551615,
+          "f": 9007199254740993.0, "e": 1e3, "half": 2.5, "neg": -1})");
+  ASSERT_TRUE(j.ok()) << j.status();
+  EXPECT_TRUE(j->Find("a")->is_integer());
+  EXPECT_FALSE(j->Find("f")->is_integer());
+  EXPECT_EQ(j->Find("a")->Dump(), "9007199254740993");
+  EXPECT_EQ(j->Find("min")->Dump(), "-9223372036854775808");
+  EXPECT_EQ(j->Find("max")->Dump(), "18446744073709551615");
+  EXPECT_EQ(*j->GetInt64("a", 0, std::numeric_limits<int64_t>::max()), 9007199254740993);
+  EXPECT_EQ(*j->GetInt64("min", std::numeric_limits<int64_t>::min(), 0),
+            std::numeric_limits<int64_t>::min());
+  EXPECT_EQ(*j->GetInt64("e", 0, 5000), 1000);  // an integral double below 2^53
+  EXPECT_EQ(j->GetInt64("max", 0, std::numeric_limits<int64_t>::max()).status().message(),
+            "field 'max' is 18446744073709551615, expected an integer in [0, "
+            "9223372036854775807]");
+  EXPECT_EQ(j->GetInt64("half", 0, 10).status().message(),
+            "field 'half' is 2.5, expected an integer");
+  EXPECT_EQ(j->GetInt64("neg", 0, 10).status().message(),
+            "field 'neg' is -1, expected an integer in [0, 10]");
+  EXPECT_EQ(j->GetInt64("f", 0, std::numeric_limits<int64_t>::max()).status().message(),
+            "field 'f' is 9007199254740992, expected an integer");  // above 2^53: not exact
+  // Numbers compare by value across representations; the exact integers differ from the
+  // double they would round to.
+  EXPECT_EQ(Json(3), Json(3.0));
+  EXPECT_EQ(Json(uint64_t{7}), Json(7));
+  EXPECT_FALSE(*j->Find("a") == Json(9007199254740992.0));
+  EXPECT_FALSE(Json(-1) == Json(std::numeric_limits<uint64_t>::max()));
+  auto back = Json::Parse(j->Dump());
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(*back, *j);
 }
 
 TEST(JsonTest, CheckedGettersNameTheField) {
@@ -181,7 +229,8 @@ TEST(JsonTest, ReadFileErrorsNameThePath) {
   std::ofstream(bad) << "{\n  \"a\": [1,\n  2,,]\n}\n";
   auto r = Json::ReadFile(bad);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.status().message(), bad + ": line 3, column 5: unexpected ',', expected a value");
+  EXPECT_THAT(r.status().message(), HasSubstr(bad + ": line 3, column 5: "));
+  EXPECT_THAT(r.status().message(), HasSubstr("unexpected ','"));
 }
 
 }  // namespace
