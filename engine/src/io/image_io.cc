@@ -40,13 +40,14 @@ std::string DescribeMat(const cv::Mat& m) {
   return absl::StrCat(bits, "-bit ", m.channels(), "-channel");
 }
 
-// The largest image ngf decodes: 16384 × 16384 pixels (a RealSense frame is 1280 × 720). A
-// PNG's header is read before decoding, so a forged size cannot allocate.
-constexpr uint64_t kMaxImagePixels = uint64_t{16384} * 16384;
+// The largest image ngf decodes: 2^26 pixels, 8192 × 8192 (a RealSense frame is 1280 × 720, a
+// Kinect one 1920 × 1080). A PNG's header is read before decoding, so a forged size cannot
+// allocate, and a small file that inflates to gigabytes is refused.
+constexpr uint64_t kMaxImagePixels = uint64_t{1} << 26;
 constexpr uint64_t kMaxImageFileBytes = uint64_t{1} << 30;
 
 // Width and height from a PNG's IHDR chunk (big-endian at bytes 16 and 20).
-absl::Status CheckPngHeader(const std::string& path, const std::string& data) {
+absl::Status CheckPngHeader(const std::string& path, std::string_view data) {
   static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   if (data.size() < 24 || std::memcmp(data.data(), kSignature, 8) != 0 ||
       std::memcmp(data.data() + 12, "IHDR", 4) != 0) {
@@ -64,9 +65,8 @@ absl::Status CheckPngHeader(const std::string& path, const std::string& data) {
   return absl::OkStatus();
 }
 
-// Decodes `path` unchanged; errors name the path.
-absl::StatusOr<cv::Mat> ReadUnchanged(const std::string& path) {
-  NGF_ASSIGN_OR_RETURN(const std::string data, ReadFile(path, kMaxImageFileBytes));
+// Decodes PNG bytes unchanged; errors name `path`.
+absl::StatusOr<cv::Mat> DecodeUnchanged(std::string_view data, const std::string& path) {
   NGF_RETURN_IF_ERROR(CheckPngHeader(path, data));
   cv::Mat m;
   try {
@@ -124,7 +124,12 @@ absl::Status WriteDepthPng(const std::string& path, const DepthImage& depth_m) {
 }
 
 absl::StatusOr<DepthImage> ReadDepthPng(const std::string& path) {
-  NGF_ASSIGN_OR_RETURN(const cv::Mat m, ReadUnchanged(path));
+  NGF_ASSIGN_OR_RETURN(const std::string data, ReadFile(path, kMaxImageFileBytes));
+  return DecodeDepthPng(data, path);
+}
+
+absl::StatusOr<DepthImage> DecodeDepthPng(std::string_view png, const std::string& path) {
+  NGF_ASSIGN_OR_RETURN(const cv::Mat m, DecodeUnchanged(png, path));
   if (m.depth() != CV_16U || m.channels() != 1) {
     return InvalidArgument(path,
                            ": expected a 16-bit single-channel depth PNG (millimetres), "
@@ -149,7 +154,12 @@ absl::Status WriteColorPng(const std::string& path, const ColorImage& rgb) {
 }
 
 absl::StatusOr<ColorImage> ReadColorPng(const std::string& path) {
-  NGF_ASSIGN_OR_RETURN(const cv::Mat m, ReadUnchanged(path));
+  NGF_ASSIGN_OR_RETURN(const std::string data, ReadFile(path, kMaxImageFileBytes));
+  return DecodeColorPng(data, path);
+}
+
+absl::StatusOr<ColorImage> DecodeColorPng(std::string_view png, const std::string& path) {
+  NGF_ASSIGN_OR_RETURN(const cv::Mat m, DecodeUnchanged(png, path));
   if (m.depth() != CV_8U || (m.channels() != 3 && m.channels() != 4)) {
     return InvalidArgument(path, ": expected an 8-bit 3-channel colour PNG, found ",
                            DescribeMat(m));
@@ -167,7 +177,12 @@ absl::Status WriteLabelPng(const std::string& path, const LabelImage& labels) {
 }
 
 absl::StatusOr<LabelImage> ReadLabelPng(const std::string& path) {
-  NGF_ASSIGN_OR_RETURN(const cv::Mat m, ReadUnchanged(path));
+  NGF_ASSIGN_OR_RETURN(const std::string data, ReadFile(path, kMaxImageFileBytes));
+  return DecodeLabelPng(data, path);
+}
+
+absl::StatusOr<LabelImage> DecodeLabelPng(std::string_view png, const std::string& path) {
+  NGF_ASSIGN_OR_RETURN(const cv::Mat m, DecodeUnchanged(png, path));
   if (m.depth() != CV_8U || m.channels() != 1) {
     return InvalidArgument(path, ": expected an 8-bit single-channel label PNG, found ",
                            DescribeMat(m));

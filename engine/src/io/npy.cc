@@ -18,6 +18,7 @@ using internal::Av;
 
 constexpr char kMagic[] = "\x93NUMPY";
 constexpr size_t kMagicLen = 6;
+constexpr size_t kMaxDims = 64;  // numpy's NPY_MAXDIMS
 constexpr size_t kAlign = 64;
 
 size_t ItemSize(NpyDtype d) {
@@ -191,6 +192,9 @@ class HeaderParser {
       }
       if (pos_ == start) return Error("header field 'shape' must hold non-negative integers");
       if (pos_ < s_.size() && s_[pos_] == 'L') ++pos_;  // Python 2 long suffix
+      if (shape->size() == kMaxDims) {
+        return Error("header field 'shape' has more than ", kMaxDims, " extents");
+      }
       shape->push_back(static_cast<size_t>(v));
       SkipSpace();
       if (Consume(')')) break;
@@ -382,6 +386,10 @@ absl::Status NpyArray::Expect(NpyDtype expected_dtype, const std::vector<int64_t
 
 absl::StatusOr<NpyArray> ReadNpy(const std::string& path) {
   NGF_ASSIGN_OR_RETURN(const std::string data, internal::ReadFileToString(path));
+  return ParseNpy(data, path);
+}
+
+absl::StatusOr<NpyArray> ParseNpy(std::string_view data, const std::string& path) {
   if (data.size() < kMagicLen + 2 || std::memcmp(data.data(), kMagic, kMagicLen) != 0) {
     return InvalidArgument(path, ": not an npy file (bad magic; expected \\x93NUMPY)");
   }

@@ -140,6 +140,19 @@ std::vector<std::string_view> SplitWords(std::string_view line) {
   return words;
 }
 
+// An element with a count but no properties would take no bytes to "read" any number of times
+// (2^64 loop turns in ascii). Every other declared count is checked against the bytes present
+// where its element is read, before allocating.
+absl::Status CheckElementsHaveProperties(const PlyHeader& header, const std::string& path) {
+  for (const PlyElement& e : header.elements) {
+    if (e.count > 0 && e.props.empty()) {
+      return InvalidArgument(path, ": PLY element '", e.name, "' declares ", e.count,
+                             " entries but no properties");
+    }
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<PlyHeader> ParseHeader(std::string_view data, const std::string& path) {
   PlyHeader header;
   size_t pos = 0;
@@ -228,6 +241,7 @@ absl::StatusOr<PlyHeader> ParseHeader(std::string_view data, const std::string& 
   if (!saw_end) return InvalidArgument(path, ": PLY header has no end_header line");
   if (!saw_format) return InvalidArgument(path, ": PLY header has no format line");
   header.data_offset = pos;
+  NGF_RETURN_IF_ERROR(CheckElementsHaveProperties(header, path));
   return header;
 }
 
@@ -306,12 +320,13 @@ class BinarySource {
     return ReadResult::kOk;
   }
   ReadResult Skip(PlyType t, uint64_t count = 1) {
-    const uint64_t n = TypeSize(t) * count;
-    if (remaining() < n) return ReadResult::kEof;
-    p_ += n;
+    if (count > remaining() / TypeSize(t)) return ReadResult::kEof;  // no overflowing product
+    p_ += TypeSize(t) * count;
     return ReadResult::kOk;
   }
   std::string LastToken() const { return ""; }
+  // The most values of type `t` the rest of the data can hold.
+  uint64_t MaxValues(PlyType t) const { return remaining() / TypeSize(t); }
 
  private:
   const char* p_;
@@ -374,6 +389,8 @@ class AsciiSource {
     return ReadResult::kOk;
   }
   std::string LastToken() const { return std::string(token_); }
+  // The most values the rest of the text can hold (one character and a separator each).
+  uint64_t MaxValues(PlyType /*t*/) const { return remaining() / 2 + 1; }
 
  private:
   static bool IsSpace(char c) {
@@ -657,9 +674,10 @@ class PlyReader {
         ReadResult r = src.ReadInt(p.count_type, &count);
         if (r == ReadResult::kOk && count < 0) r = ReadResult::kBad;
         if (r != ReadResult::kOk) return Failure(r, e, i, p, src);
-        if constexpr (std::is_same_v<Src, BinarySource>) {
-          const size_t isize = TypeSize(p.type);
-          if (src.remaining() < static_cast<uint64_t>(count) * isize) return Truncated(e, i);
+        // A declared count is checked against the data present before anything is allocated.
+        if (static_cast<uint64_t>(count) > src.MaxValues(p.type)) {
+          return DataLoss(path_, ": face ", i, " declares ", count, " vertex indices, more than ",
+                          "the rest of the file holds");
         }
         poly.resize(static_cast<size_t>(count));
         for (int64_t j = 0; j < count; ++j) {
@@ -795,15 +813,41 @@ char* StoreLE(char* p, const T& v) {
   return p + sizeof(T);
 }
 
+// Positions must be finite and within kMaxPlyCoordinate, normals finite: a NaN or a 1e20
+// vertex would otherwise reach Embree's BVH builder (which asserts) or the field's bounds.
+absl::Status CheckVertexValues(const TriangleMesh& mesh, const std::string& path) {
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Vec3f& v = mesh.vertices[i];
+    for (int k = 0; k < 3; ++k) {
+      if (!(std::abs(v[k]) <= kMaxPlyCoordinate)) {
+        return DataLoss(path, ": vertex ", i, " coordinate ", std::string(1, "xyz"[k]), " = ", v[k],
+                        " is not finite or beyond +-", kMaxPlyCoordinate);
+      }
+    }
+  }
+  for (size_t i = 0; i < mesh.normals.size(); ++i) {
+    if (!mesh.normals[i].allFinite()) {
+      return DataLoss(path, ": vertex ", i, " normal (", mesh.normals[i].x(), ", ",
+                      mesh.normals[i].y(), ", ", mesh.normals[i].z(), ") is not finite");
+    }
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
+
+absl::StatusOr<TriangleMesh> ParsePly(std::string_view data, const std::string& name) {
+  NGF_ASSIGN_OR_RETURN(const PlyHeader header, ParseHeader(data, name));
+  TriangleMesh mesh;
+  PlyReader reader(name, header, &mesh);
+  NGF_RETURN_IF_ERROR(reader.Read(data));
+  NGF_RETURN_IF_ERROR(CheckVertexValues(mesh, name));
+  return mesh;
+}
 
 absl::StatusOr<TriangleMesh> ReadPly(const std::string& path) {
   NGF_ASSIGN_OR_RETURN(const std::string data, internal::ReadFileToString(path));
-  NGF_ASSIGN_OR_RETURN(const PlyHeader header, ParseHeader(data, path));
-  TriangleMesh mesh;
-  PlyReader reader(path, header, &mesh);
-  NGF_RETURN_IF_ERROR(reader.Read(data));
-  return mesh;
+  return ParsePly(data, path);
 }
 
 absl::Status WritePly(const std::string& path, const TriangleMesh& mesh, PlyFormat format) {

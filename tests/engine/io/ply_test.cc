@@ -75,7 +75,7 @@ TEST(PlyTest, AsciiRoundTripIsExact) {
 TEST(PlyTest, PointCloudHasNoFaceElement) {
   const std::string dir = testing::MakeTempDir();
   TriangleMesh cloud;
-  for (int i = 0; i < 100; ++i) cloud.vertices.emplace_back(i * 0.01f, -i * 0.5f, 1e6f * i);
+  for (int i = 0; i < 100; ++i) cloud.vertices.emplace_back(i * 0.01f, -i * 0.5f, 1e4f * i);
   for (PlyFormat format : {PlyFormat::kBinaryLittleEndian, PlyFormat::kAscii}) {
     const std::string path = dir + "/cloud.ply";
     ASSERT_TRUE(WritePly(path, cloud, format).ok());
@@ -343,6 +343,68 @@ TEST(PlyTest, ErrorsNameTheFileAndProblem) {
   ASSERT_FALSE(missing.ok());
   EXPECT_EQ(missing.status().code(), absl::StatusCode::kNotFound);
   EXPECT_THAT(missing.status().message(), HasSubstr("does_not_exist.ply"));
+}
+
+// The hostile headers and values of issue 11: each is refused with the file, element and value
+// named, before anything is allocated for it.
+TEST(PlyTest, HostileCountsAndValuesAreRefused) {
+  const std::string dir = testing::MakeTempDir();
+  auto expect_error = [&](const std::string& name, const std::string& content,
+                          const std::string& what) {
+    const std::string path = dir + "/" + name;
+    ngf::testing::WriteFileBytes(path, content);
+    auto r = ReadPly(path);
+    ASSERT_FALSE(r.ok()) << name;
+    EXPECT_THAT(r.status().message(), HasSubstr(path)) << r.status();
+    EXPECT_THAT(r.status().message(), HasSubstr(what)) << r.status();
+  };
+  const std::string xyz = "property float x\nproperty float y\nproperty float z\n";
+  const std::string tri = "element face 1\nproperty list uint int vertex_indices\nend_header\n";
+  // A face list declaring 4e9 indices (it used to be allocated before reading: bad_alloc).
+  expect_error("ascii_list.ply",
+               "ply\nformat ascii 1.0\nelement vertex 3\n" + xyz + tri +
+                   "0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n",
+               "face 0 declares 4000000000 vertex indices");
+  std::string bin = "ply\nformat binary_little_endian 1.0\nelement vertex 3\n" + xyz + tri;
+  bin += std::string(36, '\0');
+  const uint32_t huge = 4000000000u;
+  bin.append(reinterpret_cast<const char*>(&huge), 4);
+  bin += std::string(12, '\0');
+  expect_error("binary_list.ply", bin, "face 0 declares 4000000000 vertex indices");
+  // A skipped list of 4e9 doubles in a few bytes.
+  std::string skip =
+      "ply\nformat binary_little_endian 1.0\nelement junk 1\n"
+      "property list uint double stuff\nelement vertex 0\n" +
+      xyz + "end_header\n";
+  skip.append(reinterpret_cast<const char*>(&huge), 4);
+  skip += std::string(64, '\0');
+  expect_error("skip_overflow.ply", skip, "truncated junk data at junk 0 of 1");
+  // An element with a count and no properties (2^64 - 1 turns of nothing).
+  expect_error("no_props.ply",
+               "ply\nformat ascii 1.0\nelement junk 18446744073709551615\nelement vertex 0\n" +
+                   xyz + "end_header\n",
+               "element 'junk' declares 18446744073709551615 entries but no properties");
+  // Non-finite and absurd coordinates, non-finite normals (a 1e20 vertex made Embree abort).
+  const std::string one = "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz;
+  expect_error("inf.ply", one + "end_header\n0 inf 0\n", "vertex 0 coordinate y = inf");
+  expect_error("nan.ply", one + "end_header\nnan 0 0\n", "vertex 0 coordinate x = nan");
+  expect_error("far.ply", one + "end_header\n0 0 1e20\n",
+               "vertex 0 coordinate z = 1e+20 is not finite or beyond +-1e+06");
+  expect_error("normal.ply",
+               "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz +
+                   "property float nx\nproperty float ny\nproperty float nz\nend_header\n"
+                   "0 0 0 0 nan 1\n",
+               "vertex 0 normal (0, nan, 1) is not finite");
+  // At the limit it is still read.
+  ngf::testing::WriteFileBytes(dir + "/edge.ply", one + "end_header\n1e6 -1e6 0\n");
+  auto edge = ReadPly(dir + "/edge.ply");
+  ASSERT_TRUE(edge.ok()) << edge.status();
+  EXPECT_EQ(edge->vertices[0].x(), 1e6f);
+  // ParsePly names the source it is given.
+  auto mem =
+      ParsePly("ply\nformat ascii 1.0\nelement vertex 1\n" + xyz + "end_header\n0 0\n", "<upload>");
+  ASSERT_FALSE(mem.ok());
+  EXPECT_THAT(mem.status().message(), HasSubstr("<upload>: truncated vertex data at vertex 0"));
 }
 
 TEST(PlyTest, WriteRejectsInvalidMeshes) {

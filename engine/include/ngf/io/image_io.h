@@ -9,12 +9,17 @@
 // - Float images (graspness, weights): 8-bit colour-mapped PNG, for viewing only.
 // Readers accept only their own kind (a 3- or 4-channel 8-bit PNG for colour,
 // alpha dropped); errors name the path and what was found (missing file,
-// undecodable data, wrong bit depth or channel count). Writers fail when the
+// undecodable data, wrong bit depth or channel count). The PNG header's size is
+// checked before decoding: at most 2^26 pixels (8192 × 8192), so neither a
+// forged header nor a small file inflating to gigabytes allocates. Decode*Png
+// take the bytes of a PNG held in memory (a client upload); `name` stands for
+// the file in errors. Writers fail when the
 // image is empty, has the wrong channel count or the directory is missing.
 #ifndef NGF_IO_IMAGE_IO_H_
 #define NGF_IO_IMAGE_IO_H_
 
 #include <string>
+#include <string_view>
 
 #include "absl/status/statusor.h"
 #include "ngf/core/image.h"
@@ -23,12 +28,15 @@ namespace ngf::io {
 
 absl::Status WriteDepthPng(const std::string& path, const DepthImage& depth_m);
 absl::StatusOr<DepthImage> ReadDepthPng(const std::string& path);
+absl::StatusOr<DepthImage> DecodeDepthPng(std::string_view png, const std::string& name);
 
 absl::Status WriteColorPng(const std::string& path, const ColorImage& rgb);
 absl::StatusOr<ColorImage> ReadColorPng(const std::string& path);
+absl::StatusOr<ColorImage> DecodeColorPng(std::string_view png, const std::string& name);
 
 absl::Status WriteLabelPng(const std::string& path, const LabelImage& labels);
 absl::StatusOr<LabelImage> ReadLabelPng(const std::string& path);
+absl::StatusOr<LabelImage> DecodeLabelPng(std::string_view png, const std::string& name);
 
 // Writes a float image in [lo, hi] as an 8-bit colour-mapped PNG (turbo-like
 // map; values outside are clamped; non-finite pixels black). For viewing.

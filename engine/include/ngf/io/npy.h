@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -39,7 +40,11 @@ struct NpyArray {
                            const std::string& what) const;
 };
 
+// Reading checks the declared shape against the bytes present before copying
+// (a product that overflows, more than 64 extents or missing bytes are errors).
 absl::StatusOr<NpyArray> ReadNpy(const std::string& path);
+// Parses .npy bytes held in memory; `name` stands for the file in errors.
+absl::StatusOr<NpyArray> ParseNpy(std::string_view data, const std::string& name);
 absl::Status WriteNpy(const std::string& path, const NpyArray& array);
 
 // Typed writers: `data` holds the elements in C order; its size must equal the

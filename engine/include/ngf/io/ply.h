@@ -16,12 +16,19 @@
 // indices are dropped; an index outside the vertex range is an error. List
 // properties of the vertex element are skipped. binary_big_endian is rejected.
 //
+// Hardening (every reader is a security boundary): the declared element counts
+// and list lengths are checked against the bytes present before anything is
+// allocated (an element with a count but no properties is refused); vertex
+// positions must be finite and within ±kMaxPlyCoordinate (metres), normals
+// finite. Errors name the file, the element, the index and the value.
+//
 // Writing emits x y z [nx ny nz] [red green blue] [extra float properties] and
 // triangle faces (uchar count, uint indices). A mesh without faces is a point cloud.
 #ifndef NGF_IO_PLY_H_
 #define NGF_IO_PLY_H_
 
 #include <string>
+#include <string_view>
 
 #include "absl/status/statusor.h"
 #include "ngf/core/triangle_mesh.h"
@@ -30,7 +37,12 @@ namespace ngf::io {
 
 enum class PlyFormat { kBinaryLittleEndian, kAscii };
 
+// Largest accepted |coordinate| of a vertex, metres.
+inline constexpr float kMaxPlyCoordinate = 1e6f;
+
 absl::StatusOr<TriangleMesh> ReadPly(const std::string& path);
+// Parses PLY bytes held in memory; `name` stands for the file in errors.
+absl::StatusOr<TriangleMesh> ParsePly(std::string_view data, const std::string& name);
 absl::Status WritePly(const std::string& path, const TriangleMesh& mesh,
                       PlyFormat format = PlyFormat::kBinaryLittleEndian);
 
