@@ -29,8 +29,10 @@ struct ObjectInfo {
   std::string name;
   std::string file;  // relative to the objects folder
   ObjectSplit split = ObjectSplit::kSeen;
-  double mass_kg = 0;
-  Vec3d extent_m = Vec3d::Zero();
+  double mass_kg = 0;              // 0: not given
+  Vec3d extent_m = Vec3d::Zero();  // bounding-box size; zero: not given
+  int64_t num_vertices = 0;        // declared counts, checked against the mesh; 0: not given
+  int64_t num_faces = 0;
 };
 
 // A loaded object: mesh in its model frame O, its ray-casting shape and the
@@ -44,7 +46,12 @@ struct LibraryObject {
 
 class ObjectLibrary {
  public:
-  // Reads objects.json in `objects_dir`. Errors name the file and the field.
+  // Reads objects.json in `objects_dir`. Each entry needs a "name" (a path
+  // component: no separators, "..", NUL or control characters; unique), a
+  // "file" (a relative .ply path of such components) and a "split"; the
+  // optional "mass_kg", "extent_m", "vertices" and "faces" are range-checked
+  // (and the latter three compared with the mesh when it is loaded). Errors
+  // name the file, the entry, the field and the value.
   static absl::StatusOr<std::shared_ptr<ObjectLibrary>> Load(const std::string& objects_dir);
 
   const std::string& dir() const { return dir_; }
@@ -54,6 +61,8 @@ class ObjectLibrary {
   std::vector<int> IdsInSplit(ObjectSplit split) const;
   absl::StatusOr<const ObjectInfo*> Info(int id) const;
   // Loads (once) and returns the object; errors name the id or the mesh file.
+  // A degenerate mesh (most faces without area, an extent outside 1 mm–2 m)
+  // or one that disagrees with objects.json is an error, never replaced.
   absl::StatusOr<std::shared_ptr<const LibraryObject>> Get(int id) const;
 
  private:
