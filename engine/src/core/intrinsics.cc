@@ -1,6 +1,8 @@
 #include "ngf/core/intrinsics.h"
 
 #include <cmath>
+#include <tuple>
+#include <utility>
 
 #include "absl/strings/str_format.h"
 #include "ngf/core/status.h"
@@ -12,12 +14,24 @@ CameraIntrinsics CameraIntrinsics::RealSenseD435() {
 }
 
 absl::Status CameraIntrinsics::Validate() const {
-  if (width <= 0) return InvalidArgument("intrinsics width must be > 0, got ", width);
-  if (height <= 0) return InvalidArgument("intrinsics height must be > 0, got ", height);
-  if (!(std::isfinite(fx) && fx > 0)) return InvalidArgument("intrinsics fx must be > 0, got ", fx);
-  if (!(std::isfinite(fy) && fy > 0)) return InvalidArgument("intrinsics fy must be > 0, got ", fy);
-  if (!std::isfinite(cx)) return InvalidArgument("intrinsics cx is not finite: ", cx);
-  if (!std::isfinite(cy)) return InvalidArgument("intrinsics cy is not finite: ", cy);
+  if (width < 1 || width > kMaxImageSide) {
+    return InvalidArgument("intrinsics width must be in [1, ", kMaxImageSide, "], got ", width);
+  }
+  if (height < 1 || height > kMaxImageSide) {
+    return InvalidArgument("intrinsics height must be in [1, ", kMaxImageSide, "], got ", height);
+  }
+  for (const auto& [name, f] : {std::pair{"fx", fx}, std::pair{"fy", fy}}) {
+    if (!(f >= kMinFocalPx && f <= kMaxFocalPx)) {
+      return InvalidArgument("intrinsics ", name, " must be in [", kMinFocalPx, ", ", kMaxFocalPx,
+                             "] px, got ", f);
+    }
+  }
+  for (const auto& [name, c, side] : {std::tuple{"cx", cx, width}, std::tuple{"cy", cy, height}}) {
+    if (!(c >= -0.5 * side && c <= 1.5 * side)) {
+      return InvalidArgument("intrinsics ", name, " must be in [", -0.5 * side, ", ", 1.5 * side,
+                             "] px (image side ", side, " px), got ", c);
+    }
+  }
   return absl::OkStatus();
 }
 

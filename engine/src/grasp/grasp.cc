@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numeric>
+#include <tuple>
 
 #include "absl/strings/str_cat.h"
 #include "ngf/core/status.h"
@@ -102,6 +104,37 @@ bool AppendRowIssues(const double* v, size_t r, size_t max_issues,
   if (std::isfinite(v[kColWidth]) && v[kColWidth] < 0) {
     if (add("width", absl::StrCat("grasp row ", r,
                                   " field width (column 1) is negative: ", v[kColWidth], " m"))) {
+      return true;
+    }
+  }
+  // Plausible sizes: a gripper is not kilometres wide, nor of negative height or depth.
+  for (const auto& [col, name, lo, hi] :
+       {std::tuple{kColWidth, "width", 0.0, kMaxPlausibleGraspSizeM},
+        std::tuple{kColHeight, "height", 0.0, kMaxPlausibleGraspSizeM},
+        std::tuple{kColDepth, "depth", 0.0, kMaxPlausibleGraspSizeM}}) {
+    const double x = v[col];
+    if (!std::isfinite(x) || (col == kColWidth && x < 0)) continue;  // reported above
+    if (x < lo || x > hi) {
+      if (add(name, absl::StrCat("grasp row ", r, " field ", name, " (column ", col, ") is ", x,
+                                 " m, outside [", lo, ", ", hi, "] m"))) {
+        return true;
+      }
+    }
+  }
+  for (int i = 0; i < 3; ++i) {
+    const double x = v[kColTranslation + i];
+    if (std::isfinite(x) && std::abs(x) > kMaxGraspTranslationM) {
+      if (add("t", absl::StrCat("grasp row ", r, " field t (column ", kColTranslation + i, ") is ",
+                                x, " m, beyond +-", kMaxGraspTranslationM, " m"))) {
+        return true;
+      }
+    }
+  }
+  if (const double id = v[kColObjectId];
+      std::isfinite(id) && !(id == std::floor(id) && id >= -1 && id <= kMaxGraspObjectId)) {
+    if (add("object_id",
+            absl::StrCat("grasp row ", r, " field object_id (column ", kColObjectId, ") is ", id,
+                         ", expected an integer in [-1, ", kMaxGraspObjectId, "]"))) {
       return true;
     }
   }
@@ -242,10 +275,31 @@ absl::StatusOr<GraspGroup> ReadGraspNpy(const std::string& path) {
                            ", expected float64 or float32");
   }
   NGF_RETURN_IF_ERROR(array.ExpectShape({-1, static_cast<int64_t>(kGraspRowLen)}, path));
-  const std::vector<double> values = array.ToDouble();
-  auto group = GraspGroup::FromArray(values, array.shape[0]);
-  if (!group.ok()) return Annotate(group.status(), absl::StrCat("grasp file ", path));
-  return group;
+  // Row by row: the only copy besides the file's bytes is the grasps themselves.
+  const size_t num_rows = array.shape[0];
+  const bool f32 = array.dtype == io::NpyDtype::kFloat32;
+  std::vector<Grasp> grasps;
+  grasps.reserve(num_rows);
+  std::vector<GraspIssue> issues;
+  GraspRow row;
+  for (size_t r = 0; r < num_rows; ++r) {
+    for (size_t c = 0; c < kGraspRowLen; ++c) {
+      const size_t i = r * kGraspRowLen + c;
+      if (f32) {
+        float x;
+        std::memcpy(&x, array.bytes.data() + i * sizeof(float), sizeof(float));
+        row[c] = x;
+      } else {
+        std::memcpy(&row[c], array.bytes.data() + i * sizeof(double), sizeof(double));
+      }
+    }
+    if (AppendRowIssues(row.data(), r, kMaxReportedIssues, &issues)) break;
+    if (issues.empty()) grasps.push_back(Grasp::FromRow(row));
+  }
+  if (!issues.empty()) {
+    return Annotate(IssuesToStatus(issues, kMaxReportedIssues), absl::StrCat("grasp file ", path));
+  }
+  return GraspGroup(std::move(grasps));
 }
 
 absl::Status WriteGraspNpy(const std::string& path, const GraspGroup& grasps) {

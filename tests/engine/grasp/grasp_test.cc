@@ -241,6 +241,45 @@ TEST(GraspValidationTest, NegativeWidthRejected) {
   EXPECT_TRUE(ValidateGrasp(Grasp()).ok());
 }
 
+// Negative or 1e30 heights and depths, far translations and fractional object ids used to be
+// accepted; each is refused with the row, the field and the value.
+TEST(GraspValidationTest, AbsurdSizesTranslationsAndIdsRejected) {
+  const std::vector<double> good = RandomArray(4, 9);
+  ASSERT_TRUE(ValidateGraspArray(good).ok());
+  const auto error_for = [&](size_t column, double value) {
+    std::vector<double> data = good;
+    data[2 * 17 + column] = value;
+    const absl::Status st = ValidateGraspArray(data);
+    return st.ok() ? std::string("OK") : std::string(st.message());
+  };
+  EXPECT_EQ(error_for(kColHeight, -0.02).substr(0, 64),
+            "grasp row 2 field height (column 2) is -0.02 m, outside [0, 1] m");
+  EXPECT_NE(error_for(kColHeight, 1e30).find("field height (column 2) is 1e+30 m"),
+            std::string::npos);
+  EXPECT_NE(error_for(kColDepth, -0.01).find("row 2 field depth (column 3) is -0.01 m"),
+            std::string::npos);
+  EXPECT_NE(error_for(kColWidth, 5.0).find("row 2 field width (column 1) is 5 m"),
+            std::string::npos);
+  EXPECT_EQ(error_for(kColWidth, 0.14), "OK");  // wide but plausible: clipped at evaluation
+  EXPECT_NE(error_for(kColTranslation + 1, -1e9).find("row 2 field t (column 14) is -1e+09 m"),
+            std::string::npos);
+  EXPECT_NE(error_for(kColObjectId, 2.5).find("field object_id (column 16) is 2.5"),
+            std::string::npos);
+  EXPECT_NE(error_for(kColObjectId, -7).find("expected an integer in [-1, 1e+06]"),
+            std::string::npos);
+  EXPECT_EQ(error_for(kColObjectId, -1), "OK");
+  EXPECT_EQ(error_for(kColDepth, 0), "OK");
+  // Through the file reader too, float32 included.
+  const std::string dir = testing::MakeTempDir();
+  std::vector<float> f32(good.begin(), good.end());
+  f32[1 * 17 + kColDepth] = 1e30f;
+  ASSERT_TRUE(io::WriteNpy(dir + "/deep.npy", absl::Span<const float>(f32), {4, 17}).ok());
+  auto deep = ReadGraspNpy(dir + "/deep.npy");
+  ASSERT_FALSE(deep.ok());
+  EXPECT_NE(deep.status().message().find("deep.npy"), std::string::npos) << deep.status();
+  EXPECT_NE(deep.status().message().find("row 1 field depth"), std::string::npos) << deep.status();
+}
+
 TEST(GraspNpyTest, Float64FileRoundTrip) {
   const std::string path = testing::MakeTempDir() + "/0000.npy";
   const std::vector<double> data = RandomArray(3, 9);

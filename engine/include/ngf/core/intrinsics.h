@@ -23,8 +23,14 @@ struct CameraIntrinsics {
   // The RealSense D435 colour-aligned intrinsics GraspNet-1Billion uses (1280×720).
   static CameraIntrinsics RealSenseD435();
 
-  // OK when sizes are positive, focal lengths positive and all values finite.
+  // OK when the values are those of a camera: width and height in
+  // [1, kMaxImageSide], fx and fy in [kMinFocalPx, kMaxFocalPx], the principal
+  // point within half an image of the image (cx in [-width/2, 3·width/2], cy
+  // likewise). The error names the field and the value.
   absl::Status Validate() const;
+  static constexpr int kMaxImageSide = 16384;
+  static constexpr double kMinFocalPx = 0.01;
+  static constexpr double kMaxFocalPx = 1e6;
 
   // Intrinsics of the same camera imaged at 1/`factor` of the resolution, with
   // pixel centres preserved: a downsampled pixel covers `factor`×`factor`

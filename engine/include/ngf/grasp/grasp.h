@@ -21,10 +21,13 @@
 // Validation policy (ValidateGraspArray, FromArray, ReadGraspNpy):
 //   - rejected, with an error naming the row index and the field:
 //       any non-finite entry (NaN or ±inf), a rotation that is not orthonormal
-//       (max |RᵀR − I| > 1e-4) or is a reflection (det < 0), width < 0;
-//   - accepted: widths > 0.1 m (kMaxGraspWidthM; the evaluator clips them to
-//       [0, 0.1], as graspnetAPI does), any score/height/depth value, any
-//       (finite) object id, and empty arrays (shape (0,17)).
+//       (max |RᵀR − I| > 1e-4) or is a reflection (det < 0), width < 0,
+//       width, height or depth outside [0, kMaxPlausibleGraspSizeM], a
+//       translation beyond ±kMaxGraspTranslationM, an object id that is not an
+//       integer in [-1, kMaxGraspObjectId];
+//   - accepted: widths in (0.1, 1] m (kMaxGraspWidthM; the evaluator clips them
+//       to [0, 0.1], as graspnetAPI does), any finite score, and empty arrays
+//       (shape (0,17)).
 //
 // Thread safety: plain values; const methods may be called concurrently.
 #ifndef NGF_GRASP_GRASP_H_
@@ -61,6 +64,10 @@ inline constexpr double kDefaultGraspHeightM = 0.02;
 // Largest jaw opening (m) of the GraspNet gripper (GRASP_MAX_WIDTH); wider
 // grasps are accepted and clipped by the evaluator, not rejected.
 inline constexpr double kMaxGraspWidthM = 0.10;
+// Plausibility limits of the validation policy above.
+inline constexpr double kMaxPlausibleGraspSizeM = 1.0;
+inline constexpr double kMaxGraspTranslationM = 100.0;
+inline constexpr double kMaxGraspObjectId = 1e6;
 
 using GraspRow = std::array<double, kGraspRowLen>;
 
