@@ -1,6 +1,7 @@
 #include "ngf/io/graspnet_scene.h"
 
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -15,14 +16,15 @@
 #include "absl/strings/str_format.h"
 #include "file_util.h"
 #include "ngf/core/status.h"
+#include "ngf/io/file.h"
 #include "ngf/io/image_io.h"
 #include "ngf/io/npy.h"
+#include "tinyxml2.h"
 
 namespace ngf::io {
 namespace {
 
 namespace fs = std::filesystem;
-using internal::AppendUtf8;
 using internal::Av;
 
 constexpr double kPoseTolerance = 1e-5;
@@ -105,219 +107,129 @@ void AppendEscaped(const std::string& s, std::string* out) {
   }
 }
 
-class XmlParser {
- public:
-  XmlParser(std::string_view xml, const std::string& what) : s_(xml), what_(what) {}
+// Annotation XML is read with tinyxml2; what follows checks the GraspNet schema on its tree.
+constexpr size_t kMaxAnnotationObjects = 1000;
+constexpr double kMaxPositionM = 100;
+constexpr double kQuaternionNormTolerance = 1e-3;  // the dataset prints 4 digits
 
-  absl::StatusOr<std::vector<GraspNetObjectPose>> Parse() {
-    NGF_RETURN_IF_ERROR(SkipMisc());
-    std::string tag;
-    bool self_closing = false;
-    NGF_RETURN_IF_ERROR(OpenTag(&tag, &self_closing));
-    if (tag != "scene") return Error("expected root element <scene>, found <", tag, ">");
-    std::vector<GraspNetObjectPose> objects;
-    if (!self_closing) {
-      while (true) {
-        NGF_RETURN_IF_ERROR(SkipMisc());
-        if (Match("</")) {
-          NGF_RETURN_IF_ERROR(CloseTagRest("scene"));
-          break;
-        }
-        const size_t obj_pos = pos_;
-        NGF_RETURN_IF_ERROR(OpenTag(&tag, &self_closing));
-        if (tag != "obj") return Error("unexpected element <", tag, "> in <scene>");
-        GraspNetObjectPose obj;
-        NGF_RETURN_IF_ERROR(ParseObject(self_closing, objects.size(), obj_pos, &obj));
-        objects.push_back(std::move(obj));
-      }
-    }
-    NGF_RETURN_IF_ERROR(SkipMisc());
-    if (pos_ != s_.size()) return Error("unexpected content after </scene>");
-    return objects;
-  }
+template <typename... Args>
+absl::Status XmlError(const std::string& what, const tinyxml2::XMLNode* at, const Args&... args) {
+  return InvalidArgument(what, ": line ", at->GetLineNum(), ": ", args...);
+}
 
- private:
-  template <typename... Args>
-  absl::Status ErrorAt(size_t at, const Args&... args) const {
-    int line = 1;
-    for (size_t i = 0; i < at && i < s_.size(); ++i) line += s_[i] == '\n';
-    return InvalidArgument(what_, ": line ", line, ": ", args...);
+// tinyxml2 runs without entity processing (its own turns an unknown "&bogus;" into "bbogus;");
+// the text is decoded here: the five XML entities and character references; any other entity
+// is an error.
+absl::Status DecodeText(std::string_view raw, std::string* out) {
+  static const std::pair<std::string_view, char> kNamed[] = {
+      {"amp", '&'}, {"lt", '<'}, {"gt", '>'}, {"quot", '"'}, {"apos", '\''}};
+  out->clear();
+  for (size_t i = 0; i < raw.size(); ++i) {
+    if (raw[i] != '&') {
+      out->push_back(raw[i]);
+      continue;
+    }
+    const size_t semi = raw.find(';', i);
+    if (semi == std::string_view::npos) return InvalidArgument("unterminated entity in text");
+    const std::string_view ent = raw.substr(i + 1, semi - i - 1);
+    i = semi;
+    const auto named = std::find_if(std::begin(kNamed), std::end(kNamed),
+                                    [&](const auto& n) { return n.first == ent; });
+    if (named != std::end(kNamed)) {
+      out->push_back(named->second);
+      continue;
+    }
+    if (ent.size() < 2 || ent[0] != '#') {
+      return InvalidArgument("unknown entity '&", EscapeForMessage(Av(ent)), ";'");
+    }
+    uint32_t cp = 0;
+    const bool hex = ent[1] == 'x' || ent[1] == 'X';
+    const char* b = ent.data() + (hex ? 2 : 1);
+    const char* e = ent.data() + ent.size();
+    const auto r = std::from_chars(b, e, cp, hex ? 16 : 10);
+    if (r.ec != std::errc() || r.ptr != e || cp == 0 || cp > 0x10ffff ||
+        (cp >= 0xd800 && cp <= 0xdfff)) {
+      return InvalidArgument("bad character reference '&", EscapeForMessage(Av(ent)), ";'");
+    }
+    internal::AppendUtf8(cp, out);
   }
-  template <typename... Args>
-  absl::Status Error(const Args&... args) const {
-    return ErrorAt(pos_, args...);
-  }
+  return absl::OkStatus();
+}
 
-  bool Match(std::string_view token) {
-    if (s_.substr(pos_, token.size()) == token) {
-      pos_ += token.size();
-      return true;
-    }
-    return false;
-  }
-  void SkipSpace() {
-    while (pos_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[pos_]))) ++pos_;
-  }
-  // Skips whitespace, <?...?> declarations, <!-- comments --> and <!DOCTYPE ...>.
-  absl::Status SkipMisc() {
-    while (true) {
-      SkipSpace();
-      size_t end;
-      if (s_.substr(pos_, 4) == "<!--") {
-        end = s_.find("-->", pos_ + 4);
-        if (end == std::string_view::npos) return Error("unterminated comment");
-        pos_ = end + 3;
-      } else if (s_.substr(pos_, 2) == "<?" || s_.substr(pos_, 2) == "<!") {
-        end = s_.find('>', pos_);
-        if (end == std::string_view::npos) return Error("unterminated markup");
-        pos_ = end + 1;
-      } else {
-        return absl::OkStatus();
-      }
-    }
-  }
-  static bool IsNameChar(char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' ||
-           c == ':';
-  }
-  // Reads "<name attr...>" or "<name/>" (attributes are ignored).
-  absl::Status OpenTag(std::string* name, bool* self_closing) {
-    if (!Match("<")) {
-      if (pos_ >= s_.size()) return Error("unexpected end of document");
-      return Error("expected an element, found text");
-    }
-    const size_t start = pos_;
-    while (pos_ < s_.size() && IsNameChar(s_[pos_])) ++pos_;
-    if (pos_ == start) return Error("bad element name");
-    *name = std::string(s_.substr(start, pos_ - start));
-    const size_t end = s_.find('>', pos_);
-    if (end == std::string_view::npos) return Error("unterminated tag <", *name, ">");
-    *self_closing = end > pos_ && s_[end - 1] == '/';
-    pos_ = end + 1;
-    return absl::OkStatus();
-  }
-  // After "</": reads "name>" and checks the name.
-  absl::Status CloseTagRest(const std::string& expected) {
-    const size_t start = pos_;
-    while (pos_ < s_.size() && IsNameChar(s_[pos_])) ++pos_;
-    const std::string_view name = s_.substr(start, pos_ - start);
-    SkipSpace();
-    if (!Match(">")) return Error("bad closing tag </", Av(name), ">");
-    if (name != expected) {
-      return Error("closing tag </", Av(name), "> does not match <", expected, ">");
-    }
-    return absl::OkStatus();
-  }
-  absl::Status DecodeText(std::string_view raw, std::string* out) const {
-    out->clear();
-    for (size_t i = 0; i < raw.size(); ++i) {
-      if (raw[i] != '&') {
-        out->push_back(raw[i]);
-        continue;
-      }
-      const size_t semi = raw.find(';', i);
-      if (semi == std::string_view::npos) return Error("unterminated entity in text");
-      const std::string_view ent = raw.substr(i + 1, semi - i - 1);
-      if (ent == "amp") {
-        out->push_back('&');
-      } else if (ent == "lt") {
-        out->push_back('<');
-      } else if (ent == "gt") {
-        out->push_back('>');
-      } else if (ent == "quot") {
-        out->push_back('"');
-      } else if (ent == "apos") {
-        out->push_back('\'');
-      } else if (ent.size() >= 2 && ent[0] == '#') {
-        uint32_t cp = 0;
-        const bool hex = ent[1] == 'x' || ent[1] == 'X';
-        const char* b = ent.data() + (hex ? 2 : 1);
-        const char* e = ent.data() + ent.size();
-        const auto r = std::from_chars(b, e, cp, hex ? 16 : 10);
-        if (r.ec != std::errc() || r.ptr != e || cp == 0 || cp > 0x10ffff) {
-          return Error("bad character reference '&", Av(ent), ";'");
-        }
-        AppendUtf8(cp, out);
-      } else {
-        return Error("unknown entity '&", Av(ent), ";'");
-      }
-      i = semi;
-    }
-    return absl::OkStatus();
-  }
+// An object's fields: child element name -> (text, element). Text-only children, no repeats.
+using ObjectFields = std::map<std::string, std::pair<std::string, const tinyxml2::XMLElement*>>;
 
-  absl::Status ParseObject(bool self_closing, size_t index, size_t obj_pos,
-                           GraspNetObjectPose* obj) {
-    std::map<std::string, std::string> fields;
-    std::map<std::string, size_t> field_pos;
-    while (!self_closing) {
-      NGF_RETURN_IF_ERROR(SkipMisc());
-      if (Match("</")) {
-        NGF_RETURN_IF_ERROR(CloseTagRest("obj"));
-        break;
-      }
-      const size_t tag_pos = pos_;
-      std::string tag;
-      bool empty = false;
-      NGF_RETURN_IF_ERROR(OpenTag(&tag, &empty));
-      std::string text;
-      if (!empty) {
-        const size_t end = s_.find('<', pos_);
-        if (end == std::string_view::npos) return Error("unterminated element <", tag, ">");
-        NGF_RETURN_IF_ERROR(DecodeText(s_.substr(pos_, end - pos_), &text));
-        pos_ = end;
-        if (!Match("</")) return Error("element <", tag, "> must hold text only");
-        NGF_RETURN_IF_ERROR(CloseTagRest(tag));
-      }
-      if (fields.count(tag) > 0) {
-        return ErrorAt(tag_pos, "object ", index, ": duplicate field '", tag, "'");
-      }
-      fields[tag] = std::move(text);
-      field_pos[tag] = tag_pos;
+absl::StatusOr<ObjectFields> ReadObjectFields(const tinyxml2::XMLElement& obj, size_t index,
+                                              const std::string& what) {
+  ObjectFields fields;
+  for (const tinyxml2::XMLElement* f = obj.FirstChildElement(); f != nullptr;
+       f = f->NextSiblingElement()) {
+    if (f->FirstChildElement() != nullptr) {
+      return XmlError(what, f, "object ", index, ": element <", f->Name(), "> must hold text only");
     }
-    auto require = [&](const char* name) -> absl::StatusOr<std::string> {
-      const auto it = fields.find(name);
-      if (it == fields.end())
-        return ErrorAt(obj_pos, "object ", index, ": missing field '", name, "'");
-      return it->second;
-    };
-    NGF_ASSIGN_OR_RETURN(const std::string id_text, require("obj_id"));
-    int64_t id;
-    if (!ParseInt(id_text, &id) || id < 0 || id > 1000000) {
-      return ErrorAt(field_pos["obj_id"], "object ", index,
-                     ": field 'obj_id' must be a "
-                     "non-negative integer, found '",
-                     id_text, "'");
+    const char* raw = f->GetText();
+    std::string text;
+    if (absl::Status st = DecodeText(raw ? raw : "", &text); !st.ok()) {
+      return XmlError(what, f, "object ", index, ": field '", f->Name(), "': ", st.message());
     }
-    obj->object_id = static_cast<int>(id);
-    if (fields.count("obj_name")) obj->name = fields["obj_name"];
-    if (fields.count("obj_path")) obj->path = fields["obj_path"];
-    NGF_ASSIGN_OR_RETURN(const std::string pos_text, require("pos_in_world"));
-    std::vector<double> p;
-    if (!ParseDoubles(pos_text, &p) || p.size() != 3) {
-      return ErrorAt(field_pos["pos_in_world"], "object ", index,
-                     ": field 'pos_in_world' must hold 3 numbers (x y z), found '", pos_text, "'");
+    auto [it, inserted] = fields.emplace(f->Name(), std::pair{std::move(text), f});
+    if (!inserted) {
+      return XmlError(what, f, "object ", index, ": duplicate field '", f->Name(), "'");
     }
-    NGF_ASSIGN_OR_RETURN(const std::string ori_text, require("ori_in_world"));
-    std::vector<double> q;
-    if (!ParseDoubles(ori_text, &q) || q.size() != 4) {
-      return ErrorAt(field_pos["ori_in_world"], "object ", index,
-                     ": field 'ori_in_world' must hold 4 numbers (w x y z), found '", ori_text,
-                     "'");
-    }
-    const Quatd quat(q[0], q[1], q[2], q[3]);
-    if (!(quat.norm() > 1e-6)) {
-      return ErrorAt(field_pos["ori_in_world"], "object ", index,
-                     ": field 'ori_in_world' is not a rotation (zero quaternion)");
-    }
-    obj->T_C_O = SE3(quat, Vec3d(p[0], p[1], p[2]));
-    return absl::OkStatus();
   }
+  return fields;
+}
 
-  std::string_view s_;
-  const std::string& what_;
-  size_t pos_ = 0;
-};
+absl::StatusOr<GraspNetObjectPose> ParseObject(const tinyxml2::XMLElement& obj, size_t index,
+                                               const std::string& what) {
+  NGF_ASSIGN_OR_RETURN(ObjectFields fields, ReadObjectFields(obj, index, what));
+  auto require = [&](const char* name) -> absl::StatusOr<ObjectFields::mapped_type> {
+    const auto it = fields.find(name);
+    if (it == fields.end()) {
+      return XmlError(what, &obj, "object ", index, ": missing field '", name, "'");
+    }
+    return it->second;
+  };
+  GraspNetObjectPose out;
+  NGF_ASSIGN_OR_RETURN(const auto id, require("obj_id"));
+  int64_t v;
+  if (!ParseInt(id.first, &v) || v < 0 || v > 1000000) {
+    return XmlError(what, id.second, "object ", index,
+                    ": field 'obj_id' must be a non-negative integer, found '",
+                    EscapeForMessage(id.first), "'");
+  }
+  out.object_id = static_cast<int>(v);
+  if (fields.count("obj_name")) out.name = fields["obj_name"].first;
+  if (fields.count("obj_path")) out.path = fields["obj_path"].first;
+  NGF_ASSIGN_OR_RETURN(const auto pos, require("pos_in_world"));
+  std::vector<double> p;
+  if (!ParseDoubles(pos.first, &p) || p.size() != 3) {
+    return XmlError(what, pos.second, "object ", index,
+                    ": field 'pos_in_world' must hold 3 numbers (x y z), found '",
+                    EscapeForMessage(pos.first), "'");
+  }
+  for (double x : p) {
+    if (std::abs(x) > kMaxPositionM) {
+      return XmlError(what, pos.second, "object ", index, ": field 'pos_in_world' value ", x,
+                      " m is beyond +-", kMaxPositionM, " m");
+    }
+  }
+  NGF_ASSIGN_OR_RETURN(const auto ori, require("ori_in_world"));
+  std::vector<double> q;
+  if (!ParseDoubles(ori.first, &q) || q.size() != 4) {
+    return XmlError(what, ori.second, "object ", index,
+                    ": field 'ori_in_world' must hold 4 numbers (w x y z), found '",
+                    EscapeForMessage(ori.first), "'");
+  }
+  const Quatd quat(q[0], q[1], q[2], q[3]);
+  if (!(std::abs(quat.norm() - 1) <= kQuaternionNormTolerance)) {
+    return XmlError(what, ori.second, "object ", index,
+                    ": field 'ori_in_world' is not a unit quaternion (norm ", quat.norm(),
+                    "; tolerance ", kQuaternionNormTolerance, ")");
+  }
+  out.T_C_O = SE3(quat.normalized(), Vec3d(p[0], p[1], p[2]));
+  return out;
+}
 
 // ---------------------------------------------------------------------------
 // npy helpers.
@@ -343,6 +255,10 @@ absl::StatusOr<SE3> PoseFromRowMajor(const double* v, const std::string& what) {
   }
   absl::StatusOr<SE3> pose = SE3::FromMatrix(m, kPoseTolerance);
   if (!pose.ok()) return Annotate(pose.status(), what);
+  if (!(pose->t().cwiseAbs().maxCoeff() <= kMaxPositionM)) {
+    return InvalidArgument(what, ": translation (", pose->t().x(), ", ", pose->t().y(), ", ",
+                           pose->t().z(), ") m is beyond +-", kMaxPositionM, " m");
+  }
   const Mat3d& R = pose->R();
   if ((R.transpose() * R - Mat3d::Identity()).cwiseAbs().maxCoeff() > 1e-12) {
     Eigen::JacobiSVD<Mat3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
@@ -427,7 +343,40 @@ std::string FormatAnnotationXml(const std::vector<GraspNetObjectPose>& objects) 
 
 absl::StatusOr<std::vector<GraspNetObjectPose>> ParseAnnotationXml(std::string_view xml,
                                                                    const std::string& what) {
-  return XmlParser(xml, what).Parse();
+  tinyxml2::XMLDocument doc(/*processEntities=*/false);
+  if (doc.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS) {
+    // ErrorStr() is "Error=XML_ERROR_MISMATCHED_ELEMENT ErrorID=14 (0xe) Line number=1:
+    // XMLElement name=obj_id"; keep the name and what follows the line number.
+    std::string_view detail = doc.ErrorStr();
+    if (const size_t colon = detail.find(": "); colon != std::string_view::npos) {
+      detail.remove_prefix(colon + 2);
+    } else {
+      detail = {};
+    }
+    return InvalidArgument(what, ": line ", doc.ErrorLineNum(), ": malformed XML (",
+                           doc.ErrorName(), detail.empty() ? "" : ": ", Av(detail), ")");
+  }
+  const tinyxml2::XMLElement* scene = doc.RootElement();
+  if (scene == nullptr) return InvalidArgument(what, ": no root element");
+  if (std::string_view(scene->Name()) != "scene") {
+    return XmlError(what, scene, "expected root element <scene>, found <", scene->Name(), ">");
+  }
+  if (const tinyxml2::XMLElement* extra = scene->NextSiblingElement(); extra != nullptr) {
+    return XmlError(what, extra, "a second root element <", extra->Name(), "> after <scene>");
+  }
+  std::vector<GraspNetObjectPose> objects;
+  for (const tinyxml2::XMLElement* obj = scene->FirstChildElement(); obj != nullptr;
+       obj = obj->NextSiblingElement()) {
+    if (std::string_view(obj->Name()) != "obj") {
+      return XmlError(what, obj, "unexpected element <", obj->Name(), "> in <scene>");
+    }
+    if (objects.size() == kMaxAnnotationObjects) {
+      return XmlError(what, obj, "more than ", kMaxAnnotationObjects, " objects");
+    }
+    NGF_ASSIGN_OR_RETURN(GraspNetObjectPose pose, ParseObject(*obj, objects.size(), what));
+    objects.push_back(std::move(pose));
+  }
+  return objects;
 }
 
 // ---------------------------------------------------------------------------
@@ -435,6 +384,11 @@ absl::StatusOr<std::vector<GraspNetObjectPose>> ParseAnnotationXml(std::string_v
 
 absl::StatusOr<GraspNetSceneReader> GraspNetSceneReader::Open(const std::string& root, int scene_id,
                                                               const std::string& camera) {
+  if (root.empty()) return InvalidArgument("GraspNet root folder is empty");
+  if (scene_id < 0 || scene_id > 9999) {
+    return InvalidArgument("GraspNet scene id must be in [0, 9999], got ", scene_id);
+  }
+  NGF_RETURN_IF_ERROR(ValidatePathComponent(camera, "GraspNet camera name"));
   GraspNetSceneReader reader;
   reader.dir_ = GraspNetCameraDir(root, scene_id, camera);
   GraspNetSceneMeta& meta = reader.meta_;
@@ -487,8 +441,15 @@ absl::StatusOr<GraspNetSceneReader> GraspNetSceneReader::Open(const std::string&
         return InvalidArgument(ids_path, ": line ", line_no, ": '", Av(line),
                                "' is not a non-negative integer object id");
       }
+      if (std::find(meta.object_ids.begin(), meta.object_ids.end(), id) != meta.object_ids.end()) {
+        return InvalidArgument(ids_path, ": line ", line_no, ": object id ", id, " repeats");
+      }
+      if (meta.object_ids.size() == kMaxAnnotationObjects) {
+        return InvalidArgument(ids_path, ": more than ", kMaxAnnotationObjects, " object ids");
+      }
       meta.object_ids.push_back(static_cast<int>(id));
     }
+    if (meta.object_ids.empty()) return InvalidArgument(ids_path, ": holds no object ids");
   }
 
   int width = kDefaultWidth, height = kDefaultHeight;
@@ -520,7 +481,21 @@ absl::StatusOr<std::vector<GraspNetObjectPose>> GraspNetSceneReader::ReadAnnotat
   }
   const std::string path = ViewFile(dir_, "annotations", ann_id, "xml");
   NGF_ASSIGN_OR_RETURN(const std::string xml, internal::ReadFileToString(path));
-  return ParseAnnotationXml(xml, path);
+  NGF_ASSIGN_OR_RETURN(std::vector<GraspNetObjectPose> objects, ParseAnnotationXml(xml, path));
+  // The annotation names the scene's objects, each once.
+  std::vector<int> seen;
+  for (size_t i = 0; i < objects.size(); ++i) {
+    const int id = objects[i].object_id;
+    if (std::find(meta_.object_ids.begin(), meta_.object_ids.end(), id) == meta_.object_ids.end()) {
+      return InvalidArgument(path, ": object ", i, " has obj_id ", id,
+                             ", which object_id_list.txt of the scene does not list");
+    }
+    if (std::find(seen.begin(), seen.end(), id) != seen.end()) {
+      return InvalidArgument(path, ": object ", i, ": obj_id ", id, " appears twice");
+    }
+    seen.push_back(id);
+  }
+  return objects;
 }
 
 absl::StatusOr<GraspNetView> GraspNetSceneReader::ReadView(int ann_id) const {
@@ -549,11 +524,8 @@ absl::StatusOr<GraspNetSceneWriter> GraspNetSceneWriter::Create(const std::strin
   if (meta.scene_id < 0 || meta.scene_id > 9999) {
     return InvalidArgument("GraspNet scene id must be in [0, 9999], got ", meta.scene_id);
   }
-  if (meta.camera.empty() || meta.camera == "." || meta.camera == ".." ||
-      meta.camera.find('/') != std::string::npos) {
-    return InvalidArgument("GraspNet camera name must be a plain folder name, got '", meta.camera,
-                           "'");
-  }
+  if (root.empty()) return InvalidArgument("GraspNet root folder is empty");
+  NGF_RETURN_IF_ERROR(ValidatePathComponent(meta.camera, "GraspNet camera name"));
   NGF_RETURN_IF_ERROR(Annotate(meta.intrinsics.Validate(), "GraspNet scene meta"));
   if (meta.camera_poses.empty()) {
     return InvalidArgument("GraspNet scene meta has no camera poses");

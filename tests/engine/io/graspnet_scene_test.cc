@@ -290,6 +290,73 @@ TEST_F(GraspNetSceneErrorTest, ReadViewNamesTheMissingOrBadFile) {
             dir_ + "/depth/0000.png: image is 8x8x1, expected 64x48x1 (scene intrinsics)");
 }
 
+// The implausible values of issue 11, each refused with the file, field and value.
+TEST_F(GraspNetSceneErrorTest, ImplausibleValuesAreRefused) {
+  const std::vector<double> k = {50.25, 0, 31.75, 0, 51.5, 23.125, 0, 0, 1};
+  auto with_k = [&](int index, double value) {
+    std::vector<double> bad = k;
+    bad[index] = value;
+    EXPECT_TRUE(WriteNpy(dir_ + "/camK.npy", bad, {3, 3}).ok());
+    return OpenError();
+  };
+  EXPECT_THAT(with_k(0, 1e300), HasSubstr("camK.npy: intrinsics fx must be in [0.01, 1e+06] px"));
+  EXPECT_THAT(with_k(4, -3), HasSubstr("intrinsics fy must be in [0.01, 1e+06] px, got -3"));
+  EXPECT_THAT(with_k(2, 1e300), HasSubstr("intrinsics cx must be in [-32, 96] px"));
+  ASSERT_TRUE(WriteNpy(dir_ + "/camK.npy", k, {3, 3}).ok());
+  EXPECT_EQ(OpenError(), "OK");
+  // A depth image of another size than K's camera: cx = 31.75 lies outside a 10x10 image.
+  ASSERT_TRUE(WriteDepthPng(dir_ + "/depth/0000.png", DepthImage(10, 10, 1)).ok());
+  EXPECT_THAT(OpenError(), HasSubstr("intrinsics cx must be in [-5, 15] px"));
+  ASSERT_TRUE(WriteDepthPng(dir_ + "/depth/0000.png", MakeView(meta_, 0).depth_m).ok());
+  // A camera 1e300 m away.
+  std::vector<double> table;
+  const Mat4d m = meta_.cam0_wrt_table.matrix();
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) table.push_back(m(r, c));
+  }
+  table[3] = 1e300;
+  ASSERT_TRUE(WriteNpy(dir_ + "/cam0_wrt_table.npy", table, {4, 4}).ok());
+  EXPECT_THAT(OpenError(), HasSubstr("cam0_wrt_table.npy: translation (1e+300"));
+  table[3] = 0.1;
+  ASSERT_TRUE(WriteNpy(dir_ + "/cam0_wrt_table.npy", table, {4, 4}).ok());
+  EXPECT_EQ(OpenError(), "OK");
+  // object_id_list.txt: empty, repeated.
+  const std::string ids = root_ + "/scenes/scene_0042/object_id_list.txt";
+  ngf::testing::WriteFileBytes(ids, "\n\n");
+  EXPECT_EQ(OpenError(), ids + ": holds no object ids");
+  ngf::testing::WriteFileBytes(ids, "3\n0\n3\n");
+  EXPECT_EQ(OpenError(), ids + ": line 3: object id 3 repeats");
+  // An annotation naming an object the scene does not have, or one object twice.
+  ngf::testing::WriteFileBytes(ids, "3\n0\n");
+  auto reader = GraspNetSceneReader::Open(root_, 42);
+  ASSERT_TRUE(reader.ok()) << reader.status();
+  auto ann = reader->ReadAnnotation(0);
+  ASSERT_FALSE(ann.ok());
+  EXPECT_THAT(ann.status().message(),
+              HasSubstr("0000.xml: object 2 has obj_id 57, which object_id_list.txt"));
+  ngf::testing::WriteFileBytes(ids, "3\n0\n57\n");
+  GraspNetView twice = MakeView(meta_, 0);
+  twice.objects[1].object_id = 3;
+  ngf::testing::WriteFileBytes(dir_ + "/annotations/0000.xml", FormatAnnotationXml(twice.objects));
+  reader = GraspNetSceneReader::Open(root_, 42);
+  ASSERT_TRUE(reader.ok()) << reader.status();
+  ann = reader->ReadAnnotation(0);
+  ASSERT_FALSE(ann.ok());
+  EXPECT_THAT(ann.status().message(), HasSubstr("object 1: obj_id 3 appears twice"));
+  // Names that would leave the dataset folder, and an empty root.
+  auto escape = GraspNetSceneReader::Open(root_, 42, "../../..");
+  ASSERT_FALSE(escape.ok());
+  EXPECT_THAT(escape.status().message(), HasSubstr("GraspNet camera name"));
+  auto empty = GraspNetSceneReader::Open("", 42);
+  ASSERT_FALSE(empty.ok());
+  EXPECT_EQ(empty.status().message(), "GraspNet root folder is empty");
+  EXPECT_FALSE(GraspNetSceneWriter::Create("", meta_).ok());
+  // A directory where a file belongs.
+  fs::remove(dir_ + "/camK.npy");
+  fs::create_directory(dir_ + "/camK.npy");
+  EXPECT_THAT(OpenError(), HasSubstr("camK.npy: is a directory"));
+}
+
 TEST_F(GraspNetSceneErrorTest, WriterValidates) {
   auto writer = GraspNetSceneWriter::Create(root_, meta_);
   ASSERT_TRUE(writer.ok());
@@ -408,19 +475,38 @@ TEST(GraspNetAnnotationXmlTest, RejectsMalformedNamingFieldAndFile) {
               HasSubstr("field 'ori_in_world' must hold 4 numbers"));
   EXPECT_THAT(err("<scene><obj><obj_id>1</obj_id><pos_in_world>0 0 0</pos_in_world>"
                   "<ori_in_world>0 0 0 0</ori_in_world></obj></scene>"),
-              HasSubstr("zero quaternion"));
+              HasSubstr("is not a unit quaternion (norm 0; tolerance 0.001)"));
+  // A quaternion of norm 2000 used to be normalised silently; one of norm 1 +- 1e-4 (the
+  // dataset's 4 digits) is normalised.
+  EXPECT_THAT(err("<scene><obj><obj_id>1</obj_id><pos_in_world>0 0 0</pos_in_world>"
+                  "<ori_in_world>2000 0 0 0</ori_in_world></obj></scene>"),
+              HasSubstr("not a unit quaternion (norm 2000"));
+  EXPECT_EQ(err("<scene><obj><obj_id>1</obj_id><pos_in_world>0 0 0</pos_in_world>"
+                "<ori_in_world>0.7071 0 0 0.7071</ori_in_world></obj></scene>"),
+            "OK");
+  EXPECT_THAT(err("<scene><obj><obj_id>1</obj_id><pos_in_world>0 1e9 0</pos_in_world>"
+                  "<ori_in_world>1 0 0 0</ori_in_world></obj></scene>"),
+              HasSubstr("field 'pos_in_world' value 1e+09 m is beyond +-100 m"));
   EXPECT_THAT(err("<scene><obj><obj_id>1</obj_id><obj_id>2</obj_id></obj></scene>"),
               HasSubstr("duplicate field 'obj_id'"));
   EXPECT_EQ(err("<scene><obj><obj_id>1</obj_ix></obj></scene>"),
-            "ann/0003.xml: line 1: closing tag </obj_ix> does not match <obj_id>");
+            "ann/0003.xml: line 1: malformed XML (XML_ERROR_MISMATCHED_ELEMENT: XMLElement "
+            "name=obj_id)");
   EXPECT_EQ(err("<root></root>"),
             "ann/0003.xml: line 1: expected root element <scene>, found <root>");
   EXPECT_EQ(err(head + "<thing/></scene>"),
             "ann/0003.xml: line 3: unexpected element <thing> in <scene>");
-  EXPECT_THAT(err(head), HasSubstr("unexpected end of document"));
-  EXPECT_THAT(err(head + "</scene>trailing"), HasSubstr("unexpected content after </scene>"));
-  EXPECT_THAT(err("<scene><obj><obj_name>&bogus;</obj_name></obj></scene>"),
-              HasSubstr("unknown entity '&bogus;'"));
+  EXPECT_THAT(err(head), HasSubstr("malformed XML (XML_ERROR_PARSING"));  // unclosed
+  EXPECT_THAT(err(head + "</scene>trailing"), HasSubstr("line 3: malformed XML"));
+  EXPECT_EQ(err(head + "</scene><scene/>"),
+            "ann/0003.xml: line 3: a second root element <scene> after <scene>");
+  EXPECT_THAT(err("<scene><obj><obj_id>1<b/></obj_id></obj></scene>"),
+              HasSubstr("element <obj_id> must hold text only"));
+  EXPECT_THAT(err(""), HasSubstr("malformed XML (XML_ERROR_EMPTY_DOCUMENT"));
+  EXPECT_THAT(err("<scene><obj><obj_id>1</obj_id><obj_name>&bogus;</obj_name></obj></scene>"),
+              HasSubstr("line 1: object 0: field 'obj_name': unknown entity '&bogus;'"));
+  EXPECT_THAT(err("<scene><obj><obj_id>1</obj_id><obj_name>&#xd800;</obj_name></obj></scene>"),
+              HasSubstr("bad character reference '&#xd800;'"));
 }
 
 }  // namespace

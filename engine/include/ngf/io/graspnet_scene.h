@@ -16,17 +16,26 @@
 // Annotation XML follows graspnetAPI's xmlhandler: <scene><obj> with obj_id,
 // obj_name, obj_path, pos_in_world "x y z" (m), ori_in_world "w x y z"
 // (quaternion). The writer prints 12 significant digits (the dataset uses 4),
-// so write → read round-trips poses to 1e-9. The parser is a small hand-written
-// one for this fixed format: it tolerates whitespace, an XML declaration,
-// comments, child elements in any order and the standard entities; obj_id,
-// pos_in_world and ori_in_world are required (the error names the field, the
-// object index and the source), obj_name and obj_path may be missing.
+// so write → read round-trips poses to 1e-9. The XML is parsed by tinyxml2
+// (entities decoded here: the five standard ones and character references;
+// any other is an error); the schema is checked on its tree: one <scene> root
+// of <obj> elements (at most 1000) whose fields hold text only, no field
+// twice; obj_id, pos_in_world and ori_in_world are required (the error names
+// the field, the object index, the line and the source), obj_name and obj_path
+// may be missing. Positions must be within ±100 m and quaternions of unit norm
+// to 1e-3 (then normalised); a quaternion of norm 2000 is an error.
 //
-// Reading validates what it reads: camK.npy must be (3,3) float64 or float32
-// with K = [[fx,0,cx],[0,fy,cy],[0,0,1]]; camera_poses.npy (N,4,4) and
-// cam0_wrt_table.npy (4,4) must be rigid (SE3::FromMatrix, tolerance 1e-5;
-// rotations are then re-orthonormalised), errors name the file and the view;
-// the image size is read from the first existing depth PNG (1280x720 if none).
+// Reading validates what it reads (every file through ngf/io/file.h: regular
+// files only, size-limited): camK.npy must be (3,3) float64 or float32 with
+// K = [[fx,0,cx],[0,fy,cy],[0,0,1]] and values a camera can have
+// (CameraIntrinsics::Validate against the image size); camera_poses.npy (N,4,4)
+// and cam0_wrt_table.npy (4,4) must be rigid (SE3::FromMatrix, tolerance
+// 1e-5; rotations are then re-orthonormalised) with translations within
+// ±100 m; object_id_list.txt must list 1–1000 distinct ids; an annotation may
+// name only objects of that list, each once. Errors name the file and the
+// view. The image size is read from the first existing depth PNG (1280x720 if
+// none); every image of a view read must have that size. The root must not
+// be empty and the camera name is a path component (no "/" or "..").
 #ifndef NGF_IO_GRASPNET_SCENE_H_
 #define NGF_IO_GRASPNET_SCENE_H_
 
