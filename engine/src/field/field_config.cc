@@ -54,6 +54,18 @@ Vec3i FieldConfig::GridShape(float res_m) const {
   return n;
 }
 
+uint64_t FieldConfig::NumPlaneValues() const {
+  // Branches: geometry and graspness on the geometry resolutions, appearance on the colour ones.
+  uint64_t total = 0;
+  for (const float res :
+       {coarse_res_m, fine_res_m, coarse_res_m, fine_res_m, color_coarse_res_m, color_fine_res_m}) {
+    const Vec3i g = GridShape(res);
+    total += (uint64_t(g.x()) * g.y() + uint64_t(g.x()) * g.z() + uint64_t(g.y()) * g.z()) *
+             static_cast<uint64_t>(channels);
+  }
+  return total;
+}
+
 absl::Status FieldConfig::Validate() const {
   for (int i = 0; i < 3; ++i) {
     const float lo = bounds_W.min[i], hi = bounds_W.max[i];

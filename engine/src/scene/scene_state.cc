@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -110,6 +111,8 @@ absl::Status ReadKeyframe(io::BinaryReader& r, int index, mapping::Keyframe* kf)
   for (int i = 0; i < 3; ++i) NGF_RETURN_IF_ERROR(r.Pod(&t(i), what + " pose"));
   kf->T_W_C = SE3(R, t);
   const size_t n = static_cast<size_t>(w) * h;
+  // The depth and the flags at least must be in the file before the images are allocated.
+  NGF_RETURN_IF_ERROR(r.Need(n * sizeof(uint16_t) + 1, what + " depth"));
   kf->depth_q = Image<uint16_t>(w, h, 1, 0);
   NGF_RETURN_IF_ERROR(r.Bytes(kf->depth_q.data(), n * sizeof(uint16_t), what + " depth"));
   uint8_t flags = 0;
@@ -117,6 +120,9 @@ absl::Status ReadKeyframe(io::BinaryReader& r, int index, mapping::Keyframe* kf)
   if (flags & ~(kHasRgb | kHasGraspness)) {
     return DataLoss(r.context(), ": ", what, " flags ", int{flags}, " invalid");
   }
+  NGF_RETURN_IF_ERROR(
+      r.Need(((flags & kHasRgb) ? 3 * n : 0) + ((flags & kHasGraspness) ? n * sizeof(uint16_t) : 0),
+             what + " images"));
   if (flags & kHasRgb) {
     kf->rgb = ColorImage(w, h, 3, 0);
     NGF_RETURN_IF_ERROR(r.Bytes(kf->rgb.data(), 3 * n, what + " colour"));
@@ -129,8 +135,8 @@ absl::Status ReadKeyframe(io::BinaryReader& r, int index, mapping::Keyframe* kf)
 }
 
 absl::StatusOr<std::unique_ptr<Scene>> ReadScene(
-    std::istream& in, std::shared_ptr<const graspness::GraspnessModel> model) {
-  io::BinaryReader r(in, "scene state");
+    std::istream& in, uint64_t size, std::shared_ptr<const graspness::GraspnessModel> model) {
+  io::BinaryReader r(in, "scene state", size);
   char magic[8];
   NGF_RETURN_IF_ERROR(r.Bytes(magic, sizeof(magic), "magic"));
   if (std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) {
@@ -172,6 +178,8 @@ absl::StatusOr<std::unique_ptr<Scene>> ReadScene(
   for (uint32_t k = 0; k < num_keyframes; ++k) {
     NGF_RETURN_IF_ERROR(ReadKeyframe(r, static_cast<int>(k), &keyframes[k]));
   }
+  // The field's planes must be in the file before a field of the stored config is allocated.
+  NGF_RETURN_IF_ERROR(r.Need(config.mapper.field.NumPlaneValues() * sizeof(float), "field state"));
   NGF_ASSIGN_OR_RETURN(std::unique_ptr<Scene> scene, Scene::Create(config, std::move(model)));
   mapping::Mapper& mapper = scene->mutable_mapper();
   NGF_RETURN_IF_ERROR(field::LoadFieldState(in, &mapper.mutable_field(), &mapper.mutable_adam()));
@@ -217,8 +225,20 @@ absl::StatusOr<std::unique_ptr<Scene>> Scene::Load(
   NGF_RETURN_IF_ERROR(io::CheckRegularFile(path, "scene state"));
   std::ifstream in(path, std::ios::binary);
   if (!in) return NotFound("cannot open scene state ", path);
-  auto scene = ReadScene(in, std::move(model));
+  std::error_code ec;
+  const uint64_t size = std::filesystem::file_size(path, ec);
+  if (ec) return NotFound("cannot read the size of scene state ", path, ": ", ec.message());
+  auto scene = ReadScene(in, size, std::move(model));
   if (!scene.ok()) return Annotate(scene.status(), absl::StrCat("loading ", path));
+  return scene;
+}
+
+absl::StatusOr<std::unique_ptr<Scene>> Scene::Parse(
+    std::string_view bytes, const std::string& name,
+    std::shared_ptr<const graspness::GraspnessModel> model) {
+  std::istringstream in(std::string(bytes), std::ios::binary);
+  auto scene = ReadScene(in, bytes.size(), std::move(model));
+  if (!scene.ok()) return Annotate(scene.status(), absl::StrCat("loading ", name));
   return scene;
 }
 

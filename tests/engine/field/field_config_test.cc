@@ -105,6 +105,15 @@ TEST(FieldConfigTest, ErrorsNameTheFieldAndValue) {
   EXPECT_FALSE(NeuralGraspnessField::Create(bad).ok());
 }
 
+TEST(FieldConfigTest, NumPlaneValuesCountsEveryPlaneOfTheField) {
+  FieldConfig c = testing::SmallConfig(0.01f);
+  c.color_fine_res_m = 0.02f;  // the appearance branch on its own resolution
+  const NeuralGraspnessField f = testing::MakeField(c);
+  uint64_t total = 0;
+  for (int b = 0; b < kNumBranches; ++b) total += f.planes(b).num_values();
+  EXPECT_EQ(c.NumPlaneValues(), total);
+}
+
 TEST(FieldInitTest, PlanesAreNormalAndDecodersPyTorchUniform) {
   const NeuralGraspnessField f = testing::MakeField(testing::SmallConfig(0.01f));
   for (int b = 0; b < kNumBranches; ++b) {

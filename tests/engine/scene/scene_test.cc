@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "ngf/io/ply.h"
 #include "testing/sphere_scene.h"
@@ -267,6 +268,22 @@ TEST(SceneTest, LoadRejectsBadFiles) {
   EXPECT_NE(other.status().message().find("label-model"), std::string::npos);
   // No model is fine: the scene loads and renders.
   EXPECT_TRUE(Scene::Load(path, nullptr).ok());
+  // From bytes in memory, the same.
+  EXPECT_TRUE(Scene::Parse(bytes, "upload", nullptr).ok());
+  // A stored config whose field the file cannot hold (fine_res_m 0.005 -> 0.0004: a field of
+  // ~10^8 floats) is refused before the field is allocated.
+  {
+    std::string big = bytes;
+    const float fine = 0.005f, tiny = 0.0004f;
+    const size_t at = big.find(std::string(reinterpret_cast<const char*>(&fine), 4));
+    ASSERT_NE(at, std::string::npos);
+    std::memcpy(big.data() + at, &tiny, 4);
+    auto m = Scene::Parse(big, "big.ngfscene", nullptr);
+    ASSERT_FALSE(m.ok());
+    EXPECT_EQ(m.status().code(), absl::StatusCode::kDataLoss);
+    EXPECT_NE(m.status().message().find("field state needs"), std::string::npos) << m.status();
+    EXPECT_NE(m.status().message().find("big.ngfscene"), std::string::npos) << m.status();
+  }
 }
 
 TEST(SceneTest, CreateRejectsBadConfig) {

@@ -49,6 +49,10 @@ struct FieldConfig {
   // Texels per axis (Nx, Ny, Nz) for a texel size: int(len / res_m) in float32, len being the
   // enlarged box's side. The xy plane is Nx wide and Ny high, xz is Nx × Nz, yz is Ny × Nz.
   Vec3i GridShape(float res_m) const;
+
+  // Plane floats of a field with this config (every branch, both levels): what a field state
+  // file must hold at least, checked before a loader allocates the field.
+  uint64_t NumPlaneValues() const;
 };
 
 }  // namespace ngf::field

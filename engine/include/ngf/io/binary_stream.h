@@ -5,7 +5,9 @@
 //
 // BinaryReader returns DataLoss naming `context` and what it was reading when
 // the stream ends early, e.g. "scene state: stream ended while reading
-// keyframe 3 depth". Not thread-safe; one object per stream.
+// keyframe 3 depth", or, when it knows the bytes left (a file's size), before
+// allocating for a length that the file cannot hold. Not thread-safe; one
+// object per stream.
 #ifndef NGF_IO_BINARY_STREAM_H_
 #define NGF_IO_BINARY_STREAM_H_
 
@@ -54,12 +56,19 @@ class BinaryWriter {
 
 class BinaryReader {
  public:
-  BinaryReader(std::istream& in, std::string context) : in_(in), context_(std::move(context)) {}
+  // `available`: the bytes left in the stream when known (a file's size), so that a length read
+  // from the data is checked against what is there before anything is allocated for it.
+  BinaryReader(std::istream& in, std::string context, uint64_t available = kUnknown)
+      : in_(in), context_(std::move(context)), available_(available) {}
+  static constexpr uint64_t kUnknown = ~uint64_t{0};
+
   absl::Status Bytes(void* p, size_t n, const std::string& what) {
+    if (absl::Status st = Need(n, what); !st.ok()) return st;
     in_.read(static_cast<char*>(p), static_cast<std::streamsize>(n));
     if (static_cast<size_t>(in_.gcount()) != n) {
       return absl::DataLossError(absl::StrCat(context_, ": stream ended while reading ", what));
     }
+    consumed_ += n;
     return absl::OkStatus();
   }
   template <typename T>
@@ -67,8 +76,15 @@ class BinaryReader {
     static_assert(std::is_trivially_copyable_v<T>);
     return Bytes(v, sizeof(T), what);
   }
-  // Reads n values into *v (resized). Refuses n above max_count (a corrupt
-  // length must not allocate unbounded memory).
+  // DataLoss unless `n` more bytes are known to be there (always OK when the size is unknown).
+  absl::Status Need(uint64_t n, const std::string& what) const {
+    if (available_ == kUnknown || n <= remaining()) return absl::OkStatus();
+    return absl::DataLossError(absl::StrCat(context_, ": ", what, " needs ", n,
+                                            " bytes, the file has ", remaining(), " left"));
+  }
+  uint64_t remaining() const { return available_ == kUnknown ? kUnknown : available_ - consumed_; }
+  // Reads n values into *v (resized). Refuses n above max_count or beyond the bytes present (a
+  // corrupt length must not allocate unbounded memory).
   template <typename T>
   absl::Status Array(std::vector<T>* v, uint64_t n, const std::string& what,
                      uint64_t max_count = uint64_t{1} << 32) {
@@ -77,6 +93,7 @@ class BinaryReader {
       return absl::DataLossError(
           absl::StrCat(context_, ": ", what, " has ", n, " values, more than ", max_count));
     }
+    if (absl::Status st = Need(n * sizeof(T), what); !st.ok()) return st;
     v->resize(n);
     return Bytes(v->data(), n * sizeof(T), what);
   }
@@ -90,6 +107,7 @@ class BinaryReader {
       return absl::DataLossError(
           absl::StrCat(context_, ": ", what, " length ", n, " exceeds ", max_size));
     }
+    if (absl::Status st = Need(n, what); !st.ok()) return st;
     s->resize(n);
     return Bytes(s->data(), n, what);
   }
@@ -98,6 +116,8 @@ class BinaryReader {
  private:
   std::istream& in_;
   std::string context_;
+  uint64_t available_;
+  uint64_t consumed_ = 0;
 };
 
 }  // namespace ngf::io

@@ -27,6 +27,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <string_view>
 
 #include "absl/status/statusor.h"
 #include "ngf/core/rgbd_frame.h"
@@ -103,8 +104,15 @@ class Scene {
   // Reads a file written by Save. The model is not stored (only its name, which
   // must match model->name() when both exist). Errors name the file and what
   // was wrong; nothing is returned on error.
+  // Every length and size in the file is checked against the bytes present
+  // before anything is allocated for it.
   static absl::StatusOr<std::unique_ptr<Scene>> Load(
       const std::string& path, std::shared_ptr<const graspness::GraspnessModel> model);
+  // The same from bytes in memory (a client upload, a fuzzer); `name` stands
+  // for the file in errors.
+  static absl::StatusOr<std::unique_ptr<Scene>> Parse(
+      std::string_view bytes, const std::string& name,
+      std::shared_ptr<const graspness::GraspnessModel> model);
 
   const SceneConfig& config() const { return config_; }
   const mapping::Mapper& mapper() const { return *mapper_; }
