@@ -171,7 +171,7 @@ void WriteVec(std::string* out, const std::vector<T>& v) {
 // Reads plain values from a checked byte range.
 class CacheReader {
  public:
-  CacheReader(const std::string& data, size_t end) : data_(data), end_(end) {}
+  CacheReader(std::string_view data, size_t end) : data_(data), end_(end) {}
   template <typename T>
   bool Pod(T* v) {
     if (end_ - pos_ < sizeof(T)) return false;
@@ -186,6 +186,7 @@ class CacheReader {
     uint64_t n = 0;
     if (!Pod(&n) || n > max_elems || n > (end_ - pos_) / sizeof(T)) return false;
     v->resize(n);
+    if (n == 0) return true;  // an empty vector's data() may be null: no memcpy
     std::memcpy(static_cast<void*>(v->data()), data_.data() + pos_, n * sizeof(T));
     pos_ += n * sizeof(T);
     return true;
@@ -193,13 +194,13 @@ class CacheReader {
   bool AtEnd() const { return pos_ == end_; }
 
  private:
-  const std::string& data_;
+  std::string_view data_;
   size_t end_;
   size_t pos_ = 0;
 };
 
 // The payload of a cache file after its checksum is verified (the checksum's bytes excluded).
-absl::StatusOr<size_t> VerifiedCacheSize(const std::string& path, const std::string& data) {
+absl::StatusOr<size_t> VerifiedCacheSize(const std::string& path, std::string_view data) {
   if (data.size() < 8 + sizeof(uint32_t) + sizeof(uint64_t)) {
     return DataLoss(path, ": cache file too short (", data.size(), " bytes)");
   }
@@ -372,6 +373,11 @@ absl::Status SaveObjectGraspLabels(const std::string& path, const ObjectGraspLab
 
 absl::StatusOr<ObjectGraspLabels> LoadObjectGraspLabels(const std::string& path) {
   NGF_ASSIGN_OR_RETURN(const std::string data, io::ReadFile(path));
+  return ParseObjectGraspLabels(data, path);
+}
+
+absl::StatusOr<ObjectGraspLabels> ParseObjectGraspLabels(std::string_view data,
+                                                         const std::string& path) {
   if (data.size() < 8 || std::memcmp(data.data(), kLabelMagic, 8) != 0) {
     return DataLoss(path, ": not an ngf grasp label file (bad magic)");
   }
@@ -544,6 +550,11 @@ absl::Status SaveSceneCollisionLabels(const std::string& path, const SceneCollis
 
 absl::StatusOr<SceneCollisionLabels> LoadSceneCollisionLabels(const std::string& path) {
   NGF_ASSIGN_OR_RETURN(const std::string data, io::ReadFile(path));
+  return ParseSceneCollisionLabels(data, path);
+}
+
+absl::StatusOr<SceneCollisionLabels> ParseSceneCollisionLabels(std::string_view data,
+                                                               const std::string& path) {
   if (data.size() < 8 || std::memcmp(data.data(), kCollisionMagic, 8) != 0) {
     return DataLoss(path, ": not an ngf scene collision file (bad magic)");
   }

@@ -201,6 +201,20 @@ TEST(GraspLabelsTest, CacheRoundTripAndErrors) {
   EXPECT_NE(missing.status().message().find("nope.ngl"), std::string::npos);
 }
 
+// Found by fuzz/label_cache_fuzzer (UBSan: memcpy from an empty vector's null data()): a label
+// file whose arrays are empty parses to empty labels.
+TEST(GraspLabelsTest, EmptyLabelFileRoundTrips) {
+  ObjectGraspLabels empty;
+  empty.params = SmallParams();
+  const std::string path = testing::MakeTempDir() + "/empty.ngl";
+  ASSERT_TRUE(SaveObjectGraspLabels(path, empty).ok());
+  auto loaded = ParseObjectGraspLabels(testing::ReadFileBytes(path), path);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_TRUE(loaded->points.empty());
+  EXPECT_TRUE(loaded->labels.empty());
+  EXPECT_EQ(loaded->params.max_points, empty.params.max_points);
+}
+
 TEST(SceneCollisionTest, TableAndNeighbourBlockGrasps) {
   const TriangleMesh cube =
       geometry::MakeBox(Vec3f(-0.025f, -0.025f, -0.025f), Vec3f(0.025f, 0.025f, 0.025f));

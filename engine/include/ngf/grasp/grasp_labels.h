@@ -35,6 +35,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -95,6 +96,9 @@ absl::StatusOr<ObjectGraspLabels> ComputeObjectGraspLabels(
 // Versioned binary cache files ("NGFGL" magic, format version, hashes, arrays).
 absl::Status SaveObjectGraspLabels(const std::string& path, const ObjectGraspLabels& labels);
 absl::StatusOr<ObjectGraspLabels> LoadObjectGraspLabels(const std::string& path);
+// The same from the bytes of such a file; `name` stands for the file in errors.
+absl::StatusOr<ObjectGraspLabels> ParseObjectGraspLabels(std::string_view data,
+                                                         const std::string& name);
 
 // Loads `dir`/<name>_<mesh hash>_<params hash>.ngl or computes and writes it.
 absl::StatusOr<std::shared_ptr<const ObjectGraspLabels>> LoadOrComputeObjectGraspLabels(
@@ -123,6 +127,8 @@ SceneCollisionLabels ComputeSceneCollisionLabels(const std::vector<PosedLabels>&
                                                  double approach_corridor_m = 0.05);
 absl::Status SaveSceneCollisionLabels(const std::string& path, const SceneCollisionLabels& c);
 absl::StatusOr<SceneCollisionLabels> LoadSceneCollisionLabels(const std::string& path);
+absl::StatusOr<SceneCollisionLabels> ParseSceneCollisionLabels(std::string_view data,
+                                                               const std::string& name);
 
 // True when grasp (point, flat) of object `object` has 0 < µ ≤ mu_max, no
 // self-collision and no scene collision: the feasibility of paper Eq. 1.
