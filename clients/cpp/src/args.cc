@@ -188,7 +188,9 @@ absl::StatusOr<double> Args::GetDouble(const std::string& key, double fallback) 
   auto it = flags_.find(key);
   if (it == flags_.end()) return fallback;
   double v = 0;
-  absl::SimpleAtod(it->second, &v);  // validated by Parse
+  if (!absl::SimpleAtod(it->second, &v)) {  // validated by Parse: cannot fail
+    return absl::InternalError(absl::StrCat("flag --", key, " holds a non-number"));
+  }
   return v;
 }
 
