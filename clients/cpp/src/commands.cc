@@ -1,5 +1,6 @@
 #include "ngf/cli/commands.h"
 
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
@@ -87,6 +88,9 @@ int Dispatch(int argc, char** argv) {
 }  // namespace
 
 int Main(int argc, char** argv) {
+  // A write past the file-size limit (ulimit -f) then fails with EFBIG, which the atomic writer
+  // reports with the path (the old file kept), instead of SIGXFSZ killing the process.
+  std::signal(SIGXFSZ, SIG_IGN);
   // The engine reports errors as Status; an exception reaching here is a bug (or memory
   // exhaustion) and ends the command with a message, not an abort.
   try {

@@ -21,7 +21,7 @@ constexpr const char* kUsage =
     "                  [--seed N] [--cache DIR] [--max-points N] [--objects DIR]\n"
     "  Computes (or finds cached) the object grasp labels of the split's objects (or --ids),\n"
     "  then the scene collision labels and graspness of --scenes. Cache: --cache, else\n"
-    "  $NGF_CACHE_DIR, else ~/.cache/ngf.\n";
+    "  $NGF_CACHE_DIR, else $XDG_CACHE_HOME/ngf, else ~/.cache/ngf.\n";
 
 int Fail(const absl::Status& st) {
   std::cerr << "ngf labels: " << st.message() << "\n";

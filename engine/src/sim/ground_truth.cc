@@ -3,10 +3,14 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <pwd.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
+#include <vector>
 
 #include "ngf/core/random.h"
 #include "ngf/core/status.h"
@@ -18,16 +22,33 @@ namespace ngf::sim {
 
 std::string DefaultCacheDir() {
   if (const char* env = std::getenv("NGF_CACHE_DIR"); env && *env) return env;
-  if (const char* home = std::getenv("HOME"); home && *home) {
+  // Only absolute folders: a relative or empty $HOME would put the cache wherever the command
+  // happens to run.
+  auto absolute = [](const char* dir) { return dir != nullptr && dir[0] == '/'; };
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); absolute(xdg)) {
+    return std::string(xdg) + "/ngf";
+  }
+  if (const char* home = std::getenv("HOME"); absolute(home)) {
     return std::string(home) + "/.cache/ngf";
   }
-  return ".ngf_cache";
+  std::vector<char> buf(16384);
+  passwd pw;
+  passwd* found = nullptr;
+  if (getpwuid_r(getuid(), &pw, buf.data(), buf.size(), &found) == 0 && found != nullptr &&
+      absolute(found->pw_dir)) {
+    return std::string(found->pw_dir) + "/.cache/ngf";
+  }
+  return "";
 }
 
 absl::StatusOr<std::shared_ptr<const grasp::ObjectGraspLabels>> ObjectLabels(
     const LibraryObject& object, const GroundTruthConfig& config,
     const GroundTruthProgress& progress) {
-  if (config.cache_dir.empty()) return InvalidArgument("ground truth cache_dir is empty");
+  if (config.cache_dir.empty()) {
+    return InvalidArgument(
+        "no grasp label cache folder: $NGF_CACHE_DIR, $XDG_CACHE_HOME and $HOME are unset or "
+        "relative and the user has no home folder; set NGF_CACHE_DIR or pass --cache DIR");
+  }
   std::function<void(size_t, size_t)> cb;
   if (progress) {
     const std::string stage = "object " + object.info.name;

@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <optional>
 #include <set>
+#include <string>
 
 #include "ngf/sim/perception_space.h"
 #include "ngf/sim/rgbd_sensor.h"
@@ -38,6 +41,47 @@ class GroundTruthTest : public ::testing::Test {
 std::shared_ptr<const SimWorld> GroundTruthTest::world_;
 std::shared_ptr<const SceneGroundTruth> GroundTruthTest::gt_;
 GroundTruthConfig GroundTruthTest::config_;
+
+// Sets an environment variable for one scope (nullptr: unset) and restores it.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old;
+    value ? setenv(name, value, 1) : unsetenv(name);
+  }
+  ~ScopedEnv() { old_ ? setenv(name_, old_->c_str(), 1) : unsetenv(name_); }
+
+ private:
+  const char* name_;
+  std::optional<std::string> old_;
+};
+
+// The cache never lands in the working folder: a relative or empty $XDG_CACHE_HOME / $HOME is
+// skipped (it used to give ./.ngf_cache).
+TEST(DefaultCacheDirTest, OnlyAbsoluteFoldersCount) {
+  {
+    ScopedEnv ngf("NGF_CACHE_DIR", "/srv/ngf-cache");
+    EXPECT_EQ(DefaultCacheDir(), "/srv/ngf-cache");
+  }
+  ScopedEnv ngf("NGF_CACHE_DIR", nullptr);
+  {
+    ScopedEnv xdg("XDG_CACHE_HOME", "/var/cache/u");
+    EXPECT_EQ(DefaultCacheDir(), "/var/cache/u/ngf");
+  }
+  ScopedEnv xdg("XDG_CACHE_HOME", "relative");
+  {
+    ScopedEnv home("HOME", "/home/robot");
+    EXPECT_EQ(DefaultCacheDir(), "/home/robot/.cache/ngf");
+  }
+  for (const char* home_value : {"", "relative/home"}) {
+    ScopedEnv home("HOME", home_value);
+    const std::string dir = DefaultCacheDir();  // the passwd home, or none
+    if (!dir.empty()) {
+      EXPECT_EQ(dir.front(), '/') << dir;
+      EXPECT_NE(dir.find("/.cache/ngf"), std::string::npos) << dir;
+    }
+  }
+}
 
 TEST_F(GroundTruthTest, PointAndViewGraspnessAreShares) {
   ASSERT_EQ(gt_->num_objects(), world_->scene().objects.size());

@@ -38,7 +38,9 @@ struct GroundTruthConfig {
   double workspace_margin_m = 0.02;
 };
 
-// "$NGF_CACHE_DIR", else "$HOME/.cache/ngf", else "./.ngf_cache".
+// The grasp label cache folder: "$NGF_CACHE_DIR", else "$XDG_CACHE_HOME/ngf", else
+// "$HOME/.cache/ngf", else "<the user's home from passwd>/.cache/ngf" (only absolute folders
+// count); "" when there is none (the ground truth then refuses to run and says so).
 std::string DefaultCacheDir();
 
 // Progress callback: (stage, done, total), stage "object <name>" or "scene collisions".
