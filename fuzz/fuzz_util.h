@@ -7,6 +7,7 @@
 #ifndef NGF_FUZZ_FUZZ_UTIL_H_
 #define NGF_FUZZ_FUZZ_UTIL_H_
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -14,6 +15,17 @@
 #include <vector>
 
 namespace ngf::fuzz {
+
+// The files of a GraspNet-1Billion camera folder the graspnet target's parts become, in order:
+// relative to the camera folder, except the id list (relative to the scene folder).
+inline constexpr std::array<const char*, 8> kGraspNetFolderFiles = {"camK.npy",
+                                                                    "camera_poses.npy",
+                                                                    "cam0_wrt_table.npy",
+                                                                    "../object_id_list.txt",
+                                                                    "annotations/0000.xml",
+                                                                    "depth/0000.png",
+                                                                    "rgb/0000.png",
+                                                                    "label/0000.png"};
 
 // At most `max_parts` parts of `data` (fewer when it ends first).
 std::vector<std::string_view> SplitFrames(const uint8_t* data, size_t size, size_t max_parts);

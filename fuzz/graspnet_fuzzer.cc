@@ -1,27 +1,12 @@
 // libFuzzer target: a GraspNet-1Billion scene folder (io::GraspNetSceneReader). The input is
-// framed (fuzz_util.h) into the folder's files, in kFiles order; a part that is missing removes
-// its file. An opened scene must have valid intrinsics and poses.
+// framed (fuzz_util.h) into the folder's files, in fuzz::kGraspNetFolderFiles order; a part that is
+// missing removes its file. An opened scene must have valid intrinsics and poses.
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 
 #include "fuzz_util.h"
 #include "ngf/io/graspnet_scene.h"
-
-namespace {
-
-// Relative to the camera folder, except the id list (relative to the scene folder).
-constexpr const char* kFiles[] = {"camK.npy",
-                                  "camera_poses.npy",
-                                  "cam0_wrt_table.npy",
-                                  "../object_id_list.txt",
-                                  "annotations/0000.xml",
-                                  "depth/0000.png",
-                                  "rgb/0000.png",
-                                  "label/0000.png"};
-constexpr size_t kNumFiles = sizeof(kFiles) / sizeof(kFiles[0]);
-
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace ngf;
@@ -34,9 +19,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return true;
   }();
   (void)made;
-  const auto parts = fuzz::SplitFrames(data, size, kNumFiles);
-  for (size_t i = 0; i < kNumFiles; ++i) {
-    const std::string path = cam + "/" + kFiles[i];
+  const auto& files = fuzz::kGraspNetFolderFiles;
+  const auto parts = fuzz::SplitFrames(data, size, files.size());
+  for (size_t i = 0; i < files.size(); ++i) {
+    const std::string path = cam + "/" + files[i];
     if (i < parts.size()) {
       fuzz::WriteScratchFile(path, parts[i]);
     } else {

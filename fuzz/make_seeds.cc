@@ -162,16 +162,8 @@ void PngAndGraspNetSeeds(Seeds& s) {
   const io::GraspNetView view = SmallView(meta.intrinsics);
   Check(writer->WriteView(0, view));
   const std::string cam = writer->dir();
-  const std::vector<std::string> files = {"camK.npy",
-                                          "camera_poses.npy",
-                                          "cam0_wrt_table.npy",
-                                          "../object_id_list.txt",
-                                          "annotations/0000.xml",
-                                          "depth/0000.png",
-                                          "rgb/0000.png",
-                                          "label/0000.png"};
   std::vector<std::string> parts;
-  for (const std::string& f : files) parts.push_back(ReadBytes(cam + "/" + f));
+  for (const char* f : fuzz::kGraspNetFolderFiles) parts.push_back(ReadBytes(cam + "/" + f));
   s.Add("graspnet", fuzz::Frame(parts));
   parts.resize(5);  // no images: the scene opens, the view does not exist
   s.Add("graspnet", fuzz::Frame(parts));

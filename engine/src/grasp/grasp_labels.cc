@@ -168,6 +168,11 @@ void WriteVec(std::string* out, const std::vector<T>& v) {
   out->append(reinterpret_cast<const char*>(v.data()), n * sizeof(T));
 }
 
+constexpr char kLabelMagic[8] = {'N', 'G', 'F', 'G', 'L', 'B', 'L', '1'};
+constexpr char kCollisionMagic[8] = {'N', 'G', 'F', 'S', 'C', 'O', 'L', '1'};
+// 2: with the checksum trailer. 3: the parameters field by field (no padding bytes).
+constexpr uint32_t kFormatVersion = 3;
+
 // Reads plain values from a checked byte range.
 class CacheReader {
  public:
@@ -213,16 +218,28 @@ absl::StatusOr<size_t> VerifiedCacheSize(const std::string& path, std::string_vi
   return body;
 }
 
+// A reader past the magic and the version of a cache file whose checksum holds.
+absl::StatusOr<CacheReader> OpenCache(std::string_view data, const std::string& path,
+                                      const char* magic, const char* kind) {
+  if (data.size() < 8 || std::memcmp(data.data(), magic, 8) != 0) {
+    return DataLoss(path, ": not an ngf ", kind, " file (bad magic)");
+  }
+  NGF_ASSIGN_OR_RETURN(const size_t body, VerifiedCacheSize(path, data));
+  CacheReader r(data, body);
+  char read_magic[8];
+  uint32_t version = 0;
+  r.Pod(&read_magic);
+  if (!r.Pod(&version) || version != kFormatVersion) {
+    return DataLoss(path, ": ", kind, " format version ", version, ", expected ", kFormatVersion);
+  }
+  return r;
+}
+
 absl::Status WriteCacheFile(const std::string& path, std::string* data) {
   const uint64_t checksum = Fnv1a64(data->data(), data->size());
   WritePod(data, checksum);
   return io::WriteFileAtomic(path, *data);
 }
-
-constexpr char kLabelMagic[8] = {'N', 'G', 'F', 'G', 'L', 'B', 'L', '1'};
-constexpr char kCollisionMagic[8] = {'N', 'G', 'F', 'S', 'C', 'O', 'L', '1'};
-// 2: with the checksum trailer. 3: the parameters field by field (no padding bytes).
-constexpr uint32_t kFormatVersion = 3;
 
 void WriteParams(std::string* out, const GraspLabelParams& p) {
   WritePod(out, p.point_spacing_m);
@@ -378,17 +395,7 @@ absl::StatusOr<ObjectGraspLabels> LoadObjectGraspLabels(const std::string& path)
 
 absl::StatusOr<ObjectGraspLabels> ParseObjectGraspLabels(std::string_view data,
                                                          const std::string& path) {
-  if (data.size() < 8 || std::memcmp(data.data(), kLabelMagic, 8) != 0) {
-    return DataLoss(path, ": not an ngf grasp label file (bad magic)");
-  }
-  NGF_ASSIGN_OR_RETURN(const size_t body, VerifiedCacheSize(path, data));
-  CacheReader r(data, body);
-  char magic[8];
-  uint32_t version = 0;
-  r.Pod(&magic);
-  if (!r.Pod(&version) || version != kFormatVersion) {
-    return DataLoss(path, ": grasp label format version ", version, ", expected ", kFormatVersion);
-  }
+  NGF_ASSIGN_OR_RETURN(CacheReader r, OpenCache(data, path, kLabelMagic, "grasp label"));
   ObjectGraspLabels l;
   const uint64_t kMax = 1ull << 32;
   int32_t max_points = 0;
@@ -555,18 +562,7 @@ absl::StatusOr<SceneCollisionLabels> LoadSceneCollisionLabels(const std::string&
 
 absl::StatusOr<SceneCollisionLabels> ParseSceneCollisionLabels(std::string_view data,
                                                                const std::string& path) {
-  if (data.size() < 8 || std::memcmp(data.data(), kCollisionMagic, 8) != 0) {
-    return DataLoss(path, ": not an ngf scene collision file (bad magic)");
-  }
-  NGF_ASSIGN_OR_RETURN(const size_t body, VerifiedCacheSize(path, data));
-  CacheReader r(data, body);
-  char magic[8];
-  uint32_t version = 0;
-  r.Pod(&magic);
-  if (!r.Pod(&version) || version != kFormatVersion) {
-    return DataLoss(path, ": scene collision format version ", version, ", expected ",
-                    kFormatVersion);
-  }
+  NGF_ASSIGN_OR_RETURN(CacheReader r, OpenCache(data, path, kCollisionMagic, "scene collision"));
   SceneCollisionLabels c;
   uint64_t n = 0;
   if (!r.Pod(&c.scene_hash) || !r.Pod(&n) || n > 4096) {

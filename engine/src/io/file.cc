@@ -27,6 +27,22 @@ std::string ParentDir(const std::string& path) {
   return path.substr(0, slash);
 }
 
+// A file path can be written as a file: not empty, not a folder's, its folder exists.
+absl::Status CheckFilePath(const std::string& path) {
+  if (path.empty()) return InvalidArgument("output path is empty");
+  if (path.back() == '/') return InvalidArgument(path, ": an output file path names a folder");
+  const std::string dir = ParentDir(path);
+  struct stat st;
+  if (stat(dir.c_str(), &st) != 0) {
+    return NotFound(path, ": folder ", dir, " does not exist (", OsError(errno), ")");
+  }
+  if (!S_ISDIR(st.st_mode)) return InvalidArgument(path, ": ", dir, " is not a folder");
+  if (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+    return InvalidArgument(path, ": is a directory, cannot be written as a file");
+  }
+  return absl::OkStatus();
+}
+
 std::string BaseName(const std::string& path) {
   const size_t slash = path.find_last_of('/');
   return slash == std::string::npos ? path : path.substr(slash + 1);
@@ -182,17 +198,8 @@ struct AtomicFile::Impl {
 };
 
 absl::StatusOr<std::unique_ptr<AtomicFile>> AtomicFile::Create(const std::string& path) {
-  if (path.empty()) return InvalidArgument("output path is empty");
-  if (path.back() == '/') return InvalidArgument(path, ": an output file path names a folder");
+  NGF_RETURN_IF_ERROR(CheckFilePath(path));
   const std::string dir = ParentDir(path);
-  struct stat st;
-  if (stat(dir.c_str(), &st) != 0) {
-    return NotFound(path, ": folder ", dir, " does not exist (", OsError(errno), ")");
-  }
-  if (!S_ISDIR(st.st_mode)) return InvalidArgument(path, ": ", dir, " is not a folder");
-  if (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
-    return InvalidArgument(path, ": is a directory, cannot be written as a file");
-  }
   auto impl = std::make_unique<Impl>();
   impl->path = path;
   impl->tmp = absl::StrCat(dir, "/.", BaseName(path), ".tmp-XXXXXX");
@@ -249,20 +256,11 @@ absl::Status AtomicFile::Commit() {
 }
 
 absl::Status CheckOutputFile(const std::string& path) {
-  if (path.empty()) return InvalidArgument("output path is empty");
-  if (path.back() == '/') return InvalidArgument(path, ": an output file path names a folder");
+  NGF_RETURN_IF_ERROR(CheckFilePath(path));
   const std::string dir = ParentDir(path);
-  struct stat st;
-  if (stat(dir.c_str(), &st) != 0) {
-    return NotFound(path, ": folder ", dir, " does not exist (", OsError(errno), ")");
-  }
-  if (!S_ISDIR(st.st_mode)) return InvalidArgument(path, ": ", dir, " is not a folder");
   if (access(dir.c_str(), W_OK) != 0) {
     return absl::PermissionDeniedError(
         absl::StrCat(path, ": cannot write in ", dir, ": ", OsError(errno)));
-  }
-  if (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
-    return InvalidArgument(path, ": is a directory, cannot be written as a file");
   }
   return absl::OkStatus();
 }

@@ -1,9 +1,8 @@
 #include "ngf/sim/ground_truth.h"
 
+#include <pwd.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-
-#include <pwd.h>
 #include <unistd.h>
 
 #include <algorithm>
