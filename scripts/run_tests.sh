@@ -11,6 +11,9 @@
 #                           (core, field, render, mapping), with AVX-512 kernels left out so the
 #                           refusal of an uncompiled ISA is exercised. Skipped on a CPU without
 #                           AVX2 (it could not run them).
+# Then the libFuzzer targets (fuzz/, scripts/fuzz.sh) are built with clang + ASan + UBSan in
+# build-fuzz/ and each runs NGF_FUZZ_SECONDS (default 10) on its seeds: the readers stay
+# fuzzable and their seeds stay valid. Long runs: scripts/fuzz.sh 600.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -28,3 +31,6 @@ if grep -qw avx2 /proc/cpuinfo && grep -qw fma /proc/cpuinfo; then
 else
   echo "run_tests: this CPU has no AVX2 + FMA: the -march=x86-64-v3 tree is skipped"
 fi
+
+echo "run_tests: fuzz targets, ${NGF_FUZZ_SECONDS:-10} s each (scripts/fuzz.sh)"
+bash scripts/fuzz.sh "${NGF_FUZZ_SECONDS:-10}"
