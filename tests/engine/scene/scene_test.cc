@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <string>
+#include <vector>
 
 #include "ngf/io/ply.h"
 #include "testing/sphere_scene.h"
@@ -284,6 +286,37 @@ TEST(SceneTest, LoadRejectsBadFiles) {
     EXPECT_NE(m.status().message().find("field state needs"), std::string::npos) << m.status();
     EXPECT_NE(m.status().message().find("big.ngfscene"), std::string::npos) << m.status();
   }
+}
+
+// Found by fuzz/scene_state_fuzzer (UBSan: a config bool loaded from the byte 0x28): a stored
+// bool must be 0 or 1, and the error names the field.
+TEST(SceneTest, ParseRefusesABoolByteOtherThanZeroOrOne) {
+  SceneConfig c = SmallConfig();
+  std::string files[2];
+  const std::string dir = ::ngf::testing::MakeTempDir();
+  for (int i = 0; i < 2; ++i) {
+    c.surface_guided = i == 0;
+    auto scene = Scene::Create(c, nullptr);
+    ASSERT_TRUE(scene.ok()) << scene.status();
+    ASSERT_TRUE((*scene)->Save(dir + "/s.ngfscene").ok());
+    files[i] = ReadAll(dir + "/s.ngfscene");
+  }
+  ASSERT_EQ(files[0].size(), files[1].size());
+  std::vector<size_t> differ;
+  for (size_t k = 0; k < files[0].size(); ++k) {
+    if (files[0][k] != files[1][k]) differ.push_back(k);
+  }
+  ASSERT_EQ(differ.size(), 1u);  // the one byte of surface_guided
+  EXPECT_TRUE(Scene::Parse(files[0], "good.ngfscene", nullptr).ok());
+  std::string bad = files[0];
+  bad[differ[0]] = 0x28;
+  auto m = Scene::Parse(bad, "bool.ngfscene", nullptr);
+  ASSERT_FALSE(m.ok());
+  EXPECT_EQ(m.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_NE(m.status().message().find("config surface_guided is byte 40, not a bool"),
+            std::string::npos)
+      << m.status();
+  EXPECT_NE(m.status().message().find("bool.ngfscene"), std::string::npos) << m.status();
 }
 
 TEST(SceneTest, CreateRejectsBadConfig) {

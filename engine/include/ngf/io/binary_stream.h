@@ -27,6 +27,7 @@ namespace ngf::io {
 
 static_assert(std::endian::native == std::endian::little,
               "ngf state files are little-endian; add byte swapping for this host");
+static_assert(sizeof(bool) == 1, "a stored bool is one byte");
 
 class BinaryWriter {
  public:
@@ -71,10 +72,24 @@ class BinaryReader {
     consumed_ += n;
     return absl::OkStatus();
   }
+  // A plain value. A bool is one byte that must be 0 or 1 (any other byte is not a bool: copying
+  // it into one would be undefined behaviour); enums are read through their underlying type by
+  // the caller, which checks the range.
   template <typename T>
   absl::Status Pod(T* v, const std::string& what) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    return Bytes(v, sizeof(T), what);
+    static_assert(std::is_trivially_copyable_v<T> && !std::is_enum_v<T>);
+    if constexpr (std::is_same_v<T, bool>) {
+      uint8_t byte = 0;
+      if (absl::Status st = Bytes(&byte, 1, what); !st.ok()) return st;
+      if (byte > 1) {
+        return absl::DataLossError(absl::StrCat(context_, ": ", what, " is byte ",
+                                                static_cast<int>(byte), ", not a bool (0 or 1)"));
+      }
+      *v = byte == 1;
+      return absl::OkStatus();
+    } else {
+      return Bytes(v, sizeof(T), what);
+    }
   }
   // DataLoss unless `n` more bytes are known to be there (always OK when the size is unknown).
   absl::Status Need(uint64_t n, const std::string& what) const {
@@ -88,7 +103,8 @@ class BinaryReader {
   template <typename T>
   absl::Status Array(std::vector<T>* v, uint64_t n, const std::string& what,
                      uint64_t max_count = uint64_t{1} << 32) {
-    static_assert(std::is_trivially_copyable_v<T>);
+    static_assert(std::is_trivially_copyable_v<T> && !std::is_same_v<T, bool> &&
+                  !std::is_enum_v<T>);
     if (n > max_count) {
       return absl::DataLossError(
           absl::StrCat(context_, ": ", what, " has ", n, " values, more than ", max_count));
