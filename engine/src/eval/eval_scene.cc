@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_format.h"
 #include "ngf/core/status.h"
+#include "ngf/geometry/mesh_ops.h"
 #include "ngf/io/ply.h"
 
 namespace ngf::eval {
@@ -180,9 +181,8 @@ MeshLoader DatasetMeshLoader(const std::string& root) {
     const std::string path = DatasetModelPath(root, object_id);
     auto mesh = io::ReadPly(path);
     if (!mesh.ok()) return Annotate(mesh.status(), absl::StrCat("object ", object_id, " model"));
-    if (mesh->faces.empty()) {
-      return InvalidArgument(path, ": object ", object_id, " model has no faces");
-    }
+    NGF_RETURN_IF_ERROR(Annotate(geometry::CheckObjectMesh(*mesh),
+                                 absl::StrCat(path, " (object ", object_id, " model)")));
     auto shared = std::make_shared<const TriangleMesh>(*std::move(mesh));
     std::lock_guard<std::mutex> lock(state->mu);
     return state->meshes.emplace(object_id, std::move(shared)).first->second;

@@ -6,6 +6,8 @@
 #include <string>
 #include <utility>
 
+#include "ngf/core/status.h"
+
 namespace ngf::geometry {
 namespace {
 
@@ -91,6 +93,27 @@ TriangleMesh Merge(const std::vector<const TriangleMesh*>& parts) {
     }
   }
   return out;
+}
+
+absl::Status CheckObjectMesh(const TriangleMesh& mesh, double min_extent_m, double max_extent_m) {
+  if (mesh.faces.empty()) return InvalidArgument("mesh has no faces");
+  size_t with_area = 0;
+  for (size_t i = 0; i < mesh.faces.size(); ++i) {
+    with_area += FaceCross(mesh, i).norm() > 1e-14;  // twice the area, m^2
+  }
+  if (2 * with_area < mesh.faces.size()) {
+    return InvalidArgument("mesh is degenerate: ", mesh.faces.size() - with_area, " of ",
+                           mesh.faces.size(), " faces have no area");
+  }
+  const Vec3f size = mesh.Bounds().Size();
+  for (int k = 0; k < 3; ++k) {
+    if (!(size[k] >= min_extent_m && size[k] <= max_extent_m)) {
+      return InvalidArgument("mesh extent (", size.x(), ", ", size.y(), ", ", size.z(),
+                             ") m is outside [", min_extent_m, ", ", max_extent_m, "] m on axis ",
+                             k);
+    }
+  }
+  return absl::OkStatus();
 }
 
 double SurfaceArea(const TriangleMesh& mesh) {

@@ -5,10 +5,12 @@
 #include <cstring>
 #include <limits>
 #include <numeric>
+#include <string>
 #include <tuple>
 
 #include "absl/strings/str_cat.h"
 #include "ngf/core/status.h"
+#include "ngf/io/file.h"
 #include "ngf/io/npy.h"
 
 namespace ngf::grasp {
@@ -107,16 +109,17 @@ bool AppendRowIssues(const double* v, size_t r, size_t max_issues,
       return true;
     }
   }
-  // Plausible sizes: a gripper is not kilometres wide, nor of negative height or depth.
-  for (const auto& [col, name, lo, hi] :
-       {std::tuple{kColWidth, "width", 0.0, kMaxPlausibleGraspSizeM},
-        std::tuple{kColHeight, "height", 0.0, kMaxPlausibleGraspSizeM},
-        std::tuple{kColDepth, "depth", 0.0, kMaxPlausibleGraspSizeM}}) {
+  // Plausible sizes: a gripper is not kilometres wide, nor of negative depth, nor without
+  // height (its finger boxes would have no volume for the collision test).
+  for (const auto& [col, name, positive] :
+       {std::tuple{kColWidth, "width", false}, std::tuple{kColHeight, "height", true},
+        std::tuple{kColDepth, "depth", false}}) {
     const double x = v[col];
     if (!std::isfinite(x) || (col == kColWidth && x < 0)) continue;  // reported above
-    if (x < lo || x > hi) {
+    if (x < 0 || (positive && x == 0) || x > kMaxPlausibleGraspSizeM) {
       if (add(name, absl::StrCat("grasp row ", r, " field ", name, " (column ", col, ") is ", x,
-                                 " m, outside [", lo, ", ", hi, "] m"))) {
+                                 " m, outside ", positive ? "(" : "[", 0, ", ",
+                                 kMaxPlausibleGraspSizeM, "] m"))) {
         return true;
       }
     }
@@ -269,13 +272,16 @@ void GraspGroup::ClipWidths(double lo, double hi) {
 }
 
 absl::StatusOr<GraspGroup> ReadGraspNpy(const std::string& path) {
-  NGF_ASSIGN_OR_RETURN(io::NpyArray array, io::ReadNpy(path));
+  NGF_ASSIGN_OR_RETURN(const std::string file, io::ReadFile(path));
+  NGF_ASSIGN_OR_RETURN(const io::NpyHeader array, io::ParseNpyHeader(file, path));
   if (array.dtype != io::NpyDtype::kFloat64 && array.dtype != io::NpyDtype::kFloat32) {
     return InvalidArgument("grasp file ", path, ": dtype is ", io::NpyDtypeName(array.dtype),
                            ", expected float64 or float32");
   }
-  NGF_RETURN_IF_ERROR(array.ExpectShape({-1, static_cast<int64_t>(kGraspRowLen)}, path));
-  // Row by row: the only copy besides the file's bytes is the grasps themselves.
+  NGF_RETURN_IF_ERROR(
+      io::ExpectNpyShape(array.shape, {-1, static_cast<int64_t>(kGraspRowLen)}, path));
+  // Row by row from the file's bytes: the only copy is the grasps themselves.
+  const char* elements = file.data() + array.data_offset;
   const size_t num_rows = array.shape[0];
   const bool f32 = array.dtype == io::NpyDtype::kFloat32;
   std::vector<Grasp> grasps;
@@ -287,10 +293,10 @@ absl::StatusOr<GraspGroup> ReadGraspNpy(const std::string& path) {
       const size_t i = r * kGraspRowLen + c;
       if (f32) {
         float x;
-        std::memcpy(&x, array.bytes.data() + i * sizeof(float), sizeof(float));
+        std::memcpy(&x, elements + i * sizeof(float), sizeof(float));
         row[c] = x;
       } else {
-        std::memcpy(&row[c], array.bytes.data() + i * sizeof(double), sizeof(double));
+        std::memcpy(&row[c], elements + i * sizeof(double), sizeof(double));
       }
     }
     if (AppendRowIssues(row.data(), r, kMaxReportedIssues, &issues)) break;

@@ -37,10 +37,31 @@ absl::Status CheckFilePath(const std::string& path) {
     return NotFound(path, ": folder ", dir, " does not exist (", OsError(errno), ")");
   }
   if (!S_ISDIR(st.st_mode)) return InvalidArgument(path, ": ", dir, " is not a folder");
-  if (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
-    return InvalidArgument(path, ": is a directory, cannot be written as a file");
+  if (stat(path.c_str(), &st) == 0) {
+    if (S_ISDIR(st.st_mode)) {
+      return InvalidArgument(path, ": is a directory, cannot be written as a file");
+    }
+    // Renaming over a device node or FIFO would replace it (as root, /dev/full became a file).
+    if (!S_ISREG(st.st_mode)) {
+      return InvalidArgument(path, ": is a device, FIFO or socket; ngf writes only regular files");
+    }
   }
   return absl::OkStatus();
+}
+
+// Where a write to `path` lands: the target of a symbolic link (so the link stays a link and
+// its file is replaced), else `path`.
+absl::StatusOr<std::string> WriteTarget(const std::string& path) {
+  struct stat st;
+  if (lstat(path.c_str(), &st) != 0 || !S_ISLNK(st.st_mode)) return path;
+  char* resolved = realpath(path.c_str(), nullptr);
+  if (resolved == nullptr) {
+    return NotFound(path, ": a symbolic link whose target cannot be resolved (", OsError(errno),
+                    ")");
+  }
+  std::string target(resolved);
+  free(resolved);
+  return target;
 }
 
 std::string BaseName(const std::string& path) {
@@ -197,7 +218,8 @@ struct AtomicFile::Impl {
   }
 };
 
-absl::StatusOr<std::unique_ptr<AtomicFile>> AtomicFile::Create(const std::string& path) {
+absl::StatusOr<std::unique_ptr<AtomicFile>> AtomicFile::Create(const std::string& requested) {
+  NGF_ASSIGN_OR_RETURN(const std::string path, WriteTarget(requested));
   NGF_RETURN_IF_ERROR(CheckFilePath(path));
   const std::string dir = ParentDir(path);
   auto impl = std::make_unique<Impl>();
@@ -221,9 +243,9 @@ AtomicFile::~AtomicFile() = default;
 
 std::ostream& AtomicFile::stream() { return *impl_->stream; }
 
-absl::Status AtomicFile::Commit() {
+absl::Status AtomicFile::WriteStatus() {
   Impl& m = *impl_;
-  if (m.done) return absl::FailedPreconditionError(absl::StrCat(m.path, ": already committed"));
+  if (m.done) return absl::OkStatus();
   m.stream->flush();
   const bool flushed = m.buf->Flush();
   if (!flushed || m.buf->error() != 0 || !*m.stream) {
@@ -232,6 +254,13 @@ absl::Status AtomicFile::Commit() {
         absl::StrCat(m.path, ": write failed: ", err ? OsError(err) : std::string("stream error"),
                      " (the previous file, if any, is unchanged)"));
   }
+  return absl::OkStatus();
+}
+
+absl::Status AtomicFile::Commit() {
+  Impl& m = *impl_;
+  if (m.done) return absl::FailedPreconditionError(absl::StrCat(m.path, ": already committed"));
+  NGF_RETURN_IF_ERROR(WriteStatus());
   if (fsync(m.fd) != 0) {
     return absl::DataLossError(absl::StrCat(m.path, ": fsync failed: ", OsError(errno),
                                             " (the previous file, if any, is unchanged)"));

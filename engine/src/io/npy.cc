@@ -362,6 +362,11 @@ std::vector<double> NpyArray::ToDouble() const {
 
 absl::Status NpyArray::ExpectShape(const std::vector<int64_t>& expected_shape,
                                    const std::string& what) const {
+  return ExpectNpyShape(shape, expected_shape, what);
+}
+
+absl::Status ExpectNpyShape(const std::vector<size_t>& shape,
+                            const std::vector<int64_t>& expected_shape, const std::string& what) {
   bool match = expected_shape.size() == shape.size();
   for (size_t i = 0; match && i < shape.size(); ++i) {
     if (expected_shape[i] >= 0 && static_cast<size_t>(expected_shape[i]) != shape[i]) {
@@ -390,6 +395,16 @@ absl::StatusOr<NpyArray> ReadNpy(const std::string& path) {
 }
 
 absl::StatusOr<NpyArray> ParseNpy(std::string_view data, const std::string& path) {
+  NGF_ASSIGN_OR_RETURN(NpyHeader header, ParseNpyHeader(data, path));
+  NpyArray array;
+  array.dtype = header.dtype;
+  array.shape = std::move(header.shape);
+  const std::string_view bytes = data.substr(header.data_offset, header.data_bytes);
+  array.bytes.assign(bytes.begin(), bytes.end());
+  return array;
+}
+
+absl::StatusOr<NpyHeader> ParseNpyHeader(std::string_view data, const std::string& path) {
   if (data.size() < kMagicLen + 2 || std::memcmp(data.data(), kMagic, kMagicLen) != 0) {
     return InvalidArgument(path, ": not an npy file (bad magic; expected \\x93NUMPY)");
   }
@@ -418,7 +433,7 @@ absl::StatusOr<NpyArray> ParseNpy(std::string_view data, const std::string& path
   const std::string_view header(data.data() + header_start, header_len);
   std::string descr;
   bool fortran = false;
-  NpyArray array;
+  NpyHeader array;
   NGF_RETURN_IF_ERROR(HeaderParser(header, path).Parse(&descr, &fortran, &array.shape));
   NGF_ASSIGN_OR_RETURN(array.dtype, DtypeFromDescr(descr, path));
   if (fortran) {
@@ -444,8 +459,8 @@ absl::StatusOr<NpyArray> ParseNpy(std::string_view data, const std::string& path
     return DataLoss(path, ": truncated npy data: expected ", expected, " bytes for shape ",
                     ShapeStr(array.shape), " ", NpyDtypeName(array.dtype), ", found ", found);
   }
-  array.bytes.assign(data.begin() + static_cast<std::ptrdiff_t>(data_start),
-                     data.begin() + static_cast<std::ptrdiff_t>(data_start + expected));
+  array.data_offset = data_start;
+  array.data_bytes = expected;
   return array;
 }
 

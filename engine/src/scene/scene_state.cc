@@ -214,9 +214,14 @@ absl::Status Scene::Save(const std::string& path) const {
   w.Pod<uint8_t>(rs.has_cached_normal ? 1 : 0);
   w.Pod<uint32_t>(static_cast<uint32_t>(mapper_->keyframes().size()));
   for (const mapping::Keyframe& kf : mapper_->keyframes()) WriteKeyframe(kf, w);
-  NGF_RETURN_IF_ERROR(field::SaveFieldState(mapper_->field(), &mapper_->adam(), buf));
-  w.Bytes(kEnd, sizeof(kEnd));
-  if (!w.ok()) return DataLoss(path, ": writing the scene state failed");
+  absl::Status st = field::SaveFieldState(mapper_->field(), &mapper_->adam(), buf);
+  if (st.ok()) w.Bytes(kEnd, sizeof(kEnd));
+  if (!st.ok() || !w.ok()) {
+    // A failed write (full disk, size limit) is reported with the OS reason; the temporary is
+    // removed and the old file kept.
+    NGF_RETURN_IF_ERROR(file->WriteStatus());
+    return st.ok() ? DataLoss(path, ": writing the scene state failed") : st;
+  }
   return file->Commit();
 }
 

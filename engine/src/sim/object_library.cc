@@ -105,8 +105,9 @@ absl::StatusOr<ObjectInfo> ParseObject(const io::Json& o, int id) {
 // extent between kMinExtentM and kMaxExtentM, and the counts and extent objects.json declares
 // for it. A degenerate mesh used to be accepted and then silently replaced by the next object
 // of the split in the scene generator, which found no stable pose for it.
-absl::Status CheckObjectMesh(const TriangleMesh& mesh, const ObjectInfo& info) {
-  if (mesh.faces.empty()) return InvalidArgument("mesh has no faces");
+// The geometry check of every object mesh, then the mesh against its objects.json entry.
+absl::Status CheckLibraryMesh(const TriangleMesh& mesh, const ObjectInfo& info) {
+  NGF_RETURN_IF_ERROR(geometry::CheckObjectMesh(mesh, kMinExtentM, kMaxExtentM));
   if (info.num_vertices > 0 && static_cast<int64_t>(mesh.vertices.size()) != info.num_vertices) {
     return InvalidArgument("mesh has ", mesh.vertices.size(), " vertices, objects.json says ",
                            info.num_vertices);
@@ -115,23 +116,8 @@ absl::Status CheckObjectMesh(const TriangleMesh& mesh, const ObjectInfo& info) {
     return InvalidArgument("mesh has ", mesh.faces.size(), " faces, objects.json says ",
                            info.num_faces);
   }
-  size_t with_area = 0;
-  for (const Triangle& f : mesh.faces) {
-    const Vec3d a = mesh.vertices[f[0]].cast<double>();
-    const Vec3d e1 = mesh.vertices[f[1]].cast<double>() - a;
-    const Vec3d e2 = mesh.vertices[f[2]].cast<double>() - a;
-    with_area += e1.cross(e2).norm() > 1e-14;  // twice the area, m^2
-  }
-  if (2 * with_area < mesh.faces.size()) {
-    return InvalidArgument("mesh is degenerate: ", mesh.faces.size() - with_area, " of ",
-                           mesh.faces.size(), " faces have no area");
-  }
   const Vec3f size = mesh.Bounds().Size();
   for (int k = 0; k < 3; ++k) {
-    if (!(size[k] >= kMinExtentM && size[k] <= kMaxExtentM)) {
-      return InvalidArgument("mesh extent (", size.x(), ", ", size.y(), ", ", size.z(),
-                             ") m is outside [", kMinExtentM, ", ", kMaxExtentM, "] m on axis ", k);
-    }
     const double declared = info.extent_m[k];
     if (declared > 0 && std::abs(size[k] - declared) > std::max(2e-3, 0.02 * declared)) {
       return InvalidArgument("mesh extent ", size[k], " m on axis ", k,
@@ -199,7 +185,7 @@ absl::StatusOr<std::shared_ptr<const LibraryObject>> ObjectLibrary::Get(int id) 
   // Load outside the lock; a concurrent loader of the same id wastes work but is harmless.
   const std::string file = dir_ + "/" + info->file;
   NGF_ASSIGN_OR_RETURN(TriangleMesh mesh, io::ReadPly(file));
-  NGF_RETURN_IF_ERROR(Annotate(CheckObjectMesh(mesh, *info),
+  NGF_RETURN_IF_ERROR(Annotate(CheckLibraryMesh(mesh, *info),
                                absl::StrCat(file, " (object ", info->id, " '", info->name, "')")));
   auto obj = std::make_shared<LibraryObject>();
   obj->info = *info;

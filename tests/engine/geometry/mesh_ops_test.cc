@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -32,6 +33,30 @@ TEST(MeshOpsTest, BoxAreaVolumeCentroidAndNormals) {
                       3.0f;
     EXPECT_GT(n.dot(mid - c), 0.0f) << "face " << f;
   }
+}
+
+// The degenerate object meshes of issue 11 (GraspNet models and library objects alike).
+TEST(MeshOpsTest, CheckObjectMeshRefusesDegenerateMeshes) {
+  const TriangleMesh box = MakeBox(Vec3f(-0.02f, -0.03f, 0.0f), Vec3f(0.02f, 0.03f, 0.05f));
+  EXPECT_TRUE(CheckObjectMesh(box).ok());
+  auto expect_refused = [](const TriangleMesh& m, const std::string& what) {
+    const absl::Status st = CheckObjectMesh(m);
+    ASSERT_FALSE(st.ok()) << what;
+    EXPECT_NE(st.message().find(what), std::string::npos) << st;
+  };
+  TriangleMesh coincident = box;
+  for (Vec3f& v : coincident.vertices) v = Vec3f(0.1f, 0.2f, 0.3f);
+  expect_refused(coincident, "12 of 12 faces have no area");
+  TriangleMesh zero_faces = box;
+  for (Triangle& f : zero_faces.faces) f = Triangle{0, 0, 0};
+  expect_refused(zero_faces, "12 of 12 faces have no area");
+  TriangleMesh speck = box;
+  for (Vec3f& v : speck.vertices) v *= 1e-4f;
+  expect_refused(speck, "is outside [0.001, 2] m");
+  TriangleMesh room = box;
+  for (Vec3f& v : room.vertices) v *= 100.0f;
+  expect_refused(room, "is outside [0.001, 2] m");
+  expect_refused(TriangleMesh(), "no faces");
 }
 
 TEST(MeshOpsTest, SphereAreaAndVolumeConvergeToAnalytic) {

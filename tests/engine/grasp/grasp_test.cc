@@ -253,7 +253,7 @@ TEST(GraspValidationTest, AbsurdSizesTranslationsAndIdsRejected) {
     return st.ok() ? std::string("OK") : std::string(st.message());
   };
   EXPECT_EQ(error_for(kColHeight, -0.02).substr(0, 64),
-            "grasp row 2 field height (column 2) is -0.02 m, outside [0, 1] m");
+            "grasp row 2 field height (column 2) is -0.02 m, outside (0, 1] m");
   EXPECT_NE(error_for(kColHeight, 1e30).find("field height (column 2) is 1e+30 m"),
             std::string::npos);
   EXPECT_NE(error_for(kColDepth, -0.01).find("row 2 field depth (column 3) is -0.01 m"),
@@ -269,6 +269,8 @@ TEST(GraspValidationTest, AbsurdSizesTranslationsAndIdsRejected) {
             std::string::npos);
   EXPECT_EQ(error_for(kColObjectId, -1), "OK");
   EXPECT_EQ(error_for(kColDepth, 0), "OK");
+  EXPECT_EQ(error_for(kColHeight, 0),
+            "grasp row 2 field height (column 2) is 0 m, outside (0, 1] m");
   // Through the file reader too, float32 included.
   const std::string dir = testing::MakeTempDir();
   std::vector<float> f32(good.begin(), good.end());

@@ -6,11 +6,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <string>
 
@@ -117,12 +120,38 @@ TEST(FileTest, AFailedWriteLeavesTheOldFileIntact) {
   EXPECT_FALSE(s.ok());
   EXPECT_THAT(s.message(), HasSubstr(path));
   EXPECT_THAT(s.message(), HasSubstr("unchanged"));
+  EXPECT_THAT(s.message(), HasSubstr(std::strerror(EFBIG)));  // the OS reason
   EXPECT_EQ(*ReadFile(path), good);
   EXPECT_FALSE(ply.ok());
   EXPECT_EQ(*ReadFile(dir + "/mesh.ply"), mesh_before);
   EXPECT_FALSE(png.ok());
   EXPECT_EQ(*ReadFile(dir + "/d.png"), png_before);
   EXPECT_EQ(Entries(dir), (std::vector<std::string>{"d.png", "good.bin", "mesh.ply"}));
+}
+
+// A device node or FIFO at the destination is refused, not renamed over (as root, `--ply
+// /dev/full` used to replace /dev/full with a regular file); a symbolic link is written through.
+TEST(FileTest, DevicesAreNotReplacedAndLinksAreWrittenThrough) {
+  const std::string dir = ngf::testing::MakeTempDir();
+  const std::string fifo = dir + "/fifo";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  for (const absl::Status& st : {WriteFileAtomic(fifo, "x"), CheckOutputFile(fifo)}) {
+    EXPECT_FALSE(st.ok());
+    EXPECT_THAT(st.message(), HasSubstr(fifo));
+    EXPECT_THAT(st.message(), HasSubstr("only regular files"));
+  }
+  struct stat st;
+  ASSERT_EQ(lstat(fifo.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISFIFO(st.st_mode));
+
+  const std::string target = dir + "/target.txt", link = dir + "/link.txt";
+  ASSERT_TRUE(WriteFileAtomic(target, "old").ok());
+  ASSERT_EQ(symlink("target.txt", link.c_str()), 0);
+  ASSERT_TRUE(WriteFileAtomic(link, "new").ok());
+  ASSERT_EQ(lstat(link.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISLNK(st.st_mode));
+  EXPECT_EQ(*ReadFile(target), "new");
+  EXPECT_EQ(Entries(dir), (std::vector<std::string>{"fifo", "link.txt", "target.txt"}));
 }
 
 TEST(FileTest, EnsureDirectoryCreatesOrExplains) {

@@ -1,9 +1,13 @@
 #include "ngf/scene/scene.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
+#include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -317,6 +321,32 @@ TEST(SceneTest, ParseRefusesABoolByteOtherThanZeroOrOne) {
             std::string::npos)
       << m.status();
   EXPECT_NE(m.status().message().find("bool.ngfscene"), std::string::npos) << m.status();
+}
+
+// A save that fails half-way (here the file-size limit) says why and keeps the old state file.
+TEST(SceneTest, AFailedSaveNamesTheReasonAndKeepsTheOldFile) {
+  auto scene = Scene::Create(SmallConfig(), nullptr);
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  const std::string dir = ::ngf::testing::MakeTempDir();
+  const std::string path = dir + "/s.ngfscene";
+  ASSERT_TRUE((*scene)->Save(path).ok());
+  const std::string before = ReadAll(path);
+  struct rlimit saved;
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &saved), 0);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  struct rlimit small = saved;
+  small.rlim_cur = 4096;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  const absl::Status st = (*scene)->Save(path);
+  setrlimit(RLIMIT_FSIZE, &saved);
+  std::signal(SIGXFSZ, old_handler);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find(path), std::string::npos) << st;
+  EXPECT_NE(st.message().find(std::strerror(EFBIG)), std::string::npos) << st;
+  EXPECT_EQ(ReadAll(path), before);
+  size_t entries = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) entries += e.exists();
+  EXPECT_EQ(entries, 1u);  // no temporary left
 }
 
 TEST(SceneTest, CreateRejectsBadConfig) {

@@ -1,10 +1,11 @@
-// Algorithms on TriangleMesh: transforms, normals, merging, areas, and
-// area-uniform surface sampling.
+// Algorithms on TriangleMesh: transforms, normals, merging, areas,
+// area-uniform surface sampling, and the plausibility check of object meshes.
 #ifndef NGF_GEOMETRY_MESH_OPS_H_
 #define NGF_GEOMETRY_MESH_OPS_H_
 
 #include <vector>
 
+#include "absl/status/status.h"
 #include "ngf/core/random.h"
 #include "ngf/core/se3.h"
 #include "ngf/core/triangle_mesh.h"
@@ -23,6 +24,13 @@ double SurfaceArea(const TriangleMesh& mesh);
 // Volume enclosed by a closed, outward-oriented mesh (divergence theorem) and
 // its centroid (centre of mass at uniform density).
 double EnclosedVolume(const TriangleMesh& mesh, Vec3d* centroid = nullptr);
+
+// The graspable-object mesh check of every mesh reader (object library, GraspNet models): the
+// mesh has faces, at least half of them have area (a mesh of coincident vertices or faces
+// (0,0,0) is refused), and its extent on every axis is in [min_extent_m, max_extent_m].
+// InvalidArgument naming the counts or the extent.
+absl::Status CheckObjectMesh(const TriangleMesh& mesh, double min_extent_m = 1e-3,
+                             double max_extent_m = 2.0);
 
 struct SurfaceSample {
   Vec3f point;

@@ -39,7 +39,9 @@ absl::Status WriteFileAtomic(const std::string& path, absl::string_view data);
 
 // A file written atomically by parts: bytes go to a temporary file next to `path`; Commit()
 // flushes, fsyncs and renames it over `path`; destroying an uncommitted AtomicFile (an error on
-// the way) removes the temporary file. Not thread-safe.
+// the way) removes the temporary file. `path` may be missing or a regular file; a device, FIFO or
+// socket is refused (renaming over it would replace it), and a symbolic link is written through
+// (its target is replaced, the link stays). Not thread-safe.
 class AtomicFile {
  public:
   static absl::StatusOr<std::unique_ptr<AtomicFile>> Create(const std::string& path);
@@ -47,8 +49,11 @@ class AtomicFile {
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
 
-  // The stream to write to (binary). Its failures are reported by Commit.
+  // The stream to write to (binary). Its failures are reported by WriteStatus and Commit.
   std::ostream& stream();
+  // OK, or the failure of the writes so far with the path and the OS reason ("No space left on
+  // device"); flushes. For a writer whose own step failed, to report why.
+  absl::Status WriteStatus();
   // Makes the file appear at `path`; an error (naming the path and the OS reason) leaves the
   // old file at `path` untouched and removes the temporary file.
   absl::Status Commit();
@@ -61,7 +66,8 @@ class AtomicFile {
 };
 
 // OK when `path` can be created or replaced by WriteFileAtomic as far as can be told before
-// writing: its folder exists and is a folder, and `path` is not a folder. For checking an
+// writing: its folder exists, is a folder and is writable, and `path` is missing or a regular
+// file. For checking an
 // output path before long work.
 absl::Status CheckOutputFile(const std::string& path);
 

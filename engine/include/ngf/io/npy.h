@@ -45,6 +45,19 @@ struct NpyArray {
 absl::StatusOr<NpyArray> ReadNpy(const std::string& path);
 // Parses .npy bytes held in memory; `name` stands for the file in errors.
 absl::StatusOr<NpyArray> ParseNpy(std::string_view data, const std::string& name);
+
+// The header of .npy bytes, checked as ParseNpy checks it (the data is all there), for a reader
+// that converts the data in place instead of copying it (a large grasp file).
+struct NpyHeader {
+  NpyDtype dtype = NpyDtype::kFloat64;
+  std::vector<size_t> shape;
+  size_t data_offset = 0;  // where the elements start in the bytes
+  size_t data_bytes = 0;   // product of the shape × the item size
+};
+absl::StatusOr<NpyHeader> ParseNpyHeader(std::string_view data, const std::string& name);
+// The shape check of NpyArray::ExpectShape for any shape.
+absl::Status ExpectNpyShape(const std::vector<size_t>& shape,
+                            const std::vector<int64_t>& expected_shape, const std::string& what);
 absl::Status WriteNpy(const std::string& path, const NpyArray& array);
 
 // Typed writers: `data` holds the elements in C order; its size must equal the
