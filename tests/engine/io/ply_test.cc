@@ -26,6 +26,17 @@ void Append(std::string* s, T v) {
   s->append(buf, sizeof(T));
 }
 
+// Writes `content` to dir/name and expects ReadPly to refuse it naming the file and `what`.
+void ExpectPlyError(const std::string& dir, const std::string& name, const std::string& content,
+                    const std::string& what) {
+  const std::string path = dir + "/" + name;
+  ngf::testing::WriteFileBytes(path, content);
+  auto r = ReadPly(path);
+  ASSERT_FALSE(r.ok()) << name;
+  EXPECT_THAT(r.status().message(), HasSubstr(path)) << r.status();
+  EXPECT_THAT(r.status().message(), HasSubstr(what)) << r.status();
+}
+
 // A small closed mesh (tetrahedron) with every optional attribute.
 TriangleMesh MakeTetra() {
   TriangleMesh m;
@@ -305,14 +316,7 @@ TEST(PlyTest, BinaryAllScalarTypesAndListTypes) {
 TEST(PlyTest, ErrorsNameTheFileAndProblem) {
   const std::string dir = testing::MakeTempDir();
   auto expect_error = [&](const std::string& name, const std::string& content,
-                          const std::string& what) {
-    const std::string path = dir + "/" + name;
-    ngf::testing::WriteFileBytes(path, content);
-    auto r = ReadPly(path);
-    ASSERT_FALSE(r.ok()) << name;
-    EXPECT_THAT(r.status().message(), HasSubstr(path)) << r.status();
-    EXPECT_THAT(r.status().message(), HasSubstr(what)) << r.status();
-  };
+                          const std::string& what) { ExpectPlyError(dir, name, content, what); };
   const std::string xyz = "property float x\nproperty float y\nproperty float z\n";
   expect_error("magic.ply", "plx\nformat ascii 1.0\nend_header\n", "not a PLY file");
   expect_error("big.ply",
@@ -350,14 +354,7 @@ TEST(PlyTest, ErrorsNameTheFileAndProblem) {
 TEST(PlyTest, HostileCountsAndValuesAreRefused) {
   const std::string dir = testing::MakeTempDir();
   auto expect_error = [&](const std::string& name, const std::string& content,
-                          const std::string& what) {
-    const std::string path = dir + "/" + name;
-    ngf::testing::WriteFileBytes(path, content);
-    auto r = ReadPly(path);
-    ASSERT_FALSE(r.ok()) << name;
-    EXPECT_THAT(r.status().message(), HasSubstr(path)) << r.status();
-    EXPECT_THAT(r.status().message(), HasSubstr(what)) << r.status();
-  };
+                          const std::string& what) { ExpectPlyError(dir, name, content, what); };
   const std::string xyz = "property float x\nproperty float y\nproperty float z\n";
   const std::string tri = "element face 1\nproperty list uint int vertex_indices\nend_header\n";
   // A face list declaring 4e9 indices (it used to be allocated before reading: bad_alloc).
