@@ -1,6 +1,7 @@
 // Drives `ngf map` (RunMapCommand) in-process on a tiny budget.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -40,6 +41,25 @@ TEST(MapCommandTest, MapsAWalkAndWritesMeshRendersAndState) {
   auto scene = scene::Scene::Load(dir + "/s.ngfscene", nullptr);
   ASSERT_TRUE(scene.ok()) << scene.status();
   EXPECT_EQ((*scene)->num_views(), 2);
+}
+
+// The weight-free geometric model as the graspness source (no labels needed with --no-eval):
+// the field learns graspness on the objects.
+TEST(MapCommandTest, GeometricGraspnessNeedsNoLabels) {
+  const std::string dir = ::ngf::testing::MakeTempDir();
+  const RunResult r =
+      RunMap({"--views", "0", "--graspness", "geometric", "--no-eval", "--iterations-first", "30",
+              "--rays", "500", "--downsample", "8", "--cache", dir + "/no_cache", "--out", dir});
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("graspness geometric"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/no_cache"));  // no labels were computed
+  auto mesh = io::ReadPly(dir + "/mesh_graspness.ply");
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  const auto* g = mesh->FindScalar("graspness");
+  ASSERT_NE(g, nullptr);
+  float max_g = 0;
+  for (float x : *g) max_g = std::max(max_g, x);
+  EXPECT_GT(max_g, 0.3f);
 }
 
 TEST(MapCommandTest, BadFlagsAreUsageErrors) {

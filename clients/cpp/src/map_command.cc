@@ -28,7 +28,7 @@ int RunMapCommand(int argc, char** argv) {
   if (args.GetBool("help")) {
     std::cout
         << "usage: ngf map [scene flags] [--views LIST | --all | --even N | --walk START:STEPS]\n"
-           "               [--out DIR] [--save FILE] [--graspness gt|none] [--no-eval]\n"
+           "               [--out DIR] [--save FILE] [--graspness gt|geometric|none] [--no-eval]\n"
            "  Maps perception-space views of a simulated scene into a Neural Graspness\n"
            "  Field: by default view 0 and a 10-step random walk on the 9-11 cm ring\n"
            "  (--walk-seed N); --even N takes N views spread evenly over the 256. Prints\n"
@@ -36,7 +36,9 @@ int RunMapCommand(int argc, char** argv) {
            "  and writes DIR/mesh_graspness.ply, DIR/mesh_rgb.ply and the rendered\n"
            "  depth/colour/graspness PNGs of the mapped views (default DIR ngf_map_out).\n"
            "  --graspness gt: graspness targets from the simulator's labels (computed\n"
-           "  once and cached, --cache DIR); none: geometry and colour only.\n"
+           "  once and cached, --cache DIR); geometric: the weight-free geometric model\n"
+           "  on the sensor depth (scored against the labels unless --no-eval); none:\n"
+           "  geometry and colour only.\n"
            "  Mapper: --iterations-first N (100), --iterations N (50 per phase),\n"
            "  --rays N (1000), --stratified N (32), --surface N (8 near-surface\n"
            "  samples per ray), --beta-init B (10), --alpha spacing|eslam (spacing),\n"

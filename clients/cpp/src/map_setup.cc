@@ -9,6 +9,7 @@
 #include "absl/strings/str_split.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
+#include "ngf/graspness/geometric_model.h"
 #include "ngf/io/file.h"
 #include "ngf/io/image_io.h"
 #include "ngf/io/ply.h"
@@ -106,11 +107,21 @@ absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::Si
   const std::string kind = args.GetString("graspness", "gt");
   GraspnessSetup g;
   if (kind == "none") return g;
-  if (kind != "gt") return InvalidArgument("--graspness must be gt or none, got '", kind, "'");
-  sim::GroundTruthConfig cfg;
-  cfg.cache_dir = args.GetString("cache", sim::DefaultCacheDir());
-  NGF_ASSIGN_OR_RETURN(g.ground_truth, sim::SceneGroundTruth::Build(world, cfg));
-  g.model = std::make_shared<sim::GroundTruthGraspnessModel>(g.ground_truth);
+  if (kind != "gt" && kind != "geometric") {
+    return InvalidArgument("--graspness must be gt, geometric or none, got '", kind, "'");
+  }
+  // The truth is the gt model's targets, and what the rendered graspness of any model is
+  // scored against (not needed for geometric with --no-eval).
+  if (kind == "gt" || !args.GetBool("no-eval")) {
+    sim::GroundTruthConfig cfg;
+    cfg.cache_dir = args.GetString("cache", sim::DefaultCacheDir());
+    NGF_ASSIGN_OR_RETURN(g.ground_truth, sim::SceneGroundTruth::Build(world, cfg));
+  }
+  if (kind == "gt") {
+    g.model = std::make_shared<sim::GroundTruthGraspnessModel>(g.ground_truth);
+  } else {
+    NGF_ASSIGN_OR_RETURN(g.model, graspness::GeometricGraspnessModel::Create());
+  }
   return g;
 }
 
