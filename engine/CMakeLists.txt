@@ -57,7 +57,8 @@ ngf_module(io
   SOURCES file.cc file_util.cc graspnet_scene.cc image_io.cc json.cc npy.cc ply.cc
   PRIVATE_LIBS ngf::opencv nlohmann_json::nlohmann_json tinyxml2::tinyxml2)
 ngf_module(geometry
-  SOURCES marching_cubes.cc marching_cubes_tables.cc mesh_ops.cc point_index.cc ray_caster.cc
+  SOURCES farthest_point.cc marching_cubes.cc marching_cubes_tables.cc mesh_ops.cc point_index.cc
+          ray_caster.cc
   PUBLIC_LIBS TBB::tbb
   PRIVATE_LIBS embree Threads::Threads)
 ngf_module(field
@@ -74,7 +75,7 @@ ngf_module(mapping
   PUBLIC_LIBS TBB::tbb)
 ngf_module(graspness SOURCES geometric_model.cc)
 ngf_module(grasp
-  SOURCES antipodal.cc approach_views.cc grasp.cc grasp_labels.cc gripper.cc nms.cc
+  SOURCES antipodal.cc approach_views.cc grasp.cc grasp_labels.cc grasp_seeds.cc gripper.cc nms.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(sim
   SOURCES graspnet_export.cc ground_truth.cc ground_truth_model.cc object_library.cc
