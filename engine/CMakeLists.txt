@@ -73,7 +73,7 @@ ngf_module(render
 ngf_module(mapping
   SOURCES field_mesh.cc keyframes.cc mapper.cc train_batch.cc train_tile.cc
   PUBLIC_LIBS TBB::tbb)
-ngf_module(graspness SOURCES geometric_model.cc)
+ngf_module(graspness SOURCES depth_geometry.cc geometric_model.cc model_input.cc)
 ngf_module(grasp
   SOURCES antipodal.cc approach_views.cc grasp.cc grasp_labels.cc grasp_seeds.cc gripper.cc nms.cc
   PUBLIC_LIBS TBB::tbb)
