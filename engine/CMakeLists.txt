@@ -78,7 +78,7 @@ ngf_module(grasp
   SOURCES antipodal.cc approach_views.cc grasp.cc grasp_labels.cc grasp_seeds.cc gripper.cc nms.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(sim
-  SOURCES graspnet_export.cc ground_truth.cc ground_truth_model.cc object_library.cc
+  SOURCES graspnet_export.cc graspness_dataset.cc ground_truth.cc ground_truth_model.cc object_library.cc
           perception_space.cc rgbd_sensor.cc scene_generator.cc sim_world.cc support_polygon.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(eval

@@ -21,6 +21,7 @@ int RunSimCommand(int argc, char** argv);     // ngf sim scene|render|export-gra
 int RunBenchCommand(int argc, char** argv);   // ngf bench <name>
 int RunDemoCommand(int argc, char** argv);    // ngf demo
 int RunLabelsCommand(int argc, char** argv);  // ngf labels
+int RunDatasetCommand(int argc, char** argv);  // ngf dataset
 int RunMapCommand(int argc, char** argv);     // ngf map
 int RunEvalCommand(int argc, char** argv);    // ngf eval
 
