@@ -6,23 +6,13 @@
 #include <cstdlib>
 #include <vector>
 
-#include "ngf/core/random.h"
 #include "ngf/geometry/farthest_point.h"
 #include "ngf/reference/farthest_point.h"
 
 namespace ngf::geometry {
 namespace {
 
-std::vector<Vec3f> Cloud(size_t n) {
-  Rng rng(n);
-  std::vector<Vec3f> p(n);
-  for (Vec3f& x : p) {
-    x = Vec3f(static_cast<float>(rng.Uniform(-0.3, 0.3)),
-              static_cast<float>(rng.Uniform(-0.3, 0.3)),
-              static_cast<float>(rng.Uniform(0.0, 0.2)));
-  }
-  return p;
-}
+std::vector<Vec3f> Cloud(size_t n) { return reference::RandomTabletopCloud(n, n); }
 
 void BM_FpsFast(benchmark::State& state) {
   const std::vector<Vec3f> p = Cloud(static_cast<size_t>(state.range(0)));

@@ -89,6 +89,14 @@ int Dispatch(int argc, char** argv) {
 
 }  // namespace
 
+int FailCommand(std::string_view command, const absl::Status& st) {
+  std::cerr << "ngf " << command << ": " << st.message() << "\n";
+  return st.code() == absl::StatusCode::kInvalidArgument ||
+                 st.code() == absl::StatusCode::kOutOfRange
+             ? 2
+             : 1;
+}
+
 int Main(int argc, char** argv) {
   // A write past the file-size limit (ulimit -f) then fails with EFBIG, which the atomic writer
   // reports with the path (the old file kept), instead of SIGXFSZ killing the process.

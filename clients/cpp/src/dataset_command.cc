@@ -27,13 +27,7 @@ constexpr const char* kUsage =
     "  DIR/scene_NNNN/ (default DIR ngf_dataset). Complete scene folders are skipped, so\n"
     "  an interrupted run resumes. Labels are computed once and cached (--cache).\n";
 
-int Fail(const absl::Status& st) {
-  std::cerr << "ngf dataset: " << st.message() << "\n";
-  return st.code() == absl::StatusCode::kInvalidArgument ||
-                 st.code() == absl::StatusCode::kOutOfRange
-             ? 2
-             : 1;
-}
+int Fail(const absl::Status& st) { return FailCommand("dataset", st); }
 
 struct DatasetJob {
   std::shared_ptr<sim::ObjectLibrary> library;

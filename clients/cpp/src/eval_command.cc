@@ -60,13 +60,7 @@ FlagSpecs EvalFlags() {
                       {"json", BoolFlag()}}});
 }
 
-int Fail(const absl::Status& st) {
-  std::cerr << "ngf eval: " << st.message() << "\n";
-  return st.code() == absl::StatusCode::kInvalidArgument ||
-                 st.code() == absl::StatusCode::kOutOfRange
-             ? 2
-             : 1;
-}
+int Fail(const absl::Status& st) { return FailCommand("eval", st); }
 
 struct Prepared {
   eval::EvalScene scene;

@@ -23,13 +23,7 @@ constexpr const char* kUsage =
     "  then the scene collision labels and graspness of --scenes. Cache: --cache, else\n"
     "  $NGF_CACHE_DIR, else $XDG_CACHE_HOME/ngf, else ~/.cache/ngf.\n";
 
-int Fail(const absl::Status& st) {
-  std::cerr << "ngf labels: " << st.message() << "\n";
-  return st.code() == absl::StatusCode::kInvalidArgument ||
-                 st.code() == absl::StatusCode::kOutOfRange
-             ? 2
-             : 1;
-}
+int Fail(const absl::Status& st) { return FailCommand("labels", st); }
 
 }  // namespace
 

@@ -13,13 +13,7 @@
 namespace ngf::cli {
 
 int RunMapCommand(int argc, char** argv) {
-  auto fail = [](const absl::Status& st) {
-    std::cerr << "ngf map: " << st.message() << "\n";
-    return st.code() == absl::StatusCode::kInvalidArgument ||
-                   st.code() == absl::StatusCode::kOutOfRange
-               ? 2
-               : 1;
-  };
+  auto fail = [](const absl::Status& st) { return FailCommand("map", st); };
   const absl::StatusOr<Args> parsed = Args::Parse(
       argc, argv, 2,
       MergeFlags({SceneFlags(), MapFlags(), {{"out", StringFlag()}, {"save", StringFlag()}}}));

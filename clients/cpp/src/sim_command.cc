@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "ngf/cli/commands.h"
 #include "ngf/cli/progress.h"
@@ -50,11 +51,7 @@ FlagSpecs SubcommandFlags(const std::string& sub) {
 }
 
 int Fail(const std::string& sub, const absl::Status& st) {
-  std::cerr << "ngf sim " << sub << ": " << st.message() << "\n";
-  return st.code() == absl::StatusCode::kInvalidArgument ||
-                 st.code() == absl::StatusCode::kOutOfRange
-             ? 2
-             : 1;
+  return FailCommand(absl::StrCat("sim ", sub), st);
 }
 
 int SceneCommand(const Args& args) {

@@ -25,15 +25,6 @@
 namespace ngf::grasp {
 namespace {
 
-constexpr uint64_t kFnvOffset = kFnv1aOffset;
-constexpr uint64_t kFnvPrime = kFnv1aPrime;
-
-uint64_t Fnv(uint64_t h, const void* data, size_t n) {
-  const auto* p = static_cast<const uint8_t*>(data);
-  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * kFnvPrime;
-  return h;
-}
-
 // Area-uniform samples thinned to one per `spacing` voxel (first sample wins).
 std::vector<geometry::SurfaceSample> SpreadSamples(const TriangleMesh& mesh, double spacing,
                                                    Rng* rng) {
@@ -254,22 +245,22 @@ void WriteParams(std::string* out, const GraspLabelParams& p) {
 }  // namespace
 
 uint64_t GraspLabelParams::Hash() const {
-  uint64_t h = kFnvOffset;
-  h = Fnv(h, &point_spacing_m, sizeof(double));
-  h = Fnv(h, &max_points, sizeof(int));
-  h = Fnv(h, &collision_spacing_m, sizeof(double));
-  h = Fnv(h, &max_width_m, sizeof(double));
-  h = Fnv(h, &width_margin_m, sizeof(double));
-  h = Fnv(h, &approach_corridor_m, sizeof(double));
-  h = Fnv(h, &seed, sizeof(uint64_t));
+  uint64_t h = kFnv1aOffset;
+  h = Fnv1a64(&point_spacing_m, sizeof(double), h);
+  h = Fnv1a64(&max_points, sizeof(int), h);
+  h = Fnv1a64(&collision_spacing_m, sizeof(double), h);
+  h = Fnv1a64(&max_width_m, sizeof(double), h);
+  h = Fnv1a64(&width_margin_m, sizeof(double), h);
+  h = Fnv1a64(&approach_corridor_m, sizeof(double), h);
+  h = Fnv1a64(&seed, sizeof(uint64_t), h);
   const uint32_t version = kFormatVersion;
-  return Fnv(h, &version, sizeof(version));
+  return Fnv1a64(&version, sizeof(version), h);
 }
 
 uint64_t MeshHash(const TriangleMesh& mesh) {
-  uint64_t h = kFnvOffset;
-  h = Fnv(h, mesh.vertices.data(), mesh.vertices.size() * sizeof(Vec3f));
-  h = Fnv(h, mesh.faces.data(), mesh.faces.size() * sizeof(Triangle));
+  uint64_t h = kFnv1aOffset;
+  h = Fnv1a64(mesh.vertices.data(), mesh.vertices.size() * sizeof(Vec3f), h);
+  h = Fnv1a64(mesh.faces.data(), mesh.faces.size() * sizeof(Triangle), h);
   return h;
 }
 
@@ -441,12 +432,12 @@ absl::StatusOr<std::shared_ptr<const ObjectGraspLabels>> LoadOrComputeObjectGras
 }
 
 uint64_t SceneHash(const std::vector<PosedLabels>& objects) {
-  uint64_t h = kFnvOffset;
+  uint64_t h = kFnv1aOffset;
   for (const auto& o : objects) {
-    h = Fnv(h, &o.labels->mesh_hash, sizeof(uint64_t));
-    h = Fnv(h, &o.labels->params_hash, sizeof(uint64_t));
+    h = Fnv1a64(&o.labels->mesh_hash, sizeof(uint64_t), h);
+    h = Fnv1a64(&o.labels->params_hash, sizeof(uint64_t), h);
     const Mat4d m = o.T_W_O.matrix();
-    h = Fnv(h, m.data(), sizeof(double) * 16);
+    h = Fnv1a64(m.data(), sizeof(double) * 16, h);
   }
   return h;
 }

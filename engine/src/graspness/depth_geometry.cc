@@ -33,6 +33,10 @@ int SupportPx(const NormalOptions& options, const CameraIntrinsics& K, float z) 
   return static_cast<int>(std::clamp(r, 1.0, 8.0));
 }
 
+namespace {
+
+// The four neighbours one support radius away (left, right, up, down), when all exist, have
+// depth and lie on the same surface.
 bool SupportNeighbours(const DepthCloud& c, int u, int v, int r, double max_step_m, int out[4]) {
   const int du[4] = {-r, r, 0, 0}, dv[4] = {0, 0, -r, r};
   const float z = c.points_C[c.Index(u, v)].z();
@@ -45,6 +49,8 @@ bool SupportNeighbours(const DepthCloud& c, int u, int v, int r, double max_step
   }
   return true;
 }
+
+}  // namespace
 
 std::vector<Vec3f> DepthNormals(const DepthCloud& c, const NormalOptions& options,
                                 const CameraIntrinsics& K, std::vector<int>* radius_px) {

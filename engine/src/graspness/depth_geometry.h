@@ -31,12 +31,9 @@ struct NormalOptions {
 // The support radius in pixels of a point at depth z.
 int SupportPx(const NormalOptions& options, const CameraIntrinsics& K, float z);
 
-// The four neighbours one support radius away (left, right, up, down), when all exist, have
-// depth and lie on the same surface.
-bool SupportNeighbours(const DepthCloud& c, int u, int v, int r, double max_step_m, int out[4]);
-
 // Unit normals facing the camera, zero where the support crosses a discontinuity; the support
-// radius of every pixel in *radius_px.
+// radius of every pixel in *radius_px. A nonzero normal at pixel i means its four neighbours
+// i ± r and i ± r·width (r = radius_px[i]) have depth on the same surface.
 std::vector<Vec3f> DepthNormals(const DepthCloud& c, const NormalOptions& options,
                                 const CameraIntrinsics& K, std::vector<int>* radius_px);
 

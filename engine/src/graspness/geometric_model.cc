@@ -61,9 +61,10 @@ absl::StatusOr<FloatImage> GeometricGraspnessModel::Predict(const RgbdFrame& fra
       const double h = std::clamp((z_W - config_.min_height_m) / height_span, 0.0, 1.0);
       if (h == 0) continue;
       double shape = config_.edge_score;
-      int nb[4];
-      if (normals[i] != Vec3f::Zero() &&
-          internal::SupportNeighbours(c, u, v, radius_px[i], config_.max_step_m, nb)) {
+      if (normals[i] != Vec3f::Zero()) {
+        // A normal exists only where DepthNormals found all four support neighbours.
+        const int r = radius_px[i];
+        const int nb[4] = {i - r, i + r, i - r * c.width, i + r * c.width};
         Vec3f sum = normals[i];
         bool complete = true;
         for (int k : nb) {

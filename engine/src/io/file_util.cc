@@ -6,15 +6,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "ngf/core/status.h"
-#include "ngf/io/file.h"
 
 namespace ngf::io::internal {
-
-absl::StatusOr<std::string> ReadFileToString(const std::string& path) { return ReadFile(path); }
-
-absl::Status WriteStringToFile(const std::string& path, std::string_view data) {
-  return WriteFileAtomic(path, Av(data));
-}
 
 std::string ShapeString(const size_t* dims, size_t n) {
   std::string s = "(";

@@ -1,4 +1,4 @@
-// Whole-file read and write helpers shared by the io module (internal).
+// Small helpers shared by the io module's parsers (internal).
 #ifndef NGF_SRC_IO_FILE_UTIL_H_
 #define NGF_SRC_IO_FILE_UTIL_H_
 
@@ -10,12 +10,6 @@
 #include "absl/strings/string_view.h"
 
 namespace ngf::io::internal {
-
-// ReadFile (ngf/io/file.h): the whole regular file, size-limited.
-absl::StatusOr<std::string> ReadFileToString(const std::string& path);
-
-// WriteFileAtomic (ngf/io/file.h): temporary file, fsync, rename.
-absl::Status WriteStringToFile(const std::string& path, std::string_view data);
 
 // Debian's abseil has its own string_view type; StrCat needs this conversion.
 inline absl::string_view Av(std::string_view s) { return absl::string_view(s.data(), s.size()); }

@@ -201,26 +201,27 @@ absl::StatusOr<GraspNetObjectPose> ParseObject(const tinyxml2::XMLElement& obj, 
   out.object_id = static_cast<int>(v);
   if (fields.count("obj_name")) out.name = fields["obj_name"].first;
   if (fields.count("obj_path")) out.path = fields["obj_path"].first;
-  NGF_ASSIGN_OR_RETURN(const auto pos, require("pos_in_world"));
-  std::vector<double> p;
-  if (!ParseDoubles(pos.first, &p) || p.size() != 3) {
-    return XmlError(what, pos.second, "object ", index,
-                    ": field 'pos_in_world' must hold 3 numbers (x y z), found '",
-                    EscapeForMessage(pos.first), "'");
-  }
+  // A field of exactly `n` numbers, with its element for messages.
+  auto numbers = [&](const char* name, size_t n, const char* layout)
+      -> absl::StatusOr<std::pair<std::vector<double>, const tinyxml2::XMLElement*>> {
+    NGF_ASSIGN_OR_RETURN(const auto field, require(name));
+    std::vector<double> v;
+    if (!ParseDoubles(field.first, &v) || v.size() != n) {
+      return XmlError(what, field.second, "object ", index, ": field '", name, "' must hold ", n,
+                      " numbers (", layout, "), found '", EscapeForMessage(field.first), "'");
+    }
+    return std::pair{std::move(v), field.second};
+  };
+  NGF_ASSIGN_OR_RETURN(const auto pos, numbers("pos_in_world", 3, "x y z"));
+  const std::vector<double>& p = pos.first;
   for (double x : p) {
     if (std::abs(x) > kMaxPositionM) {
       return XmlError(what, pos.second, "object ", index, ": field 'pos_in_world' value ", x,
                       " m is beyond +-", kMaxPositionM, " m");
     }
   }
-  NGF_ASSIGN_OR_RETURN(const auto ori, require("ori_in_world"));
-  std::vector<double> q;
-  if (!ParseDoubles(ori.first, &q) || q.size() != 4) {
-    return XmlError(what, ori.second, "object ", index,
-                    ": field 'ori_in_world' must hold 4 numbers (w x y z), found '",
-                    EscapeForMessage(ori.first), "'");
-  }
+  NGF_ASSIGN_OR_RETURN(const auto ori, numbers("ori_in_world", 4, "w x y z"));
+  const std::vector<double>& q = ori.first;
   const Quatd quat(q[0], q[1], q[2], q[3]);
   if (!(std::abs(quat.norm() - 1) <= kQuaternionNormTolerance)) {
     return XmlError(what, ori.second, "object ", index,
@@ -425,7 +426,7 @@ absl::StatusOr<GraspNetSceneReader> GraspNetSceneReader::Open(const std::string&
   NGF_ASSIGN_OR_RETURN(meta.cam0_wrt_table, PoseFromRowMajor(table.data(), table_path));
 
   const std::string ids_path = SceneDir(root, scene_id) + "/object_id_list.txt";
-  NGF_ASSIGN_OR_RETURN(const std::string ids_text, internal::ReadFileToString(ids_path));
+  NGF_ASSIGN_OR_RETURN(const std::string ids_text, ReadFile(ids_path));
   {
     size_t pos = 0;
     int line_no = 0;
@@ -480,7 +481,7 @@ absl::StatusOr<std::vector<GraspNetObjectPose>> GraspNetSceneReader::ReadAnnotat
     return OutOfRange(dir_, ": view id ", ann_id, " out of range [0, ", meta_.num_views(), ")");
   }
   const std::string path = ViewFile(dir_, "annotations", ann_id, "xml");
-  NGF_ASSIGN_OR_RETURN(const std::string xml, internal::ReadFileToString(path));
+  NGF_ASSIGN_OR_RETURN(const std::string xml, ReadFile(path));
   NGF_ASSIGN_OR_RETURN(std::vector<GraspNetObjectPose> objects, ParseAnnotationXml(xml, path));
   // The annotation names the scene's objects, each once.
   std::vector<int> seen;
@@ -577,8 +578,7 @@ absl::StatusOr<GraspNetSceneWriter> GraspNetSceneWriter::Create(const std::strin
       WriteNpy(writer.dir_ + "/cam0_wrt_table.npy", absl::Span<const double>(table), {4, 4}));
   std::string ids;
   for (int id : meta.object_ids) absl::StrAppend(&ids, id, "\n");
-  NGF_RETURN_IF_ERROR(
-      internal::WriteStringToFile(SceneDir(root, meta.scene_id) + "/object_id_list.txt", ids));
+  NGF_RETURN_IF_ERROR(WriteFileAtomic(SceneDir(root, meta.scene_id) + "/object_id_list.txt", ids));
   return writer;
 }
 
@@ -595,8 +595,8 @@ absl::Status GraspNetSceneWriter::WriteView(int ann_id, const GraspNetView& view
   NGF_RETURN_IF_ERROR(WriteColorPng(rgb_path, view.rgb));
   NGF_RETURN_IF_ERROR(WriteDepthPng(depth_path, view.depth_m));
   NGF_RETURN_IF_ERROR(WriteLabelPng(label_path, view.label));
-  return internal::WriteStringToFile(ViewFile(dir_, "annotations", ann_id, "xml"),
-                                     FormatAnnotationXml(view.objects));
+  return WriteFileAtomic(ViewFile(dir_, "annotations", ann_id, "xml"),
+                         FormatAnnotationXml(view.objects));
 }
 
 }  // namespace ngf::io

@@ -11,6 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "file_util.h"
 #include "ngf/core/status.h"
+#include "ngf/io/file.h"
 #include "nlohmann/json.hpp"
 
 namespace ngf::io {
@@ -408,7 +409,7 @@ absl::StatusOr<Json> Json::Parse(std::string_view text) {
 }
 
 absl::StatusOr<Json> Json::ReadFile(const std::string& path) {
-  NGF_ASSIGN_OR_RETURN(const std::string text, internal::ReadFileToString(path));
+  NGF_ASSIGN_OR_RETURN(const std::string text, io::ReadFile(path));
   absl::StatusOr<Json> json = Parse(text);
   if (!json.ok()) return Annotate(json.status(), path);
   return json;

@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "file_util.h"
 #include "ngf/core/status.h"
+#include "ngf/io/file.h"
 
 namespace ngf::io {
 namespace {
@@ -302,7 +303,7 @@ absl::Status WriteRaw(const std::string& path, NpyDtype dtype, const void* data,
   out.append(padlen, ' ');
   out.push_back('\n');
   if (nbytes > 0) out.append(static_cast<const char*>(data), nbytes);
-  return internal::WriteStringToFile(path, out);
+  return WriteFileAtomic(path, out);
 }
 
 }  // namespace
@@ -390,7 +391,7 @@ absl::Status NpyArray::Expect(NpyDtype expected_dtype, const std::vector<int64_t
 }
 
 absl::StatusOr<NpyArray> ReadNpy(const std::string& path) {
-  NGF_ASSIGN_OR_RETURN(const std::string data, internal::ReadFileToString(path));
+  NGF_ASSIGN_OR_RETURN(const std::string data, ReadFile(path));
   return ParseNpy(data, path);
 }
 

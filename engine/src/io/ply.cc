@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "file_util.h"
 #include "ngf/core/status.h"
+#include "ngf/io/file.h"
 
 namespace ngf::io {
 namespace {
@@ -846,7 +847,7 @@ absl::StatusOr<TriangleMesh> ParsePly(std::string_view data, const std::string& 
 }
 
 absl::StatusOr<TriangleMesh> ReadPly(const std::string& path) {
-  NGF_ASSIGN_OR_RETURN(const std::string data, internal::ReadFileToString(path));
+  NGF_ASSIGN_OR_RETURN(const std::string data, ReadFile(path));
   return ParsePly(data, path);
 }
 
@@ -914,7 +915,7 @@ absl::Status WritePly(const std::string& path, const TriangleMesh& mesh, PlyForm
       out += '\n';
     }
   }
-  return internal::WriteStringToFile(path, out);
+  return WriteFileAtomic(path, out);
 }
 
 }  // namespace ngf::io

@@ -8,21 +8,13 @@
 #include <string>
 #include <vector>
 
-#include "ngf/core/random.h"
 #include "ngf/reference/farthest_point.h"
 
 namespace ngf::geometry {
 namespace {
 
 std::vector<Vec3f> RandomCloud(size_t n, uint64_t seed) {
-  Rng rng(seed);
-  std::vector<Vec3f> p(n);
-  for (Vec3f& x : p) {
-    x = Vec3f(static_cast<float>(rng.Uniform(-0.3, 0.3)),
-              static_cast<float>(rng.Uniform(-0.3, 0.3)),
-              static_cast<float>(rng.Uniform(0.0, 0.2)));
-  }
-  return p;
+  return reference::RandomTabletopCloud(n, seed);
 }
 
 // The fast path equals the reference bit for bit: serial and TBB-parallel sizes, several first

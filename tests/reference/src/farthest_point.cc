@@ -3,9 +3,21 @@
 #include <algorithm>
 #include <limits>
 
+#include "ngf/core/random.h"
 #include "ngf/geometry/farthest_point.h"
 
 namespace ngf::reference {
+
+std::vector<Vec3f> RandomTabletopCloud(size_t n, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<Vec3f> p(n);
+  for (Vec3f& x : p) {
+    x = Vec3f(static_cast<float>(rng.Uniform(-0.3, 0.3)),
+              static_cast<float>(rng.Uniform(-0.3, 0.3)),
+              static_cast<float>(rng.Uniform(0.0, 0.2)));
+  }
+  return p;
+}
 
 std::vector<uint32_t> FarthestPointSampleReference(const std::vector<Vec3f>& points, int k,
                                                    uint32_t first) {

@@ -5,7 +5,9 @@
 #define NGF_CLI_COMMANDS_H_
 
 #include <string>
+#include <string_view>
 
+#include "absl/status/status.h"
 #include "ngf/cli/args.h"
 
 namespace ngf::cli {
@@ -16,14 +18,18 @@ int Main(int argc, char** argv);
 // $NGF_SHARED_DIR/data/objects, else the path configured at build time.
 std::string ResolveObjectsDir(const Args& args);
 
+// Prints "ngf <command>: <message>" to stderr and returns the exit code: 2 for a usage error
+// (InvalidArgument, OutOfRange), 1 otherwise.
+int FailCommand(std::string_view command, const absl::Status& st);
+
 // Subcommands (one file each under clients/cpp/src/).
-int RunSimCommand(int argc, char** argv);     // ngf sim scene|render|export-graspnet
-int RunBenchCommand(int argc, char** argv);   // ngf bench <name>
-int RunDemoCommand(int argc, char** argv);    // ngf demo
-int RunLabelsCommand(int argc, char** argv);  // ngf labels
+int RunSimCommand(int argc, char** argv);      // ngf sim scene|render|export-graspnet
+int RunBenchCommand(int argc, char** argv);    // ngf bench <name>
+int RunDemoCommand(int argc, char** argv);     // ngf demo
+int RunLabelsCommand(int argc, char** argv);   // ngf labels
 int RunDatasetCommand(int argc, char** argv);  // ngf dataset
-int RunMapCommand(int argc, char** argv);     // ngf map
-int RunEvalCommand(int argc, char** argv);    // ngf eval
+int RunMapCommand(int argc, char** argv);      // ngf map
+int RunEvalCommand(int argc, char** argv);     // ngf eval
 
 }  // namespace ngf::cli
 

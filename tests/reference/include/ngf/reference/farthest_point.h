@@ -4,6 +4,7 @@
 #ifndef NGF_REFERENCE_FARTHEST_POINT_H_
 #define NGF_REFERENCE_FARTHEST_POINT_H_
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -13,6 +14,10 @@ namespace ngf::reference {
 
 // Indices of min(k, N) samples (fewer when the points have fewer distinct positions);
 // `first` must be a valid index when N > 0.
+// `n` points uniform in a tabletop box (x, y in ±0.3 m, z in [0, 0.2] m), seeded: the clouds
+// the FPS tests and benchmarks sample.
+std::vector<Vec3f> RandomTabletopCloud(size_t n, uint64_t seed);
+
 std::vector<uint32_t> FarthestPointSampleReference(const std::vector<Vec3f>& points, int k,
                                                    uint32_t first = 0);
 
