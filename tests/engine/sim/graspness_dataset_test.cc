@@ -32,6 +32,7 @@ TEST(GraspnessDatasetTest, ViewsAreDistinctSortedAndShiftedByScene) {
 // sensor's own render of each view, targets in [0, 1] and zero off the mask, the done marker.
 TEST(GraspnessDatasetTest, WritesTheDocumentedArrays) {
   auto lib = SharedLibrary();
+  ASSERT_NE(lib, nullptr);
   auto scene = GenerateScene(*lib, 100, 0);
   ASSERT_TRUE(scene.ok());
   auto world = SimWorld::Create(lib, *scene);
