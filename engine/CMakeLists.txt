@@ -11,7 +11,7 @@ set(NGF_DEPS_geometry core CACHE INTERNAL "")
 set(NGF_DEPS_field core io CACHE INTERNAL "")
 set(NGF_DEPS_render core geometry CACHE INTERNAL "")
 set(NGF_DEPS_mapping core geometry field render CACHE INTERNAL "")
-set(NGF_DEPS_graspness core CACHE INTERNAL "")
+set(NGF_DEPS_graspness core io CACHE INTERNAL "")
 set(NGF_DEPS_grasp core geometry io CACHE INTERNAL "")
 set(NGF_DEPS_sim core geometry grasp graspness io CACHE INTERNAL "")
 set(NGF_DEPS_eval core geometry grasp io mapping sim CACHE INTERNAL "")
@@ -73,9 +73,13 @@ ngf_module(render
 ngf_module(mapping
   SOURCES field_mesh.cc keyframes.cc mapper.cc train_batch.cc train_tile.cc
   PUBLIC_LIBS TBB::tbb)
-ngf_module(graspness SOURCES depth_geometry.cc geometric_model.cc model_input.cc)
+ngf_module(graspness SOURCES depth_geometry.cc geometric_model.cc model_input.cc onnx_model.cc
+  PRIVATE_LIBS ngf::opencv)
+# The shipped network (models/graspness_fcn.onnx) of this source tree; NGF_MODEL_DIR overrides.
+target_compile_definitions(ngf_graspness PRIVATE NGF_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
 ngf_module(grasp
-  SOURCES antipodal.cc approach_views.cc grasp.cc grasp_labels.cc grasp_seeds.cc gripper.cc nms.cc
+  SOURCES antipodal.cc approach_views.cc grasp.cc grasp_detector.cc grasp_labels.cc grasp_seeds.cc gripper.cc
+          nms.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(sim
   SOURCES graspnet_export.cc graspness_dataset.cc ground_truth.cc ground_truth_model.cc object_library.cc

@@ -9,7 +9,8 @@ add_library(ngf_testing STATIC testing/test_paths.cc testing/sphere_scene.cc tes
                            testing/cli_runner.cc)
 target_include_directories(ngf_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ngf_testing PUBLIC ngf_engine ngf_reference GTest::gtest)
-target_compile_definitions(ngf_testing PRIVATE NGF_DEFAULT_SHARED_DIR="${NGF_SHARED_DIR}")
+target_compile_definitions(ngf_testing PRIVATE NGF_DEFAULT_SHARED_DIR="${NGF_SHARED_DIR}"
+                                               NGF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 file(GLOB_RECURSE NGF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 set(NGF_TEST_DIRS "")

@@ -15,6 +15,8 @@ std::string SharedDir() {
   return NGF_DEFAULT_SHARED_DIR;
 }
 
+std::string TestDataDir() { return NGF_TEST_DATA_DIR; }
+
 std::string ObjectsDir() { return SharedDir() + "/data/objects"; }
 
 std::string MakeTempDir() {

@@ -12,6 +12,8 @@ namespace ngf::testing {
 std::string SharedDir();
 // shared/data/objects
 std::string ObjectsDir();
+// tests/data of the source tree (small fixtures committed with the tests).
+std::string TestDataDir();
 // A fresh, empty temporary directory unique to the calling test.
 std::string MakeTempDir();
 // Whole-file helpers for tests that craft or inspect raw bytes ("" if unreadable).

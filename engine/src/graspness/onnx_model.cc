@@ -1,0 +1,232 @@
+#include "ngf/graspness/onnx_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <condition_variable>
+#include <cstdlib>
+#include <mutex>
+#include <opencv2/core.hpp>
+#include <opencv2/dnn.hpp>
+#include <thread>
+#include <utility>
+
+#include "ngf/core/status.h"
+#include "ngf/graspness/model_input.h"
+#include "ngf/io/file.h"
+
+#ifndef NGF_DEFAULT_MODEL_DIR
+#define NGF_DEFAULT_MODEL_DIR "models"
+#endif
+
+namespace ngf::graspness {
+namespace {
+
+constexpr int kOutputChannels = 2;
+constexpr int kProbeSize = 16;
+constexpr uint64_t kMaxModelBytes = 256ull << 20;
+
+int RoundUp4(int x) { return (x + 3) / 4 * 4; }
+
+// Runs `net` on a 1 × C × H × W blob of `planes`; the output planes, or the OpenCV error.
+absl::StatusOr<GraspnessNetworkOutput> Forward(cv::dnn::Net& net, const std::string& path,
+                                               const std::vector<float>& planes, int width,
+                                               int height) {
+  const int shape[4] = {1, kGraspnessInputChannels, height, width};
+  // The blob views the caller's planes; setInput copies them.
+  const cv::Mat blob(4, shape, CV_32F, const_cast<float*>(planes.data()));
+  cv::Mat out;
+  try {
+    net.setInput(blob);
+    out = net.forward();
+  } catch (const cv::Exception& e) {
+    return InvalidArgument("graspness model ", path, ": OpenCV DNN failed on a 1x",
+                           kGraspnessInputChannels, "x", height, "x", width, " input: ", e.msg);
+  }
+  if (out.dims != 4 || out.size[0] != 1 || out.size[1] != kOutputChannels ||
+      out.size[2] != height || out.size[3] != width || out.type() != CV_32F) {
+    std::string got;
+    for (int d = 0; d < out.dims; ++d) {
+      if (d > 0) got += 'x';
+      got += std::to_string(out.size[d]);
+    }
+    return InvalidArgument("graspness model ", path, ": output shape ", got, " for a 1x",
+                           kGraspnessInputChannels, "x", height, "x", width,
+                           " input; the contract is 1x", kOutputChannels, "x", height, "x", width,
+                           " float32");
+  }
+  GraspnessNetworkOutput o;
+  o.width = width;
+  o.height = height;
+  const size_t n = static_cast<size_t>(width) * height;
+  const float* p = out.ptr<float>();
+  o.graspness.assign(p, p + n);
+  o.objectness.assign(p + n, p + 2 * n);
+  return o;
+}
+
+}  // namespace
+
+// Networks built from one file's bytes; each is used by one caller at a time.
+class OnnxGraspnessModel::Pool {
+ public:
+  Pool(std::string bytes, int limit) : bytes_(std::move(bytes)), limit_(limit) {}
+
+  struct Entry {
+    cv::dnn::Net net;
+    int width = 0, height = 0;  // the input shape it last ran
+  };
+
+  // A free network, preferring one planned for width × height; builds one while under the
+  // limit, else waits.
+  absl::StatusOr<Entry*> Acquire(const std::string& path, int width, int height) {
+    std::unique_lock<std::mutex> lock(mu_);
+    for (;;) {
+      if (!free_.empty()) {
+        auto it = std::find_if(free_.begin(), free_.end(), [&](const Entry* e) {
+          return e->width == width && e->height == height;
+        });
+        if (it == free_.end()) it = free_.begin();
+        Entry* e = *it;
+        free_.erase(it);
+        return e;
+      }
+      if (static_cast<int>(all_.size()) < limit_) break;
+      cv_.wait(lock);
+    }
+    auto entry = std::make_unique<Entry>();
+    try {
+      entry->net = cv::dnn::readNetFromONNX(bytes_.data(), bytes_.size());
+    } catch (const cv::Exception& e) {
+      return InvalidArgument("graspness model ", path,
+                             ": not an ONNX network OpenCV DNN can read: ", e.msg);
+    }
+    if (entry->net.empty()) {
+      return InvalidArgument("graspness model ", path, ": OpenCV DNN read an empty network");
+    }
+    entry->net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+    entry->net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+    all_.push_back(std::move(entry));
+    return all_.back().get();
+  }
+
+  void Release(Entry* e) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      free_.push_back(e);
+    }
+    cv_.notify_one();
+  }
+
+  int built() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return static_cast<int>(all_.size());
+  }
+
+ private:
+  const std::string bytes_;
+  const int limit_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::vector<std::unique_ptr<Entry>> all_;
+  std::vector<Entry*> free_;
+};
+
+absl::Status OnnxGraspnessConfig::Validate() const {
+  if (!std::isfinite(objectness_threshold) || objectness_threshold < 0 ||
+      objectness_threshold > 1) {
+    return InvalidArgument("OnnxGraspnessConfig.objectness_threshold=", objectness_threshold,
+                           ": must be in [0, 1]");
+  }
+  if (max_networks < 0 || max_networks > 1024) {
+    return InvalidArgument("OnnxGraspnessConfig.max_networks=", max_networks,
+                           ": must be in [0, 1024] (0: one per hardware thread)");
+  }
+  return absl::OkStatus();
+}
+
+OnnxGraspnessModel::OnnxGraspnessModel(std::string path, const OnnxGraspnessConfig& config,
+                                       std::unique_ptr<Pool> pool)
+    : path_(std::move(path)), config_(config), pool_(std::move(pool)) {}
+
+OnnxGraspnessModel::~OnnxGraspnessModel() = default;
+
+absl::StatusOr<std::unique_ptr<OnnxGraspnessModel>> OnnxGraspnessModel::Load(
+    const std::string& path, const OnnxGraspnessConfig& config) {
+  NGF_RETURN_IF_ERROR(config.Validate());
+  absl::StatusOr<std::string> bytes = io::ReadFile(path, kMaxModelBytes);
+  if (!bytes.ok()) {
+    return absl::Status(bytes.status().code(),
+                        "graspness model: " + std::string(bytes.status().message()));
+  }
+  if (bytes->empty()) return InvalidArgument("graspness model ", path, ": the file is empty");
+  const int limit = config.max_networks > 0
+                        ? config.max_networks
+                        : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  std::unique_ptr<OnnxGraspnessModel> model(
+      new OnnxGraspnessModel(path, config, std::make_unique<Pool>(*std::move(bytes), limit)));
+  // The contract check: one run on a zero input.
+  const std::vector<float> probe(
+      static_cast<size_t>(kGraspnessInputChannels) * kProbeSize * kProbeSize, 0.0f);
+  absl::StatusOr<GraspnessNetworkOutput> out = model->Run(probe, kProbeSize, kProbeSize);
+  if (!out.ok()) return out.status();
+  return model;
+}
+
+absl::StatusOr<GraspnessNetworkOutput> OnnxGraspnessModel::Run(const std::vector<float>& planes,
+                                                               int width, int height) const {
+  if (width <= 0 || height <= 0 || width % 4 != 0 || height % 4 != 0) {
+    return InvalidArgument("graspness model ", path_, ": input size ", width, "x", height,
+                           " must be positive multiples of 4");
+  }
+  if (planes.size() != static_cast<size_t>(kGraspnessInputChannels) * width * height) {
+    return InvalidArgument("graspness model ", path_, ": ", planes.size(), " input values for ",
+                           kGraspnessInputChannels, "x", height, "x", width);
+  }
+  NGF_ASSIGN_OR_RETURN(Pool::Entry * entry, pool_->Acquire(path_, width, height));
+  absl::StatusOr<GraspnessNetworkOutput> out = Forward(entry->net, path_, planes, width, height);
+  entry->width = width;
+  entry->height = height;
+  pool_->Release(entry);
+  return out;
+}
+
+absl::StatusOr<FloatImage> OnnxGraspnessModel::Predict(const RgbdFrame& frame) const {
+  NGF_ASSIGN_OR_RETURN(const std::vector<float> planes, PrepareGraspnessInput(frame));
+  const int w = frame.depth_m.width(), h = frame.depth_m.height();
+  const int pw = RoundUp4(w), ph = RoundUp4(h);
+  std::vector<float> padded;
+  const std::vector<float>* input = &planes;
+  if (pw != w || ph != h) {
+    padded.assign(static_cast<size_t>(kGraspnessInputChannels) * pw * ph, 0.0f);
+    for (int c = 0; c < kGraspnessInputChannels; ++c) {
+      for (int v = 0; v < h; ++v) {
+        std::copy_n(planes.data() + (static_cast<size_t>(c) * h + v) * w, w,
+                    padded.data() + (static_cast<size_t>(c) * ph + v) * pw);
+      }
+    }
+    input = &padded;
+  }
+  NGF_ASSIGN_OR_RETURN(const GraspnessNetworkOutput out, Run(*input, pw, ph));
+  FloatImage g(w, h, 1, 0.0f);
+  const float threshold = static_cast<float>(config_.objectness_threshold);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * pw + u;
+      if (frame.depth_m.at(u, v) > 0 && out.objectness[i] >= threshold) {
+        g.at(u, v) = std::clamp(out.graspness[i], 0.0f, 1.0f);
+      }
+    }
+  }
+  return g;
+}
+
+int OnnxGraspnessModel::networks_built() const { return pool_->built(); }
+
+std::string DefaultGraspnessModelPath() {
+  if (const char* env = std::getenv("NGF_MODEL_DIR"); env != nullptr && *env != '\0') {
+    return std::string(env) + "/graspness_fcn.onnx";
+  }
+  return std::string(NGF_DEFAULT_MODEL_DIR) + "/graspness_fcn.onnx";
+}
+
+}  // namespace ngf::graspness
