@@ -15,7 +15,7 @@ set(NGF_DEPS_graspness core io CACHE INTERNAL "")
 set(NGF_DEPS_grasp core geometry io CACHE INTERNAL "")
 set(NGF_DEPS_sim core geometry grasp graspness io CACHE INTERNAL "")
 set(NGF_DEPS_eval core geometry grasp io mapping sim CACHE INTERNAL "")
-set(NGF_DEPS_scene core eval field geometry graspness io mapping sim CACHE INTERNAL "")
+set(NGF_DEPS_scene core eval field geometry grasp graspness io mapping sim CACHE INTERNAL "")
 
 # ngf_module(<name> SOURCES … [KERNELS …] [PUBLIC_LIBS …] [PRIVATE_LIBS …])
 function(ngf_module name)
@@ -82,14 +82,15 @@ ngf_module(grasp
           nms.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(sim
-  SOURCES graspnet_export.cc graspness_dataset.cc ground_truth.cc ground_truth_model.cc object_library.cc
+  SOURCES graspnet_export.cc graspness_dataset.cc ground_truth.cc ground_truth_mesh.cc
+          ground_truth_model.cc object_library.cc
           perception_space.cc rgbd_sensor.cc scene_generator.cc sim_world.cc support_polygon.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(eval
-  SOURCES eval_scene.cc evaluator.cc mapping_quality.cc
+  SOURCES auroc.cc detection_score.cc eval_scene.cc evaluator.cc mapping_quality.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(scene
-  SOURCES scene.cc scene_state.cc sim_mapping.cc
+  SOURCES geometry_graspness.cc scene.cc scene_state.cc sim_mapping.cc
   PUBLIC_LIBS TBB::tbb)
 
 # Every module, for programs that use the whole engine (the CLI, tests, benchmarks).

@@ -86,6 +86,22 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        RunObserveBench,
        {"views", "downsample", "backward-skip", "alpha", "twin"},
        {}},
+      {"graspness",
+       "graspness models per view at 160x90 / 320x180 / 640x360; --data DIR: MAE and AUROC per "
+       "test split",
+       RunGraspnessBench,
+       {"repeats", "data"},
+       {}},
+      {"detect",
+       "grasp detection with 1024 seeds on a reconstructed and on the true mesh, by stage",
+       RunDetectBench,
+       {"repeats"},
+       {}},
+      {"detect-quality",
+       "AP after 1/11/64 views per test split vs the ceiling and the Fig. 5 sampler",
+       RunDetectQualityBench,
+       {"scenes", "graspness"},
+       {}},
   };
   return kAll;
 }

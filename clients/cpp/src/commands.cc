@@ -25,6 +25,7 @@ void PrintUsage() {
          "  map               map views of a simulated scene into a Neural Graspness Field\n"
          "  labels            build grasp-label caches (objects, scene collisions, graspness)\n"
          "  dataset           training data of the graspness network (NPY per scene)\n"
+         "  detect            map views and detect 6-DoF grasps (.npy + gripper PLY)\n"
          "  eval              score a grasp .npy against a scene (GraspNet AP protocol)\n"
          "  bench <name>      macro benchmarks (ngf bench --help lists them)\n"
          "  --version         version, CPU and the kernel ISA in use\n\n"
@@ -81,6 +82,7 @@ int Dispatch(int argc, char** argv) {
   if (cmd == "map") return RunMapCommand(argc, argv);
   if (cmd == "labels") return RunLabelsCommand(argc, argv);
   if (cmd == "dataset") return RunDatasetCommand(argc, argv);
+  if (cmd == "detect") return RunDetectCommand(argc, argv);
   if (cmd == "eval") return RunEvalCommand(argc, argv);
   std::cerr << "ngf: unknown command '" << cmd << "'\n";
   PrintUsage();

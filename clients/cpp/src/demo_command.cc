@@ -31,12 +31,13 @@ int RunDemoCommand(int argc, char** argv) {
   if (!parsed.ok()) return fail(parsed.status());
   const Args& args = *parsed;
   if (args.GetBool("help")) {
-    std::cout << "usage: ngf demo [--out DIR] [--scene ID] [--seed N] [--walk START:STEPS]\n"
-                 "                [--graspness gt|geometric|none] [map flags, see ngf map --help]\n"
-                 "  Generates simulated test-seen scene 100, renders view 0 and a 3-step\n"
-                 "  random walk (default), maps them into a Neural Graspness Field and writes\n"
-                 "  sensor PNGs, rendered views, mesh_graspness.ply, mesh_rgb.ply, scene.ply\n"
-                 "  (the true scene) and scene.ngfscene to DIR (default ngf_demo_out).\n";
+    std::cout
+        << "usage: ngf demo [--out DIR] [--scene ID] [--seed N] [--walk START:STEPS]\n"
+           "                [--graspness onnx|gt|geometric|none] [map flags, see ngf map --help]\n"
+           "  Generates simulated test-seen scene 100, renders view 0 and a 3-step\n"
+           "  random walk (default), maps them into a Neural Graspness Field and writes\n"
+           "  sensor PNGs, rendered views, mesh_graspness.ply, mesh_rgb.ply, scene.ply\n"
+           "  (the true scene) and scene.ngfscene to DIR (default ngf_demo_out).\n";
     return 0;
   }
   Timer total;

@@ -10,6 +10,7 @@
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
 #include "ngf/graspness/geometric_model.h"
+#include "ngf/graspness/onnx_model.h"
 #include "ngf/io/file.h"
 #include "ngf/io/image_io.h"
 #include "ngf/io/ply.h"
@@ -31,6 +32,7 @@ FlagSpecs MapFlags() {
                       {"even", IntFlag(1, 256)},
                       {"walk-seed", IntFlag(0, kMaxFlagInteger)},
                       {"graspness", StringFlag()},
+                      {"graspness-model", StringFlag()},
                       {"cache", StringFlag()},
                       {"iterations-first", IntFlag(0, kMaxIterations)},
                       {"iterations", IntFlag(0, kMaxIterations)},
@@ -41,6 +43,7 @@ FlagSpecs MapFlags() {
                       {"mapper-seed", IntFlag(0, kMaxFlagInteger)},
                       {"threads", IntFlag(0, 256)},
                       {"voxel", NumberFlag(1e-3, 0.1)},
+                      {"rendered-graspness", BoolFlag()},
                       {"no-eval", BoolFlag()},
                       {"eval-downsample", IntFlag(1, 64)},
                       {"alpha", StringFlag()},
@@ -104,11 +107,15 @@ absl::StatusOr<MapInputs> MapInputsFromArgs(const Args& args, std::pair<int, int
 }
 
 absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::SimWorld& world) {
-  const std::string kind = args.GetString("graspness", "gt");
+  const std::string kind = args.GetString("graspness", "onnx");
   GraspnessSetup g;
   if (kind == "none") return g;
-  if (kind != "gt" && kind != "geometric") {
-    return InvalidArgument("--graspness must be gt, geometric or none, got '", kind, "'");
+  if (kind != "gt" && kind != "geometric" && kind != "onnx") {
+    return InvalidArgument("--graspness must be onnx, gt, geometric or none, got '", kind, "'");
+  }
+  if (kind != "onnx" && args.Has("graspness-model")) {
+    return InvalidArgument("--graspness-model is the ONNX file of --graspness onnx, not of '", kind,
+                           "'");
   }
   // The truth is the gt model's targets, and what the rendered graspness of any model is
   // scored against (not needed for geometric with --no-eval).
@@ -119,6 +126,9 @@ absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::Si
   }
   if (kind == "gt") {
     g.model = std::make_shared<sim::GroundTruthGraspnessModel>(g.ground_truth);
+  } else if (kind == "onnx") {
+    NGF_ASSIGN_OR_RETURN(g.model, graspness::OnnxGraspnessModel::Load(args.GetString(
+                                      "graspness-model", graspness::DefaultGraspnessModelPath())));
   } else {
     NGF_ASSIGN_OR_RETURN(g.model, graspness::GeometricGraspnessModel::Create());
   }

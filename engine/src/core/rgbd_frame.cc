@@ -27,4 +27,34 @@ absl::Status RgbdFrame::Validate() const {
   return absl::OkStatus();
 }
 
+namespace {
+
+template <typename T>
+Image<T> DecimateImage(const Image<T>& in, int f, int width, int height) {
+  if (in.empty()) return Image<T>();
+  Image<T> out(width, height, in.channels(), T{});
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      for (int c = 0; c < in.channels(); ++c) {
+        out.at(u, v, c) = in.at(f * u + f / 2, f * v + f / 2, c);
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+absl::StatusOr<RgbdFrame> DecimateFrame(const RgbdFrame& frame, int factor) {
+  NGF_RETURN_IF_ERROR(frame.Validate());
+  RgbdFrame d;
+  NGF_ASSIGN_OR_RETURN(d.intrinsics, frame.intrinsics.Downsampled(factor));
+  d.T_W_C = frame.T_W_C;
+  const int w = d.intrinsics.width, h = d.intrinsics.height;
+  d.depth_m = DecimateImage(frame.depth_m, factor, w, h);
+  d.rgb = DecimateImage(frame.rgb, factor, w, h);
+  d.label = DecimateImage(frame.label, factor, w, h);
+  return d;
+}
+
 }  // namespace ngf

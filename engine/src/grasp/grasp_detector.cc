@@ -117,6 +117,14 @@ absl::Status GraspDetectorConfig::Validate() const {
     return InvalidArgument("GraspDetectorConfig.table_clearance_m=", table_clearance_m,
                            ": must be in [-0.1, 0.1]");
   }
+  if (coarse_depth_index < -1 || coarse_depth_index >= kNumGraspDepths) {
+    return InvalidArgument("GraspDetectorConfig.coarse_depth_index=", coarse_depth_index,
+                           ": must be in [-1, ", kNumGraspDepths - 1, "] (-1: every depth)");
+  }
+  if (refine_pairs < 1 || refine_pairs > kNumApproachViews * kNumInPlaneAngles) {
+    return InvalidArgument("GraspDetectorConfig.refine_pairs=", refine_pairs, ": must be in [1, ",
+                           kNumApproachViews * kNumInPlaneAngles, "]");
+  }
   if (max_collision_checks < 1 || max_collision_checks > kNumGraspsPerPoint) {
     return InvalidArgument("GraspDetectorConfig.max_collision_checks=", max_collision_checks,
                            ": must be in [1, ", kNumGraspsPerPoint, "]");
@@ -168,57 +176,91 @@ size_t GraspDetector::num_collision_points() const { return impl_->collision_poi
 
 namespace {
 
-// The seed's antipodal candidates, best first, at most `keep`.
+// One (view, angle, depth) combination of the label grid.
+struct GridIndex {
+  int16_t view;
+  int8_t angle, depth;
+};
+
+// Closes the jaws of `grid` at the seed and keeps the antipodal ones (contacts found, width and
+// friction within the limits), scored; appended to `out`.
+void EvaluateGrid(const GraspSeed& seed, const GraspDetectorConfig& c,
+                  const std::vector<Vec3f>& views, const ContactSurface& surface,
+                  const std::vector<GridIndex>& grid, std::vector<Candidate>* out) {
+  const size_t count = grid.size();
+  std::vector<Vec3f> centers(count), axes(count);
+  const std::vector<float> openings(count, static_cast<float>(c.max_width_m));
+  const Vec3d p = seed.point_W.cast<double>();
+  for (size_t k = 0; k < count; ++k) {
+    const Mat3d R =
+        ViewpointToMatrix(-views[grid[k].view].cast<double>(), InPlaneAngle(grid[k].angle));
+    centers[k] = (p + GraspDepth(grid[k].depth) * R.col(0)).cast<float>();
+    axes[k] = R.col(1).cast<float>();
+  }
+  std::vector<JawContacts> contacts;
+  surface.CloseJaws(centers, axes, openings, &contacts);
+  const double g = std::clamp(static_cast<double>(seed.graspness), 0.0, 1.0);
+  const double graspness_factor = (1.0 - c.graspness_weight) + c.graspness_weight * g;
+  for (size_t k = 0; k < count; ++k) {
+    if (!contacts[k].found) continue;
+    const double width = contacts[k].width() + c.width_margin_m;
+    if (width > c.max_width_m) continue;
+    const double mu = RequiredFriction(contacts[k]);
+    if (!(mu <= c.max_friction)) continue;
+    Candidate cand;
+    cand.score = static_cast<float>((1.0 - mu / c.max_friction) * graspness_factor);
+    cand.width = static_cast<float>(width);
+    cand.view = grid[k].view;
+    cand.angle = grid[k].angle;
+    cand.depth = grid[k].depth;
+    out->push_back(cand);
+  }
+}
+
+// Best first; ties by grid order (view, angle, depth), so that results are deterministic.
+bool Better(const Candidate& x, const Candidate& y) {
+  if (x.score != y.score) return x.score > y.score;
+  return std::tie(x.view, x.angle, x.depth) < std::tie(y.view, y.angle, y.depth);
+}
+
+// The seed's antipodal candidates, best first, at most max_collision_checks: the coarse pass at
+// one depth over every (view in the cone, angle), then the other depths of the best
+// refine_pairs (view, angle) pairs (or every depth of every pair when coarse_depth_index < 0).
 std::vector<Candidate> AntipodalCandidates(const GraspSeed& seed, const GraspDetectorConfig& c,
                                            const std::vector<Vec3f>& views, double cos_cone,
                                            const ContactSurface& surface, long* evaluated) {
   Vec3f n = seed.normal_W;
   if (!(n.squaredNorm() > 0.5f)) n = Vec3f::UnitZ();  // no normal: approach from above
-  std::vector<int> in_cone;
+  std::vector<GridIndex> grid;
   for (int v = 0; v < static_cast<int>(views.size()); ++v) {
-    if (views[v].dot(n) >= cos_cone) in_cone.push_back(v);
-  }
-  const size_t count = in_cone.size() * kNumGraspsPerView;
-  *evaluated = static_cast<long>(count);
-  std::vector<Vec3f> centers(count), axes(count);
-  const std::vector<float> openings(count, static_cast<float>(c.max_width_m));
-  const Vec3d p = seed.point_W.cast<double>();
-  size_t k = 0;
-  for (int v : in_cone) {
+    if (views[v].dot(n) < cos_cone) continue;
     for (int a = 0; a < kNumInPlaneAngles; ++a) {
-      const Mat3d R = ViewpointToMatrix(-views[v].cast<double>(), InPlaneAngle(a));
-      for (int d = 0; d < kNumGraspDepths; ++d, ++k) {
-        centers[k] = (p + GraspDepth(d) * R.col(0)).cast<float>();
-        axes[k] = R.col(1).cast<float>();
+      for (int d = 0; d < kNumGraspDepths; ++d) {
+        if (c.coarse_depth_index < 0 || d == c.coarse_depth_index) {
+          grid.push_back({static_cast<int16_t>(v), static_cast<int8_t>(a), static_cast<int8_t>(d)});
+        }
       }
     }
   }
-  std::vector<JawContacts> contacts;
-  surface.CloseJaws(centers, axes, openings, &contacts);
   std::vector<Candidate> out;
-  const double g = std::clamp(static_cast<double>(seed.graspness), 0.0, 1.0);
-  const double graspness_factor = (1.0 - c.graspness_weight) + c.graspness_weight * g;
-  for (size_t i = 0; i < count; ++i) {
-    if (!contacts[i].found) continue;
-    const double width = contacts[i].width() + c.width_margin_m;
-    if (width > c.max_width_m) continue;
-    const double mu = RequiredFriction(contacts[i]);
-    if (!(mu <= c.max_friction)) continue;
-    Candidate cand;
-    cand.score = static_cast<float>((1.0 - mu / c.max_friction) * graspness_factor);
-    cand.width = static_cast<float>(width);
-    cand.view = static_cast<int16_t>(in_cone[i / kNumGraspsPerView]);
-    cand.angle = static_cast<int8_t>((i / kNumGraspDepths) % kNumInPlaneAngles);
-    cand.depth = static_cast<int8_t>(i % kNumGraspDepths);
-    out.push_back(cand);
+  EvaluateGrid(seed, c, views, surface, grid, &out);
+  *evaluated = static_cast<long>(grid.size());
+  if (c.coarse_depth_index >= 0 && !out.empty()) {
+    const size_t pairs = std::min<size_t>(out.size(), c.refine_pairs);
+    std::partial_sort(out.begin(), out.begin() + pairs, out.end(), Better);
+    grid.clear();
+    for (size_t i = 0; i < pairs; ++i) {
+      for (int d = 0; d < kNumGraspDepths; ++d) {
+        if (d != c.coarse_depth_index) {
+          grid.push_back({out[i].view, out[i].angle, static_cast<int8_t>(d)});
+        }
+      }
+    }
+    EvaluateGrid(seed, c, views, surface, grid, &out);
+    *evaluated += static_cast<long>(grid.size());
   }
   const size_t keep = std::min<size_t>(out.size(), c.max_collision_checks);
-  // Best first; ties by candidate order (view, angle, depth) so the result is deterministic.
-  auto better = [](const Candidate& x, const Candidate& y) {
-    if (x.score != y.score) return x.score > y.score;
-    return std::tie(x.view, x.angle, x.depth) < std::tie(y.view, y.angle, y.depth);
-  };
-  std::partial_sort(out.begin(), out.begin() + keep, out.end(), better);
+  std::partial_sort(out.begin(), out.begin() + keep, out.end(), Better);
   out.resize(keep);
   return out;
 }
@@ -326,6 +368,33 @@ GraspGroup GraspDetector::Detect(absl::Span<const GraspSeed> seeds, DetectStats*
   s.antipodal = antipodal;
   s.collision_checks = checks;
   s.grasps = static_cast<int>(grasps.size());
+  s.total_ms = total.ElapsedMs();
+  if (stats != nullptr) *stats = s;
+  return grasps;
+}
+
+absl::Status DetectionConfig::Validate() const {
+  NGF_RETURN_IF_ERROR(seeds.Validate());
+  return detector.Validate();
+}
+
+absl::StatusOr<GraspGroup> DetectGrasps(std::shared_ptr<const TriangleMesh> mesh_W,
+                                        const DetectionConfig& config, DetectionStats* stats) {
+  Timer total;
+  DetectionStats s;
+  NGF_RETURN_IF_ERROR(config.Validate());
+  if (mesh_W == nullptr) return InvalidArgument("DetectGrasps: no mesh");
+  Timer stage;
+  NGF_ASSIGN_OR_RETURN(const std::vector<GraspSeed> seeds, SampleGraspSeeds(*mesh_W, config.seeds));
+  s.seeds_ms = stage.ElapsedMs();
+  GraspGroup grasps;
+  if (!seeds.empty()) {
+    stage.Reset();
+    NGF_ASSIGN_OR_RETURN(const std::unique_ptr<GraspDetector> detector,
+                         GraspDetector::Create(std::move(mesh_W), config.detector));
+    s.build_ms = stage.ElapsedMs();
+    grasps = detector->Detect(seeds, &s.detect);
+  }
   s.total_ms = total.ElapsedMs();
   if (stats != nullptr) *stats = s;
   return grasps;

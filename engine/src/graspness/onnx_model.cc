@@ -137,6 +137,10 @@ absl::Status OnnxGraspnessConfig::Validate() const {
     return InvalidArgument("OnnxGraspnessConfig.objectness_threshold=", objectness_threshold,
                            ": must be in [0, 1]");
   }
+  if (working_width < 0 || working_width > CameraIntrinsics::kMaxImageSide) {
+    return InvalidArgument("OnnxGraspnessConfig.working_width=", working_width, ": must be in [0, ",
+                           CameraIntrinsics::kMaxImageSide, "] (0: native)");
+  }
   if (max_networks < 0 || max_networks > 1024) {
     return InvalidArgument("OnnxGraspnessConfig.max_networks=", max_networks,
                            ": must be in [0, 1024] (0: one per hardware thread)");
@@ -190,7 +194,7 @@ absl::StatusOr<GraspnessNetworkOutput> OnnxGraspnessModel::Run(const std::vector
   return out;
 }
 
-absl::StatusOr<FloatImage> OnnxGraspnessModel::Predict(const RgbdFrame& frame) const {
+absl::StatusOr<FloatImage> OnnxGraspnessModel::PredictNative(const RgbdFrame& frame) const {
   NGF_ASSIGN_OR_RETURN(const std::vector<float> planes, PrepareGraspnessInput(frame));
   const int w = frame.depth_m.width(), h = frame.depth_m.height();
   const int pw = RoundUp4(w), ph = RoundUp4(h);
@@ -215,6 +219,25 @@ absl::StatusOr<FloatImage> OnnxGraspnessModel::Predict(const RgbdFrame& frame) c
       if (frame.depth_m.at(u, v) > 0 && out.objectness[i] >= threshold) {
         g.at(u, v) = std::clamp(out.graspness[i], 0.0f, 1.0f);
       }
+    }
+  }
+  return g;
+}
+
+absl::StatusOr<FloatImage> OnnxGraspnessModel::Predict(const RgbdFrame& frame) const {
+  NGF_RETURN_IF_ERROR(frame.Validate());
+  const int w = frame.depth_m.width(), h = frame.depth_m.height();
+  if (config_.working_width == 0 || w <= 1.5 * config_.working_width) {
+    return PredictNative(frame);
+  }
+  const int f = static_cast<int>(std::lround(static_cast<double>(w) / config_.working_width));
+  NGF_ASSIGN_OR_RETURN(const RgbdFrame small, DecimateFrame(frame, f));
+  NGF_ASSIGN_OR_RETURN(const FloatImage gs, PredictNative(small));
+  FloatImage g(w, h, 1, 0.0f);
+  for (int v = 0; v < h; ++v) {
+    const int sv = std::min(v / f, gs.height() - 1);
+    for (int u = 0; u < w; ++u) {
+      if (frame.depth_m.at(u, v) > 0) g.at(u, v) = gs.at(std::min(u / f, gs.width() - 1), sv);
     }
   }
   return g;

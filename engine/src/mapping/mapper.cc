@@ -153,7 +153,8 @@ absl::Status Mapper::CheckFrame(const RgbdFrame& frame, const FloatImage& graspn
   return absl::OkStatus();
 }
 
-absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const FloatImage& graspness) {
+absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const FloatImage& graspness,
+                                             const TargetAfterGeometry& after_geometry) {
   NGF_RETURN_IF_ERROR(CheckFrame(frame, graspness));
   Timer total;
   keyframes_.push_back(Keyframe::FromFrame(frame, graspness));
@@ -178,6 +179,19 @@ absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const Float
   folded_geometry_.Update(*field_, field::kGeometryBranch);
   folded_current_ = true;
   stats.fold_s = fold.ElapsedSeconds();
+  if (after_geometry) {
+    Timer target_timer;
+    absl::StatusOr<FloatImage> target = after_geometry(*this, frame);
+    if (target.ok() && !target->empty() &&
+        (target->width() != frame.depth_m.width() || target->height() != frame.depth_m.height())) {
+      target =
+          InvalidArgument("the target after geometry is ", target->width(), "x", target->height(),
+                          ", the frame ", frame.depth_m.width(), "x", frame.depth_m.height());
+    }
+    if (!target.ok()) stats.target_error = std::string(target.status().message());
+    keyframes_.back() = Keyframe::FromFrame(frame, target.ok() ? *target : FloatImage());
+    stats.target_s = target_timer.ElapsedSeconds();
+  }
   // Phase B: graspness with geometry frozen.
   if (config_.train_graspness) {
     bool any_target = false;

@@ -8,6 +8,10 @@
 namespace ngf::scene {
 
 absl::Status SceneConfig::Validate() const {
+  if (rendered_graspness_downsample < 1 || rendered_graspness_downsample > 16) {
+    return InvalidArgument("SceneConfig.rendered_graspness_downsample=",
+                           rendered_graspness_downsample, ": must be in [1, 16]");
+  }
   NGF_RETURN_IF_ERROR(mapper.Validate());
   return mesh.Validate();
 }
@@ -24,9 +28,11 @@ absl::StatusOr<std::unique_ptr<Scene>> Scene::Create(
 
 absl::StatusOr<SceneObserveStats> Scene::Observe(const RgbdFrame& frame) {
   NGF_RETURN_IF_ERROR(mapper_->CheckFrame(frame, {}));
+  const bool predict = model_ != nullptr && config_.mapper.train_graspness;
+  if (predict && config_.graspness_on_rendered_depth) return ObserveWithRenderedTarget(frame);
   FloatImage target;
   Timer t;
-  if (model_ != nullptr && config_.mapper.train_graspness) {
+  if (predict) {
     auto predicted = model_->Predict(frame);
     if (!predicted.ok()) {
       return Annotate(predicted.status(), absl::StrCat("graspness model ", model_->name()));
@@ -37,6 +43,44 @@ absl::StatusOr<SceneObserveStats> Scene::Observe(const RgbdFrame& frame) {
   NGF_ASSIGN_OR_RETURN(SceneObserveStats stats, ObserveWithTarget(frame, target));
   stats.graspness_ms = graspness_ms;
   stats.total_ms += graspness_ms;
+  return stats;
+}
+
+absl::StatusOr<FloatImage> Scene::PredictOnRenderedDepth(const mapping::Mapper& mapper,
+                                                         const RgbdFrame& frame) const {
+  const int f = config_.rendered_graspness_downsample;
+  RgbdFrame rendered;
+  NGF_ASSIGN_OR_RETURN(rendered.intrinsics, frame.intrinsics.Downsampled(f));
+  rendered.T_W_C = frame.T_W_C;
+  NGF_ASSIGN_OR_RETURN(mapping::RenderedView view, mapper.Render(rendered.intrinsics, frame.T_W_C));
+  rendered.depth_m = std::move(view.surface_depth_m);
+  NGF_ASSIGN_OR_RETURN(const FloatImage small, model_->Predict(rendered));
+  FloatImage target(frame.depth_m.width(), frame.depth_m.height(), 1, 0.0f);
+  for (int v = 0; v < target.height(); ++v) {
+    const int sv = std::min(v / f, small.height() - 1);
+    for (int u = 0; u < target.width(); ++u) {
+      if (frame.depth_m.at(u, v) > 0)
+        target.at(u, v) = small.at(std::min(u / f, small.width() - 1), sv);
+    }
+  }
+  return target;
+}
+
+absl::StatusOr<SceneObserveStats> Scene::ObserveWithRenderedTarget(const RgbdFrame& frame) {
+  Timer total;
+  SceneObserveStats stats;
+  NGF_ASSIGN_OR_RETURN(
+      stats.mapping,
+      mapper_->Observe(frame, FloatImage(), [this](const mapping::Mapper& m, const RgbdFrame& f) {
+        return PredictOnRenderedDepth(m, f);
+      }));
+  stats.graspness_ms = stats.mapping.target_s * 1e3;
+  stats.mapping_ms = stats.mapping.total_s * 1e3 - stats.graspness_ms;
+  if (config_.refresh_mesh) {
+    NGF_RETURN_IF_ERROR(ExtractAndSwapMesh(&stats.mesh, &stats.embree_ms));
+    stats.mesh_ms = stats.mesh.total_ms;
+  }
+  stats.total_ms = total.ElapsedMs();
   return stats;
 }
 
@@ -95,6 +139,16 @@ absl::StatusOr<mapping::RenderedView> Scene::Render(const CameraIntrinsics& K, c
 std::shared_ptr<const TriangleMesh> Scene::mesh() const {
   std::lock_guard<std::mutex> lock(mesh_mu_);
   return mesh_;
+}
+
+absl::StatusOr<grasp::GraspGroup> Scene::Detect(const grasp::DetectionConfig& config,
+                                                grasp::DetectionStats* stats) const {
+  std::shared_ptr<const TriangleMesh> m = mesh();
+  if (m == nullptr || m->num_faces() == 0) {
+    return absl::FailedPreconditionError(
+        "Scene::Detect: the scene has no mesh yet (observe a view first)");
+  }
+  return grasp::DetectGrasps(std::move(m), config, stats);
 }
 
 TriangleMesh Scene::ExportMesh(MeshColoring coloring) const {

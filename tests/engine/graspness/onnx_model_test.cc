@@ -105,6 +105,44 @@ TEST(OnnxGraspnessModelTest, PredictPadsCropsAndMasksLikeTheRawNetwork) {
   EXPECT_EQ(g->at(33, 21), 0.0f);  // the hole in the depth
 }
 
+TEST(OnnxGraspnessModelTest, WideFramesRunAtTheWorkingResolution) {
+  OnnxGraspnessConfig wide;
+  wide.working_width = 64;
+  auto model = OnnxGraspnessModel::Load(DefaultGraspnessModelPath(), wide);
+  ASSERT_TRUE(model.ok()) << model.status();
+  OnnxGraspnessConfig native_config;
+  native_config.working_width = 0;
+  auto native = OnnxGraspnessModel::Load(DefaultGraspnessModelPath(), native_config);
+  ASSERT_TRUE(native.ok()) << native.status();
+  const RgbdFrame f = BoxFrame(132, 88);  // 132 > 1.5 · 64: decimated by round(132 / 64) = 2
+  auto g = (*model)->Predict(f);
+  ASSERT_TRUE(g.ok()) << g.status();
+  ASSERT_EQ(g->width(), 132);
+  // By hand: the pixel nearest each 2 × 2 block's centre, at the Downsampled(2) intrinsics.
+  RgbdFrame small;
+  auto K = f.intrinsics.Downsampled(2);
+  ASSERT_TRUE(K.ok());
+  small.intrinsics = *K;
+  small.T_W_C = f.T_W_C;
+  small.depth_m = DepthImage(66, 44, 1, 0.0f);
+  for (int v = 0; v < 44; ++v) {
+    for (int u = 0; u < 66; ++u) small.depth_m.at(u, v) = f.depth_m.at(2 * u + 1, 2 * v + 1);
+  }
+  auto gs = (*native)->Predict(small);
+  ASSERT_TRUE(gs.ok()) << gs.status();
+  for (int v = 0; v < 88; ++v) {
+    for (int u = 0; u < 132; ++u) {
+      const float expected = f.depth_m.at(u, v) > 0 ? gs->at(u / 2, v / 2) : 0.0f;
+      ASSERT_EQ(g->at(u, v), expected) << u << "," << v;
+    }
+  }
+  // A frame at most 1.5 × the working width runs natively.
+  auto same = (*model)->Predict(BoxFrame(96, 64));
+  auto same_native = (*native)->Predict(BoxFrame(96, 64));
+  ASSERT_TRUE(same.ok() && same_native.ok());
+  EXPECT_TRUE(std::equal(same->data(), same->data() + 96 * 64, same_native->data()));
+}
+
 TEST(OnnxGraspnessModelTest, ConcurrentCallersGetTheSerialResult) {
   OnnxGraspnessConfig config;
   config.max_networks = 2;

@@ -63,6 +63,9 @@ absl::Status RunLabelsBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunFieldBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunMarchingCubesBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out);
+absl::Status RunGraspnessBench(const BenchOptions& options, std::ostream& out);
+absl::Status RunDetectBench(const BenchOptions& options, std::ostream& out);
+absl::Status RunDetectQualityBench(const BenchOptions& options, std::ostream& out);
 
 }  // namespace ngf::bench
 

@@ -3,6 +3,7 @@
 #define NGF_CORE_RGBD_FRAME_H_
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "ngf/core/image.h"
 #include "ngf/core/intrinsics.h"
 #include "ngf/core/se3.h"
@@ -20,6 +21,12 @@ struct RgbdFrame {
   // are empty or match, and the pose is rigid. Errors name the field.
   absl::Status Validate() const;
 };
+
+// `frame` at 1/factor of its resolution, as a camera imaging at that resolution would see it:
+// intrinsics Downsampled(factor) (pixel centres preserved), and each image takes the pixel
+// nearest its factor × factor block's centre (no averaging: depth edges stay sharp, labels stay
+// labels). factor 1 returns a copy. The errors of Validate and of Downsampled.
+absl::StatusOr<RgbdFrame> DecimateFrame(const RgbdFrame& frame, int factor);
 
 }  // namespace ngf
 

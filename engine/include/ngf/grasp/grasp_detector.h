@@ -5,7 +5,9 @@
 // (approach_views.h, grasp.h): the template views v of the 300 whose angle to n is at most
 // approach_cone_deg (approach x = −v points into the surface), × 12 in-plane angles × 4 depths;
 // the grasp point is t = p, R = ViewpointToMatrix(−v, angle), the fingertip centre t + depth·x.
-// For each candidate, in this order:
+// The grid is searched coarse to fine: every (view, angle) pair at depth GraspDepth(
+// coarse_depth_index) first, then the other depths of the refine_pairs best-scoring pairs
+// (coarse_depth_index = −1 evaluates every depth of every pair). For each candidate, in order:
 //  1. the jaws close along y from max_width_m onto the mesh (antipodal.h CloseJaws): no contact
 //     on either side, or a contact width + width_margin_m above max_width_m, rejects it;
 //  2. the required friction µ* of the two contacts (RequiredFriction): above max_friction
@@ -49,6 +51,8 @@ struct GraspDetectorConfig {
   double collision_spacing_m = 0.004;  // spacing of the mesh's collision points
   double approach_corridor_m = 0.05;   // swept volume behind the palm that must be free
   double table_clearance_m = 0.003;    // gripper boxes must stay this far above z = 0
+  int coarse_depth_index = 1;          // depth of the coarse pass (0.02 m); −1: no coarse pass
+  int refine_pairs = 16;               // (view, angle) pairs refined over the other depths
   int max_collision_checks = 32;       // per seed, best candidates checked for collision
   NmsOptions nms;                      // pose NMS of the seeds' grasps
   bool apply_nms = true;
@@ -98,6 +102,27 @@ class GraspDetector {
   GraspDetectorConfig config_;
   std::unique_ptr<Impl> impl_;
 };
+
+// The whole detection of paper §3.4 on one mesh: seeds (SampleGraspSeeds on the mesh's
+// `graspness` vertex scalar), the detector built on the mesh, Detect.
+struct DetectionConfig {
+  GraspSeedConfig seeds;
+  GraspDetectorConfig detector;
+  absl::Status Validate() const;
+};
+
+struct DetectionStats {
+  double seeds_ms = 0;  // threshold + farthest-point sampling
+  double build_ms = 0;  // the detector's ray scene and collision points
+  DetectStats detect;
+  double total_ms = 0;
+};
+
+// Grasps in the mesh's frame (W), sorted by score. No vertex at or above the threshold gives an
+// empty group. The errors of SampleGraspSeeds and GraspDetector::Create.
+absl::StatusOr<GraspGroup> DetectGrasps(std::shared_ptr<const TriangleMesh> mesh_W,
+                                        const DetectionConfig& config = {},
+                                        DetectionStats* stats = nullptr);
 
 }  // namespace ngf::grasp
 

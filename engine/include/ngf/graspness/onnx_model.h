@@ -8,10 +8,13 @@
 //           (model_input.h), for any H, W that are multiples of 4;
 //   output  1 × 2 × H × W float32: channel 0 graspness in [0, 1], channel 1 objectness
 //           probability.
-// Predict() prepares the input exactly as the training data was prepared, zero-pads it to a
-// multiple of 4 (zero is "no depth" in every channel) and crops the output back. The reported
-// graspness is channel 0 where the objectness is ≥ objectness_threshold and the pixel has depth,
-// 0 elsewhere.
+// Predict() runs the network at the working resolution it was trained at: a frame wider than
+// 1.5 × working_width is first decimated by f = round(width / working_width) (the pixel nearest
+// each f × f block's centre, with Downsampled(f) intrinsics, as the sensor renders at that
+// resolution), and the output is upsampled back by nearest pixel. It prepares the input exactly
+// as the training data was prepared (PrepareGraspnessInput), zero-pads it to a multiple of 4
+// (zero is "no depth" in every channel) and crops the output back. The reported graspness is
+// channel 0 where the objectness is ≥ objectness_threshold and the pixel has depth, 0 elsewhere.
 //
 // Thread safety: Predict() may be called from several threads at once (concurrent scenes). A
 // cv::dnn::Net is not re-entrant, so the model keeps a pool of networks built from the same
@@ -34,6 +37,7 @@ namespace ngf::graspness {
 struct OnnxGraspnessConfig {
   double objectness_threshold = 0.5;  // in [0, 1]
   int max_networks = 0;               // pool size limit; 0 = the number of hardware threads
+  int working_width = 320;            // the training resolution's width; 0 = always native
 
   // InvalidArgument naming the field for an out-of-range value.
   absl::Status Validate() const;
@@ -57,8 +61,8 @@ class OnnxGraspnessModel : public GraspnessModel {
       const std::string& path, const OnnxGraspnessConfig& config = {});
   ~OnnxGraspnessModel() override;
 
-  // Graspness of every pixel of `frame`; the errors of PrepareGraspnessInput, and Internal
-  // naming the file when OpenCV fails on this input.
+  // Graspness of every pixel of `frame`; the errors of PrepareGraspnessInput, and
+  // InvalidArgument naming the file when OpenCV fails on this input.
   absl::StatusOr<FloatImage> Predict(const RgbdFrame& frame) const override;
 
   // The raw network on prepared planes (C × H × W, H and W multiples of 4), for tests and
@@ -73,6 +77,8 @@ class OnnxGraspnessModel : public GraspnessModel {
 
  private:
   class Pool;
+  // Predict at the frame's own resolution.
+  absl::StatusOr<FloatImage> PredictNative(const RgbdFrame& frame) const;
   OnnxGraspnessModel(std::string path, const OnnxGraspnessConfig& config,
                      std::unique_ptr<Pool> pool);
   std::string path_;

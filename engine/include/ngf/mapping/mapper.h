@@ -29,7 +29,9 @@
 #ifndef NGF_MAPPING_MAPPER_H_
 #define NGF_MAPPING_MAPPER_H_
 
+#include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -118,7 +120,9 @@ struct ObserveStats {
   int keyframe = 0;
   int window_size = 0;
   PhaseStats phase_a, phase_b;
-  double fold_s = 0;  // folding the geometry after phase A (Mapper::folded_geometry)
+  double fold_s = 0;         // folding the geometry after phase A (Mapper::folded_geometry)
+  double target_s = 0;       // the after-geometry target (Observe's after_geometry), if any
+  std::string target_error;  // why that target failed ("" when it did not)
   double total_s = 0;
 };
 
@@ -140,9 +144,18 @@ class Mapper {
   ~Mapper();
   static absl::StatusOr<std::unique_ptr<Mapper>> Create(const MapperConfig& config);
 
+  // Produces a view's graspness target after phase A, from the mapper as it is then (its
+  // geometry trained on the view, e.g. by rendering the view's depth).
+  using TargetAfterGeometry =
+      std::function<absl::StatusOr<FloatImage>(const Mapper& mapper, const RgbdFrame& frame)>;
+
   // `graspness` may be empty (no graspness training for this view) or the
   // depth's size. Errors name the field and value; the mapper is unchanged then.
-  absl::StatusOr<ObserveStats> Observe(const RgbdFrame& frame, const FloatImage& graspness);
+  // With `after_geometry`, the view's target is replaced by what it returns after phase A
+  // (an empty image: none); if it fails, the view trains without a target and
+  // ObserveStats::target_error says why (phase A has run by then).
+  absl::StatusOr<ObserveStats> Observe(const RgbdFrame& frame, const FloatImage& graspness,
+                                       const TargetAfterGeometry& after_geometry = nullptr);
 
   // Renders every pixel of a camera. A pixel with a guide depth — its value in
   // `guide_depth` (same size) when > 0, else the hit of its ray on the surface

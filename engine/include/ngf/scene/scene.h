@@ -6,6 +6,7 @@
 //   scene->Observe(frame);                           // model → mapping → mesh refresh
 //   scene->Render(K, T_W_C);                         // depth, colour, graspness, weights
 //   scene->ExportMesh(MeshColoring::kGraspness);     // TSDF zero level with graspness
+//   scene->Detect();                                 // 6-DoF grasps in the table frame
 //   scene->Save(path); Scene::Load(path, model);     // the whole state, bit-exact
 //
 // Observe(frame) runs, in order: frame validation (on error nothing changes),
@@ -19,7 +20,8 @@
 // Thread safety: Observe, ObserveWithTarget and RefreshMesh mutate the scene
 // and must not overlap each other or Render / ExportMesh / Save (one writer;
 // a server serialises the calls per scene). ray_scene() and mesh() may be
-// called from any thread at any time: they return snapshots that stay valid.
+// called from any thread at any time: they return snapshots that stay valid, and
+// so may Detect, which works on such a snapshot.
 #ifndef NGF_SCENE_SCENE_H_
 #define NGF_SCENE_SCENE_H_
 
@@ -33,6 +35,8 @@
 #include "ngf/core/rgbd_frame.h"
 #include "ngf/core/triangle_mesh.h"
 #include "ngf/geometry/ray_caster.h"
+#include "ngf/grasp/grasp.h"
+#include "ngf/grasp/grasp_detector.h"
 #include "ngf/graspness/graspness_model.h"
 #include "ngf/mapping/field_mesh.h"
 #include "ngf/mapping/mapper.h"
@@ -44,6 +48,12 @@ struct SceneConfig {
   mapping::FieldMeshConfig mesh;
   bool refresh_mesh = true;    // mesh refresh + Embree swap after each Observe
   bool surface_guided = true;  // the mesh guides rays without depth
+  // The released ActiveNGF code's variant of Observe: the graspness model runs on the field's
+  // rendered surface depth of the view after phase A (at 1/rendered_graspness_downsample of the
+  // frame's resolution, upsampled by nearest pixel; 0 where the sensor has no depth) instead of
+  // on the sensor depth. Not stored by Save (a policy of the caller, like the model).
+  bool graspness_on_rendered_depth = false;
+  int rendered_graspness_downsample = 2;  // 1–16
   absl::Status Validate() const;
 };
 
@@ -95,6 +105,12 @@ class Scene {
                              MeshColoring coloring = MeshColoring::kGraspness) const;
 
   std::shared_ptr<const TriangleMesh> mesh() const;
+
+  // Grasps on the latest mesh (grasp::DetectGrasps: field graspness ≥ T, farthest-point
+  // sampling, synthesis, NMS), in the table frame W, sorted by score. FailedPrecondition
+  // before the first mesh; an empty group when no vertex reaches the threshold.
+  absl::StatusOr<grasp::GraspGroup> Detect(const grasp::DetectionConfig& config = {},
+                                           grasp::DetectionStats* stats = nullptr) const;
   // The Embree scene of the latest mesh (null before the first refresh).
   std::shared_ptr<const geometry::RayScene> ray_scene() const { return ray_scene_.Get(); }
 
@@ -123,6 +139,11 @@ class Scene {
 
  private:
   Scene() = default;
+  // Observe with SceneConfig::graspness_on_rendered_depth: the target from the model on the
+  // field's rendered surface depth after phase A.
+  absl::StatusOr<SceneObserveStats> ObserveWithRenderedTarget(const RgbdFrame& frame);
+  absl::StatusOr<FloatImage> PredictOnRenderedDepth(const mapping::Mapper& mapper,
+                                                    const RgbdFrame& frame) const;
   // Mesh refresh from the current field, then the Embree build and the swap.
   absl::Status ExtractAndSwapMesh(mapping::FieldMeshStats* mesh_stats, double* embree_ms);
 

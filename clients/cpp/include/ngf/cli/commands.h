@@ -28,6 +28,7 @@ int RunBenchCommand(int argc, char** argv);    // ngf bench <name>
 int RunDemoCommand(int argc, char** argv);     // ngf demo
 int RunLabelsCommand(int argc, char** argv);   // ngf labels
 int RunDatasetCommand(int argc, char** argv);  // ngf dataset
+int RunDetectCommand(int argc, char** argv);   // ngf detect
 int RunMapCommand(int argc, char** argv);      // ngf map
 int RunEvalCommand(int argc, char** argv);     // ngf eval
 

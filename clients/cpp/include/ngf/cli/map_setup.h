@@ -31,8 +31,10 @@ struct MapInputs {
 };
 absl::StatusOr<MapInputs> MapInputsFromArgs(const Args& args, std::pair<int, int> fallback_walk);
 
-// --graspness gt|none (default gt): the simulator's ground truth (labels are
-// computed once and cached, --cache DIR) or no graspness training.
+// --graspness onnx|gt|geometric|none (default onnx): the ONNX network (the shipped
+// model or --graspness-model FILE), the simulator's ground truth (labels are computed
+// once and cached, --cache DIR), the geometric model, or no graspness training. The
+// ground truth is also built to score onnx and geometric unless --no-eval.
 struct GraspnessSetup {
   std::shared_ptr<const sim::SceneGroundTruth> ground_truth;  // null for none
   std::shared_ptr<const graspness::GraspnessModel> model;

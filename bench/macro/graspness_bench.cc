@@ -1,0 +1,225 @@
+// `ngf bench graspness` (issue 12): the view-graspness models' speed and quality.
+//
+// Speed: Predict (input preparation + network + masking) on sensor frames of simulated scene 100
+// at 160×90 (planning) and 320×180 (mapping), and 640×360 (mapping's default sensor, which the
+// ONNX model decimates to its 320-wide working resolution), for the ONNX and the geometric
+// model; 8 views each, every view --repeats times (default 5), median per resolution.
+//
+// Quality (with --data DIR[,DIR...], folders written by `ngf dataset`): per test split (scene
+// ids 100–129 seen, 130–159 similar, 160–189 novel; train scenes are skipped), over every pixel
+// with depth of every view: MAE against the normalised ground truth and AUROC with the ground
+// truth > 0.1 as the positive class, for the ONNX model, the geometric model and the best
+// constant (the median of the ground truth: the constant with the lowest MAE; its AUROC is 0.5).
+// The frames are rebuilt from the dataset's depth channel, T_W_C and camK, so every model sees
+// the sensor depth the network was validated on.
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "ngf/bench/bench.h"
+#include "ngf/core/status.h"
+#include "ngf/core/timer.h"
+#include "ngf/eval/auroc.h"
+#include "ngf/graspness/geometric_model.h"
+#include "ngf/graspness/onnx_model.h"
+#include "ngf/io/npy.h"
+#include "ngf/sim/perception_space.h"
+#include "ngf/sim/rgbd_sensor.h"
+#include "ngf/sim/scene_generator.h"
+#include "ngf/sim/sim_world.h"
+
+namespace ngf::bench {
+namespace {
+
+constexpr float kPositiveThreshold = 0.1f;
+
+struct NamedModel {
+  std::string name;
+  std::shared_ptr<const graspness::GraspnessModel> model;
+};
+
+absl::StatusOr<std::vector<NamedModel>> Models() {
+  std::vector<NamedModel> models;
+  NGF_ASSIGN_OR_RETURN(std::shared_ptr<const graspness::GraspnessModel> onnx,
+                       graspness::OnnxGraspnessModel::Load(graspness::DefaultGraspnessModelPath()));
+  NGF_ASSIGN_OR_RETURN(std::shared_ptr<const graspness::GraspnessModel> geometric,
+                       graspness::GeometricGraspnessModel::Create());
+  models.push_back({"onnx", onnx});
+  models.push_back({"geometric", geometric});
+  return models;
+}
+
+absl::Status TimeModels(const BenchOptions& o, const std::vector<NamedModel>& models,
+                        std::ostream& out) {
+  int repeats = o.quick ? 2 : 5;
+  if (auto it = o.extra.find("repeats"); it != o.extra.end()) {
+    if (!absl::SimpleAtoi(it->second, &repeats) || repeats < 1 || repeats > 1000) {
+      return InvalidArgument("--repeats=", it->second, ": must be an integer in [1, 1000]");
+    }
+  }
+  NGF_ASSIGN_OR_RETURN(auto library, sim::ObjectLibrary::Load(o.objects_dir));
+  NGF_ASSIGN_OR_RETURN(const sim::SimScene scene, sim::GenerateScene(*library, 100, 0));
+  NGF_ASSIGN_OR_RETURN(auto world, sim::SimWorld::Create(library, scene));
+  NGF_ASSIGN_OR_RETURN(const sim::PerceptionSpace space, sim::PerceptionSpace::Create());
+  for (int downsample : {8, 4, 2}) {
+    sim::SensorConfig sensor;
+    NGF_ASSIGN_OR_RETURN(sensor.intrinsics, sensor.intrinsics.Downsampled(downsample));
+    const sim::RgbdSensor camera(sensor);
+    std::vector<RgbdFrame> frames;
+    for (int v = 0; v < 8; ++v) {
+      NGF_ASSIGN_OR_RETURN(RgbdFrame f, camera.Render(*world, space.pose(v * 32), v));
+      frames.push_back(std::move(f));
+    }
+    for (const NamedModel& m : models) {
+      NGF_RETURN_IF_ERROR(m.model->Predict(frames[0]).status());  // warm-up (network planning)
+      std::vector<double> ms;
+      for (int r = 0; r < repeats; ++r) {
+        for (const RgbdFrame& f : frames) {
+          Timer t;
+          NGF_RETURN_IF_ERROR(m.model->Predict(f).status());
+          ms.push_back(t.ElapsedMs());
+        }
+      }
+      PrintResult(out, "graspness",
+                  {{"model", m.name},
+                   {"resolution",
+                    absl::StrFormat("%dx%d", sensor.intrinsics.width, sensor.intrinsics.height)},
+                   {"median_ms", Fixed(Median(ms), 2)},
+                   {"views", std::to_string(ms.size())}});
+    }
+  }
+  return absl::OkStatus();
+}
+
+// Per split and model: absolute errors summed, scores and labels for the AUROC.
+struct SplitMetrics {
+  double abs_error = 0;
+  std::vector<float> scores;
+  std::vector<uint8_t> positive;
+  std::vector<float> truth;  // for the constant baseline
+};
+
+absl::StatusOr<std::vector<float>> Floats(const std::string& path,
+                                          const std::vector<int64_t>& shape) {
+  NGF_ASSIGN_OR_RETURN(const io::NpyArray a, io::ReadNpy(path));
+  NGF_RETURN_IF_ERROR(a.Expect(io::NpyDtype::kFloat32, shape, path));
+  std::vector<float> v(a.num_elements());
+  std::memcpy(v.data(), a.bytes.data(), v.size() * sizeof(float));
+  return v;
+}
+
+// Adds one scene folder's views to `metrics[model]`.
+absl::Status AddScene(const std::string& dir, const std::vector<NamedModel>& models,
+                      std::map<std::string, SplitMetrics>* metrics) {
+  NGF_ASSIGN_OR_RETURN(const io::NpyArray poses, io::ReadNpy(dir + "/T_W_C.npy"));
+  NGF_RETURN_IF_ERROR(poses.Expect(io::NpyDtype::kFloat64, {-1, 4, 4}, dir + "/T_W_C.npy"));
+  NGF_ASSIGN_OR_RETURN(const io::NpyArray camK, io::ReadNpy(dir + "/camK.npy"));
+  NGF_RETURN_IF_ERROR(camK.Expect(io::NpyDtype::kFloat64, {3, 3}, dir + "/camK.npy"));
+  const int64_t views = static_cast<int64_t>(poses.shape[0]);
+  NGF_ASSIGN_OR_RETURN(const io::NpyArray inputs_header, io::ReadNpy(dir + "/graspness.npy"));
+  NGF_RETURN_IF_ERROR(inputs_header.ExpectShape({views, -1, -1}, dir + "/graspness.npy"));
+  const int h = static_cast<int>(inputs_header.shape[1]),
+            w = static_cast<int>(inputs_header.shape[2]);
+  NGF_ASSIGN_OR_RETURN(const std::vector<float> truth,
+                       Floats(dir + "/graspness.npy", {views, h, w}));
+  NGF_ASSIGN_OR_RETURN(const std::vector<float> inputs,
+                       Floats(dir + "/inputs.npy", {views, 5, h, w}));
+  const std::vector<double> K = camK.ToDouble(), T = poses.ToDouble();
+  const size_t n = static_cast<size_t>(w) * h;
+  for (int64_t v = 0; v < views; ++v) {
+    RgbdFrame f;
+    f.intrinsics = CameraIntrinsics{w, h, K[0], K[4], K[2], K[5]};
+    Mat3d R;
+    Vec3d t;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) R(r, c) = T[v * 16 + r * 4 + c];
+      t(r) = T[v * 16 + r * 4 + 3];
+    }
+    f.T_W_C = SE3(R, t);
+    f.depth_m = DepthImage(w, h, 1, 0.0f);
+    std::copy_n(inputs.data() + static_cast<size_t>(v) * 5 * n, n, f.depth_m.data());
+    const float* gt = truth.data() + static_cast<size_t>(v) * n;
+    for (const NamedModel& m : models) {
+      NGF_ASSIGN_OR_RETURN(const FloatImage g, m.model->Predict(f));
+      SplitMetrics& s = (*metrics)[m.name];
+      for (size_t i = 0; i < n; ++i) {
+        if (!(f.depth_m.data()[i] > 0)) continue;
+        s.abs_error += std::abs(g.data()[i] - gt[i]);
+        s.scores.push_back(g.data()[i]);
+        s.positive.push_back(gt[i] > kPositiveThreshold);
+        if (&m == &models.front()) s.truth.push_back(gt[i]);
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status MeasureQuality(const BenchOptions& o, const std::vector<NamedModel>& models,
+                            std::ostream& out) {
+  // split → model → metrics
+  std::map<std::string, std::map<std::string, SplitMetrics>> splits;
+  for (absl::string_view root : absl::StrSplit(o.extra.at("data"), ',')) {
+    std::vector<std::filesystem::path> scenes;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(std::string(root), ec)) {
+      if (e.path().filename().string().rfind("scene_", 0) == 0 &&
+          std::filesystem::exists(e.path() / "done")) {
+        scenes.push_back(e.path());
+      }
+    }
+    if (ec) return InvalidArgument("--data: cannot list '", root, "': ", ec.message());
+    std::sort(scenes.begin(), scenes.end());
+    for (const auto& dir : scenes) {
+      int id = 0;
+      if (!absl::SimpleAtoi(dir.filename().string().substr(6), &id)) continue;
+      absl::StatusOr<std::string> split = sim::ScenePartition(id);
+      if (!split.ok() || *split == "train") continue;
+      NGF_RETURN_IF_ERROR(AddScene(dir.string(), models, &splits[*split]));
+      out << "  " << dir.string() << " (" << *split << ")\n";
+    }
+  }
+  for (auto& [split, by_model] : splits) {
+    const std::vector<float>& all_truth = by_model.at(models.front().name).truth;
+    std::vector<float> truth = all_truth;
+    const size_t pixels = truth.size();
+    for (auto& [name, m] : by_model) {
+      PrintResult(out, "graspness-quality",
+                  {{"split", split},
+                   {"model", name},
+                   {"mae", Fixed(m.abs_error / pixels, 4)},
+                   {"auroc", Fixed(eval::Auroc(m.scores, m.positive), 4)},
+                   {"pixels", std::to_string(pixels)}});
+    }
+    std::nth_element(truth.begin(), truth.begin() + pixels / 2, truth.end());
+    const float c = truth[pixels / 2];
+    double err = 0;
+    for (float g : all_truth) err += std::abs(g - c);
+    PrintResult(out, "graspness-quality",
+                {{"split", split},
+                 {"model", "constant"},
+                 {"value", Fixed(c, 4)},
+                 {"mae", Fixed(err / pixels, 4)},
+                 {"auroc", "0.5000"},
+                 {"pixels", std::to_string(pixels)}});
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status RunGraspnessBench(const BenchOptions& options, std::ostream& out) {
+  NGF_ASSIGN_OR_RETURN(const std::vector<NamedModel> models, Models());
+  NGF_RETURN_IF_ERROR(TimeModels(options, models, out));
+  if (options.extra.count("data")) NGF_RETURN_IF_ERROR(MeasureQuality(options, models, out));
+  return absl::OkStatus();
+}
+
+}  // namespace ngf::bench
