@@ -111,23 +111,29 @@ def crop4(a):
     return a[..., :h, :w]
 
 
-def loss_fn(logits, x, g, m):
+def loss_fn(logits, x, g, m, graspness_everywhere=False):
     valid = (x[:, 0] > 0).float()
     obj_logits = logits[:, 1:3]
     ce = F.cross_entropy(obj_logits, m.long(), reduction="none")
     ce = (ce * valid).sum() / valid.sum().clamp(min=1)
-    obj = m.float() * valid
+    # GSNet regresses graspness on object points only; --graspness_everywhere also on the rest
+    # (target 0 off objects), so that the graspness channel alone ranks pixels.
+    obj = valid if graspness_everywhere else m.float() * valid
     pred = torch.sigmoid(logits[:, 0])
     sl1 = F.smooth_l1_loss(pred, g, reduction="none")
     sl1 = (sl1 * obj).sum() / obj.sum().clamp(min=1)
     return ce + 10.0 * sl1, ce.item(), sl1.item()
 
 
+OBJECTNESS_THRESHOLD = [0.5]  # set from --objectness_threshold
+
+
 def predict(model, x):
-    """Graspness as the C++ model reports it: graspness where objectness >= 0.5 and depth > 0."""
+    """Graspness as the C++ model reports it: graspness where objectness >= T and depth > 0."""
     with torch.no_grad():
         y = model(torch.from_numpy(crop4(x)))
-    g = y[:, 0] * (y[:, 1] >= 0.5).float() * (torch.from_numpy(crop4(x))[:, 0] > 0).float()
+    g = (y[:, 0] * (y[:, 1] >= OBJECTNESS_THRESHOLD[0]).float() *
+         (torch.from_numpy(crop4(x))[:, 0] > 0).float())
     return g.numpy()
 
 
@@ -231,8 +237,16 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--opset", type=int, default=11)
     ap.add_argument("--fixture", help="prefix of the fixture NPY files to write")
+    ap.add_argument("--select", choices=["mae", "auroc"], default="auroc",
+                    help="the validation figure that picks the epoch kept")
+    ap.add_argument("--init", help="a state dict (.pt) written by an earlier run to start from")
+    ap.add_argument("--graspness_everywhere", action="store_true",
+                    help="graspness loss on every pixel with depth, not only on objects")
+    ap.add_argument("--objectness_threshold", type=float, default=0.5,
+                    help="validation: graspness counts where objectness >= this (0: everywhere)")
     args = ap.parse_args()
 
+    OBJECTNESS_THRESHOLD[0] = args.objectness_threshold
     torch.manual_seed(args.seed)
     torch.set_num_threads(args.threads)
     rng = np.random.default_rng(args.seed)
@@ -247,6 +261,8 @@ def main():
           f"{ {k: sum(len(s[0]) for s in v) for k, v in val.items()} }; load {time.time()-t0:.0f} s",
           flush=True)
     model = GraspnessFcn()
+    if args.init:
+        model.load_state_dict(torch.load(args.init))
     opt = torch.optim.Adam(model.parameters(), lr=args.lr)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=args.epochs)
     best, best_state, history = None, None, []
@@ -255,7 +271,7 @@ def main():
         model.train()
         tot, n = 0.0, 0
         for x, g, m in batches(train, args.batch, (args.crop_h, args.crop_w), rng):
-            loss, _, _ = loss_fn(model.forward_logits(x), x, g, m)
+            loss, _, _ = loss_fn(model.forward_logits(x), x, g, m, args.graspness_everywhere)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -263,7 +279,11 @@ def main():
             n += len(x)
         sched.step()
         metrics = {name: evaluate(model, s) for name, s in val.items()}
-        score = np.mean([v["mae"] for v in metrics.values()])
+        # Lower is better: the mean MAE, or 1 - the mean AUROC (--select auroc).
+        if args.select == "auroc":
+            score = 1.0 - np.mean([v["auroc"] for v in metrics.values()])
+        else:
+            score = np.mean([v["mae"] for v in metrics.values()])
         history.append({"epoch": epoch + 1, "loss": tot / n, "val": metrics,
                         "minutes": (time.time() - t_train) / 60})
         print(json.dumps(history[-1]), flush=True)
@@ -273,6 +293,7 @@ def main():
         if (time.time() - t_train) / 60 * (epoch + 2) / (epoch + 1) > args.minutes:
             break
     model.load_state_dict(best_state)
+    torch.save(best_state, os.path.splitext(args.out)[0] + ".pt")  # for --init; not shipped
     final = {name: evaluate(model, s) for name, s in val.items()}
     export(model, args.out, args.opset)
     if args.fixture:

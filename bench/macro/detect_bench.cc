@@ -3,9 +3,10 @@
 // detect: the speed of Scene::Detect-style detection with 1024 seeds, split by stage (seeds,
 // detector build, candidates, collision, NMS). Workload: simulated test-seen scene 100 mapped
 // from view 0 and a 10-step ring walk (seed 0; --quick 3 steps) with the ground-truth graspness
-// model, 640×360 frames; on its reconstructed mesh with T = 0 so that farthest-point sampling
-// always takes 1024 seeds, and on the true mesh with ground-truth graspness (DetectGrasps), each
-// --repeats times (default 7); medians.
+// model, 640×360 frames; Scene::Detect on its reconstructed mesh (reusing the scene's ray scene)
+// with T = 0 so that farthest-point sampling always takes 1024 seeds, and DetectGrasps on the
+// true mesh with ground-truth graspness (building its own), each --repeats times (default 7);
+// medians.
 //
 // detect-quality: AP / AP0.8 / AP0.4 under the graspnetAPI and the 5-per-object protocols after
 // 1, 11 and 64 views of a ring walk from view 0 (seed 0), on --scenes (default five per test
@@ -15,6 +16,7 @@
 // (graspness predicted by the same model on depth rendered from the reconstructed mesh at the
 // observed views).
 #include <algorithm>
+#include <functional>
 #include <map>
 #include <memory>
 #include <ostream>
@@ -103,16 +105,17 @@ void PrintTimings(std::ostream& out, const std::string& mesh,
        {"repeats", std::to_string(runs.size())}});
 }
 
-absl::Status TimeDetection(std::ostream& out, const std::string& what,
-                           std::shared_ptr<const TriangleMesh> mesh,
-                           const grasp::DetectionConfig& config, int repeats) {
+using DetectFn = std::function<absl::StatusOr<grasp::GraspGroup>(grasp::DetectionStats*)>;
+
+absl::Status TimeDetection(std::ostream& out, const std::string& what, const DetectFn& detect,
+                           int repeats) {
   std::vector<grasp::DetectionStats> runs;
   for (int r = 0; r < repeats; ++r) {
     grasp::DetectionStats stats;
-    NGF_RETURN_IF_ERROR(grasp::DetectGrasps(mesh, config, &stats).status());
+    NGF_RETURN_IF_ERROR(detect(&stats).status());
     runs.push_back(stats);
-    out << absl::StrFormat("  %s run %d: %.1f ms (%d seeds, %d grasps)\n", what, r, stats.total_ms,
-                           stats.detect.seeds, stats.detect.grasps);
+    out << absl::StrFormat("  %s run %d: %.1f ms (%d seeds, %d grasps)\n", what, r,
+                           stats.total_ms, stats.detect.seeds, stats.detect.grasps);
   }
   PrintTimings(out, what, runs);
   return absl::OkStatus();
@@ -256,9 +259,13 @@ absl::Status RunDetectBench(const BenchOptions& options, std::ostream& out) {
                          walk.size(), setup.ElapsedSeconds(), scene->mesh()->num_faces());
   grasp::DetectionConfig all_vertices;
   all_vertices.seeds.threshold = 0;  // always 1024 seeds
-  NGF_RETURN_IF_ERROR(TimeDetection(out, "reconstructed", scene->mesh(), all_vertices, repeats));
+  NGF_RETURN_IF_ERROR(TimeDetection(
+      out, "reconstructed",
+      [&](grasp::DetectionStats* st) { return scene->Detect(all_vertices, st); }, repeats));
   NGF_ASSIGN_OR_RETURN(const auto true_mesh, sim::GroundTruthGraspnessMesh(*s.world, *s.truth));
-  return TimeDetection(out, "true", true_mesh, grasp::DetectionConfig{}, repeats);
+  return TimeDetection(
+      out, "true",
+      [&](grasp::DetectionStats* st) { return grasp::DetectGrasps(true_mesh, {}, st); }, repeats);
 }
 
 absl::Status RunDetectQualityBench(const BenchOptions& options, std::ostream& out) {

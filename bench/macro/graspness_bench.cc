@@ -1,5 +1,6 @@
 // `ngf bench graspness` (issue 12): the view-graspness models' speed and quality.
 //
+// --model FILE.onnx and --objectness T evaluate another network or objectness threshold.
 // Speed: Predict (input preparation + network + masking) on sensor frames of simulated scene 100
 // at 160×90 (planning) and 320×180 (mapping), and 640×360 (mapping's default sensor, which the
 // ONNX model decimates to its 320-wide working resolution), for the ONNX and the geometric
@@ -46,10 +47,21 @@ struct NamedModel {
   std::shared_ptr<const graspness::GraspnessModel> model;
 };
 
-absl::StatusOr<std::vector<NamedModel>> Models() {
+// The ONNX model (--model FILE, default the shipped one; --objectness T its objectness
+// threshold) and the geometric model.
+absl::StatusOr<std::vector<NamedModel>> Models(const BenchOptions& o) {
   std::vector<NamedModel> models;
+  graspness::OnnxGraspnessConfig config;
+  if (auto it = o.extra.find("objectness"); it != o.extra.end()) {
+    if (!absl::SimpleAtod(it->second, &config.objectness_threshold)) {
+      return InvalidArgument("--objectness=", it->second, ": not a number");
+    }
+  }
+  auto model = o.extra.find("model");
+  const std::string path =
+      model == o.extra.end() ? graspness::DefaultGraspnessModelPath() : model->second;
   NGF_ASSIGN_OR_RETURN(std::shared_ptr<const graspness::GraspnessModel> onnx,
-                       graspness::OnnxGraspnessModel::Load(graspness::DefaultGraspnessModelPath()));
+                       graspness::OnnxGraspnessModel::Load(path, config));
   NGF_ASSIGN_OR_RETURN(std::shared_ptr<const graspness::GraspnessModel> geometric,
                        graspness::GeometricGraspnessModel::Create());
   models.push_back({"onnx", onnx});
@@ -216,7 +228,7 @@ absl::Status MeasureQuality(const BenchOptions& o, const std::vector<NamedModel>
 }  // namespace
 
 absl::Status RunGraspnessBench(const BenchOptions& options, std::ostream& out) {
-  NGF_ASSIGN_OR_RETURN(const std::vector<NamedModel> models, Models());
+  NGF_ASSIGN_OR_RETURN(const std::vector<NamedModel> models, Models(options));
   NGF_RETURN_IF_ERROR(TimeModels(options, models, out));
   if (options.extra.count("data")) NGF_RETURN_IF_ERROR(MeasureQuality(options, models, out));
   return absl::OkStatus();

@@ -90,7 +90,7 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        "graspness models per view at 160x90 / 320x180 / 640x360; --data DIR: MAE and AUROC per "
        "test split",
        RunGraspnessBench,
-       {"repeats", "data"},
+       {"repeats", "data", "model", "objectness"},
        {}},
       {"detect",
        "grasp detection with 1024 seeds on a reconstructed and on the true mesh, by stage",

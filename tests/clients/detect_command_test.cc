@@ -61,6 +61,54 @@ TEST(DetectCommandTest, MapsDetectsAndWritesGraspsInBothFrames) {
   EXPECT_LT((back[0].t - (*grasps)[0].t).norm(), 1e-6);
 }
 
+// A GraspNet-1Billion folder (here one ngf exports) as input: its RealSense views with their
+// camera poses, scored against its annotations.
+TEST(DetectCommandTest, RunsOnAGraspNetFolder) {
+  const std::string dir = ::ngf::testing::MakeTempDir();
+  const std::string root = dir + "/graspnet";
+  const RunResult exported = ::ngf::testing::RunCli(
+      RunSimCommand, {"sim", "export-graspnet", "--objects", ::ngf::testing::ObjectsDir(),
+                      "--scene", "100", "--views", "0,1", "--downsample", "4", "--root", root});
+  ASSERT_EQ(exported.code, 0) << exported.err;
+  const RunResult r = RunDetect({"--graspnet",
+                                 root,
+                                 "--scene",
+                                 "100",
+                                 "--views",
+                                 "0,1",
+                                 "--downsample",
+                                 "1",
+                                 "--graspness",
+                                 "geometric",
+                                 "--iterations-first",
+                                 "60",
+                                 "--iterations",
+                                 "20",
+                                 "--rays",
+                                 "800",
+                                 "--threshold",
+                                 "0",
+                                 "--seeds",
+                                 "64",
+                                 "--eval",
+                                 "--camera-view",
+                                 "1",
+                                 "--frame",
+                                 "camera",
+                                 "--out",
+                                 dir});
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("GraspNet scene 100"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("graspnetAPI"), std::string::npos) << r.out;  // the score line
+  auto grasps = grasp::ReadGraspNpy(dir + "/grasps.npy");
+  ASSERT_TRUE(grasps.ok()) << grasps.status();
+  // A view the folder does not have is named.
+  const RunResult missing = RunDetect({"--graspnet", root, "--scene", "100", "--views", "7",
+                                       "--graspness", "geometric", "--out", dir});
+  EXPECT_NE(missing.code, 0);
+  EXPECT_NE(missing.err.find("0007"), std::string::npos) << missing.err;
+}
+
 TEST(DetectCommandTest, BadFlagsAndFilesAreNamed) {
   const std::string dir = ::ngf::testing::MakeTempDir();
   RunResult r = RunDetect({"--frame", "gripper", "--views", "0", "--out", dir});

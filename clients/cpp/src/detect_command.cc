@@ -44,7 +44,8 @@ constexpr char kUsage[] =
     "  the table frame, or with --frame camera in the camera frame of view --camera-view,\n"
     "  default the last mapped view), grasps.ply (scene mesh + the best --ply-grasps (50)\n"
     "  grippers) and mesh_graspness.ply. --eval scores the grasps (simulated scene, or\n"
-    "  GraspNet folder with annotations: view --camera-view) with the graspnetAPI and the\n"
+    "  GraspNet folder with annotations: view --camera-view, models --models auto|dataset|\n"
+    "  library as in ngf eval) with the graspnetAPI and the\n"
     "  5-per-object protocols; --ceiling (simulated scenes) also detects on the true mesh\n"
     "  with ground-truth graspness and scores that: the detector's ceiling.\n";
 
@@ -57,6 +58,7 @@ FlagSpecs DetectFlags() {
                       {"load", StringFlag()},
                       {"graspnet", StringFlag()},
                       {"camera", StringFlag()},
+                      {"models", StringFlag()},
                       {"frame", StringFlag()},
                       {"camera-view", IntFlag(0, 255)},
                       {"threshold", NumberFlag(0, 1)},
@@ -213,8 +215,10 @@ absl::StatusOr<eval::EvalScene> TruthForEval(const Args& args, const DetectSourc
   if (src.sim) return eval::EvalScene::FromSimWorld(*src.sim->world);
   if (src.graspnet) {
     NGF_ASSIGN_OR_RETURN(const int64_t v, args.GetInt("camera-view", src.views.back()));
-    return eval::EvalScene::FromGraspNetView(*src.graspnet, static_cast<int>(v),
-                                             eval::DatasetMeshLoader(src.graspnet_root));
+    std::string models_from;
+    NGF_ASSIGN_OR_RETURN(const eval::MeshLoader loader,
+                         GraspNetMeshLoader(args, src.graspnet_root, &models_from));
+    return eval::EvalScene::FromGraspNetView(*src.graspnet, static_cast<int>(v), loader);
   }
   return InvalidArgument(
       "--eval needs the truth: a simulated scene (--scene) or a GraspNet folder");

@@ -102,27 +102,11 @@ absl::StatusOr<Prepared> Prepare(const Args& args) {
     NGF_ASSIGN_OR_RETURN(p.view, GetNonNegativeInt(args, "view"));
     auto reader = io::GraspNetSceneReader::Open(root, p.scene_id, camera);
     if (!reader.ok()) return Annotate(reader.status(), "--graspnet-root");
-    const std::string models = args.GetString("models", "auto");
-    bool use_dataset = false;
-    if (models == "auto") {
-      use_dataset = std::filesystem::is_directory(root + "/models");
-    } else if (models == "dataset") {
-      use_dataset = true;
-    } else if (models != "library") {
-      return InvalidArgument("--models must be auto, dataset or library, got '", models, "'");
-    }
-    eval::MeshLoader loader;
-    if (use_dataset) {
-      loader = eval::DatasetMeshLoader(root);
-      p.source = absl::StrFormat("%s (models from %s/models)",
-                                 io::GraspNetCameraDir(root, p.scene_id, camera), root);
-    } else {
-      NGF_ASSIGN_OR_RETURN(std::shared_ptr<sim::ObjectLibrary> library,
-                           sim::ObjectLibrary::Load(ResolveObjectsDir(args)));
-      loader = eval::LibraryMeshLoader(library);
-      p.source = absl::StrFormat("%s (models from the ngf library %s)",
-                                 io::GraspNetCameraDir(root, p.scene_id, camera), library->dir());
-    }
+    std::string models_from;
+    NGF_ASSIGN_OR_RETURN(const eval::MeshLoader loader,
+                         GraspNetMeshLoader(args, root, &models_from));
+    p.source = absl::StrFormat("%s (models from %s)",
+                               io::GraspNetCameraDir(root, p.scene_id, camera), models_from);
     NGF_ASSIGN_OR_RETURN(p.scene, eval::EvalScene::FromGraspNetView(*reader, p.view, loader));
     p.grasps_W = p.frame == "camera" ? grasps.Transformed(*p.scene.camera_pose()) : grasps;
     return p;

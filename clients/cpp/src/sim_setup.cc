@@ -1,5 +1,7 @@
 #include "ngf/cli/sim_setup.h"
 
+#include <filesystem>
+
 #include "ngf/cli/commands.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
@@ -72,6 +74,27 @@ io::Json SceneToJson(const sim::SimScene& scene, const sim::ObjectLibrary& libra
   }
   j["objects"] = io::Json(std::move(objects));
   return j;
+}
+
+absl::StatusOr<eval::MeshLoader> GraspNetMeshLoader(const Args& args, const std::string& root,
+                                                    std::string* from) {
+  const std::string models = args.GetString("models", "auto");
+  bool use_dataset = false;
+  if (models == "auto") {
+    use_dataset = std::filesystem::is_directory(root + "/models");
+  } else if (models == "dataset") {
+    use_dataset = true;
+  } else if (models != "library") {
+    return InvalidArgument("--models must be auto, dataset or library, got '", models, "'");
+  }
+  if (use_dataset) {
+    *from = root + "/models";
+    return eval::DatasetMeshLoader(root);
+  }
+  NGF_ASSIGN_OR_RETURN(std::shared_ptr<sim::ObjectLibrary> library,
+                       sim::ObjectLibrary::Load(ResolveObjectsDir(args)));
+  *from = "the ngf library " + library->dir();
+  return eval::LibraryMeshLoader(library);
 }
 
 }  // namespace ngf::cli

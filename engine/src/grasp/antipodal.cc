@@ -33,16 +33,26 @@ double ScanFriction(double required, absl::Span<const double> list) {
 }
 
 absl::StatusOr<std::shared_ptr<const ContactSurface>> ContactSurface::Create(
-    std::shared_ptr<const TriangleMesh> mesh) {
+    std::shared_ptr<const TriangleMesh> mesh, std::shared_ptr<const geometry::RayScene> scene) {
   if (mesh == nullptr || mesh->faces.empty()) {
     return InvalidArgument("contact surface needs a mesh with faces");
   }
   auto s = std::make_shared<ContactSurface>();
   s->mesh_ = mesh;
-  TriangleMesh with_normals = *mesh;
-  geometry::ComputeVertexNormals(&with_normals);
-  s->vertex_normals_ = std::move(with_normals.normals);  // for NormalAt() callers
-  NGF_ASSIGN_OR_RETURN(s->scene_, geometry::RayScene::FromMesh(mesh));
+  if (mesh->normals.size() == mesh->num_vertices()) {
+    s->vertex_normals_ = mesh->normals;
+  } else {
+    TriangleMesh geometry_only;
+    geometry_only.vertices = mesh->vertices;
+    geometry_only.faces = mesh->faces;
+    geometry::ComputeVertexNormals(&geometry_only);
+    s->vertex_normals_ = std::move(geometry_only.normals);  // for NormalAt() callers
+  }
+  if (scene != nullptr) {
+    s->scene_ = std::move(scene);
+  } else {
+    NGF_ASSIGN_OR_RETURN(s->scene_, geometry::RayScene::FromMesh(mesh));
+  }
   return std::shared_ptr<const ContactSurface>(s);
 }
 

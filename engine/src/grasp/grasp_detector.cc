@@ -143,14 +143,15 @@ GraspDetector::GraspDetector(const GraspDetectorConfig& config, std::unique_ptr<
 GraspDetector::~GraspDetector() = default;
 
 absl::StatusOr<std::unique_ptr<GraspDetector>> GraspDetector::Create(
-    std::shared_ptr<const TriangleMesh> mesh_W, const GraspDetectorConfig& config) {
+    std::shared_ptr<const TriangleMesh> mesh_W, const GraspDetectorConfig& config,
+    std::shared_ptr<const geometry::RayScene> rays) {
   NGF_RETURN_IF_ERROR(config.Validate());
   if (mesh_W == nullptr || mesh_W->num_faces() == 0) {
     return InvalidArgument("GraspDetector: the mesh is empty");
   }
   auto impl = std::make_unique<Impl>();
   impl->mesh = mesh_W;
-  NGF_ASSIGN_OR_RETURN(impl->surface, ContactSurface::Create(mesh_W));
+  NGF_ASSIGN_OR_RETURN(impl->surface, ContactSurface::Create(mesh_W, std::move(rays)));
   // Collision points: area-uniform samples, the table's (near z = 0) left to the analytic check.
   const double area = geometry::SurfaceArea(*mesh_W);
   const size_t n = static_cast<size_t>(
@@ -379,7 +380,8 @@ absl::Status DetectionConfig::Validate() const {
 }
 
 absl::StatusOr<GraspGroup> DetectGrasps(std::shared_ptr<const TriangleMesh> mesh_W,
-                                        const DetectionConfig& config, DetectionStats* stats) {
+                                        const DetectionConfig& config, DetectionStats* stats,
+                                        std::shared_ptr<const geometry::RayScene> rays) {
   Timer total;
   DetectionStats s;
   NGF_RETURN_IF_ERROR(config.Validate());
@@ -391,7 +393,7 @@ absl::StatusOr<GraspGroup> DetectGrasps(std::shared_ptr<const TriangleMesh> mesh
   if (!seeds.empty()) {
     stage.Reset();
     NGF_ASSIGN_OR_RETURN(const std::unique_ptr<GraspDetector> detector,
-                         GraspDetector::Create(std::move(mesh_W), config.detector));
+                         GraspDetector::Create(std::move(mesh_W), config.detector, std::move(rays)));
     s.build_ms = stage.ElapsedMs();
     grasps = detector->Detect(seeds, &s.detect);
   }

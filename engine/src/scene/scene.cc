@@ -115,8 +115,8 @@ absl::Status Scene::ExtractAndSwapMesh(mapping::FieldMeshStats* mesh_stats, doub
   {
     std::lock_guard<std::mutex> lock(mesh_mu_);
     mesh_ = shared;
+    ray_scene_.Set(rs);
   }
-  ray_scene_.Set(rs);
   mapper_->set_surface_guide(config_.surface_guided ? rs : nullptr);
   *embree_ms = t.ElapsedMs();
   return absl::OkStatus();
@@ -143,12 +143,18 @@ std::shared_ptr<const TriangleMesh> Scene::mesh() const {
 
 absl::StatusOr<grasp::GraspGroup> Scene::Detect(const grasp::DetectionConfig& config,
                                                 grasp::DetectionStats* stats) const {
-  std::shared_ptr<const TriangleMesh> m = mesh();
+  std::shared_ptr<const TriangleMesh> m;
+  std::shared_ptr<const geometry::RayScene> rays;
+  {
+    std::lock_guard<std::mutex> lock(mesh_mu_);  // the mesh and its ray scene, swapped together
+    m = mesh_;
+    rays = ray_scene_.Get();
+  }
   if (m == nullptr || m->num_faces() == 0) {
     return absl::FailedPreconditionError(
         "Scene::Detect: the scene has no mesh yet (observe a view first)");
   }
-  return grasp::DetectGrasps(std::move(m), config, stats);
+  return grasp::DetectGrasps(std::move(m), config, stats, std::move(rays));
 }
 
 TriangleMesh Scene::ExportMesh(MeshColoring coloring) const {

@@ -54,9 +54,12 @@ double ScanFriction(double required, absl::Span<const double> list);
 // Immutable, thread-safe.
 class ContactSurface {
  public:
-  // Builds the ray scene and smooth vertex normals of `mesh`.
+  // Builds the ray scene and smooth vertex normals of `mesh` (its own normals when it has
+  // them). `scene`, when given, must be the ray scene of this very mesh (RayScene::FromMesh,
+  // e.g. the one a Scene already holds); it is used instead of building another.
   static absl::StatusOr<std::shared_ptr<const ContactSurface>> Create(
-      std::shared_ptr<const TriangleMesh> mesh);
+      std::shared_ptr<const TriangleMesh> mesh,
+      std::shared_ptr<const geometry::RayScene> scene = nullptr);
 
   // Closes the jaws for each grasp i (centres, unit closing axes and openings
   // in the object frame). `out` is resized.

@@ -36,6 +36,7 @@
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
 #include "ngf/core/triangle_mesh.h"
+#include "ngf/geometry/ray_caster.h"
 #include "ngf/grasp/grasp.h"
 #include "ngf/grasp/grasp_seeds.h"
 #include "ngf/grasp/nms.h"
@@ -77,10 +78,11 @@ struct DetectStats {
 
 class GraspDetector {
  public:
-  // Builds the ray scene and the collision points of `mesh_W`. InvalidArgument for an invalid
-  // config or an empty/invalid mesh.
+  // Builds the ray scene (unless `rays` is given: the ray scene of this very mesh) and the
+  // collision points of `mesh_W`. InvalidArgument for an invalid config or an empty mesh.
   static absl::StatusOr<std::unique_ptr<GraspDetector>> Create(
-      std::shared_ptr<const TriangleMesh> mesh_W, const GraspDetectorConfig& config = {});
+      std::shared_ptr<const TriangleMesh> mesh_W, const GraspDetectorConfig& config = {},
+      std::shared_ptr<const geometry::RayScene> rays = nullptr);
   ~GraspDetector();
 
   // The grasps of `seeds` (in W), sorted by score, highest first. No seeds give an empty group.
@@ -119,10 +121,12 @@ struct DetectionStats {
 };
 
 // Grasps in the mesh's frame (W), sorted by score. No vertex at or above the threshold gives an
-// empty group. The errors of SampleGraspSeeds and GraspDetector::Create.
+// empty group. `rays`: the mesh's ray scene when the caller has one (GraspDetector::Create).
+// The errors of SampleGraspSeeds and GraspDetector::Create.
 absl::StatusOr<GraspGroup> DetectGrasps(std::shared_ptr<const TriangleMesh> mesh_W,
                                         const DetectionConfig& config = {},
-                                        DetectionStats* stats = nullptr);
+                                        DetectionStats* stats = nullptr,
+                                        std::shared_ptr<const geometry::RayScene> rays = nullptr);
 
 }  // namespace ngf::grasp
 

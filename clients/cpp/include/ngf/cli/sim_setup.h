@@ -8,6 +8,7 @@
 
 #include "absl/status/statusor.h"
 #include "ngf/cli/args.h"
+#include "ngf/eval/eval_scene.h"
 #include "ngf/io/json.h"
 #include "ngf/sim/rgbd_sensor.h"
 #include "ngf/sim/scene_generator.h"
@@ -29,6 +30,12 @@ struct SimSetup {
   double generate_s = 0;
 };
 absl::StatusOr<SimSetup> SetUpScene(const Args& args);
+
+// The object meshes of a GraspNet folder's annotations, by --models auto|dataset|library
+// (default auto: ROOT/models when it exists, else the ngf object library, --objects DIR).
+// `from` receives a description of the source for messages.
+absl::StatusOr<eval::MeshLoader> GraspNetMeshLoader(const Args& args, const std::string& root,
+                                                    std::string* from);
 
 // Flags: --downsample F (default `default_downsample`), --no-noise, --sensor-seed N.
 absl::StatusOr<sim::SensorConfig> SensorConfigFromArgs(const Args& args,
