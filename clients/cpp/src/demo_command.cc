@@ -14,6 +14,9 @@
 #include "ngf/cli/sim_setup.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
+#include "ngf/eval/detection_score.h"
+#include "ngf/eval/eval_scene.h"
+#include "ngf/grasp/grasp.h"
 #include "ngf/io/file.h"
 #include "ngf/io/image_io.h"
 #include "ngf/io/ply.h"
@@ -80,9 +83,24 @@ int RunDemoCommand(int argc, char** argv) {
     return fail(st);
   }
   if (auto st = scene->Save(out + "/scene.ngfscene"); !st.ok()) return fail(st);
+  // Grasps on the field's mesh, scored against the simulator's truth.
+  grasp::DetectionStats detect_stats;
+  auto grasps = scene->Detect({}, &detect_stats);
+  if (!grasps.ok()) return fail(grasps.status());
+  for (auto st : {grasp::WriteGraspNpy(out + "/grasps.npy", *grasps),
+                  WriteGraspsPly(out + "/grasps.ply", *scene, *grasps, 50)}) {
+    if (!st.ok()) return fail(st);
+  }
+  auto truth = eval::EvalScene::FromSimWorld(*setup.world);
+  if (!truth.ok()) return fail(truth.status());
+  auto score = eval::ScoreDetection(*truth, *grasps);
+  if (!score.ok()) return fail(score.status());
+  std::cout << absl::StrFormat("  detect: %d seeds, %d grasps in %.0f ms; %s\n",
+                               detect_stats.detect.seeds, grasps->size(), detect_stats.total_ms,
+                               eval::FormatDetectionScore(*score));
   std::cout << absl::StrFormat(
       "  wrote %s/mesh_graspness.ply (%d triangles), mesh_rgb.ply, scene.ply, scene.ngfscene,\n"
-      "  sensor_*.png and view_*_{depth,rgb,graspness}.png\n",
+      "  grasps.npy, grasps.ply, sensor_*.png and view_*_{depth,rgb,graspness}.png\n",
       out, scene->mesh() ? scene->mesh()->num_faces() : 0);
   std::cout << absl::StrFormat("ngf demo: done in %.1f s, outputs in %s/\n", total.ElapsedSeconds(),
                                out);

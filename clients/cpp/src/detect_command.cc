@@ -3,6 +3,7 @@
 // grasps as a graspnetAPI .npy and a PLY of gripper meshes over the scene mesh.
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,13 +15,10 @@
 #include "ngf/core/timer.h"
 #include "ngf/eval/detection_score.h"
 #include "ngf/eval/eval_scene.h"
-#include "ngf/geometry/mesh_ops.h"
-#include "ngf/grasp/gripper.h"
 #include "ngf/graspness/geometric_model.h"
 #include "ngf/graspness/onnx_model.h"
 #include "ngf/io/file.h"
 #include "ngf/io/graspnet_scene.h"
-#include "ngf/io/ply.h"
 #include "ngf/scene/scene.h"
 #include "ngf/sim/ground_truth_mesh.h"
 
@@ -194,19 +192,6 @@ absl::StatusOr<std::optional<SE3>> CameraFrame(const Args& args, const DetectSou
     return InvalidArgument("--frame camera of a loaded scene needs --camera-view N");
   }
   return std::optional<SE3>(src.view_poses.back());
-}
-
-absl::Status WriteGraspsPly(const std::string& path, const scene::Scene& scene,
-                            const grasp::GraspGroup& grasps, size_t max_grippers) {
-  const TriangleMesh mesh = scene.ExportMesh(scene::MeshColoring::kAppearance);
-  grasp::GripperMeshOptions options;
-  options.color = Rgb8{40, 200, 60};
-  const TriangleMesh grippers = grasp::GripperMeshes(grasps, max_grippers, options);
-  TriangleMesh plain = mesh;
-  plain.vertex_scalars.clear();
-  plain.normals.clear();
-  if (!plain.has_colors()) plain.colors.assign(plain.num_vertices(), Rgb8{180, 180, 180});
-  return io::WritePly(path, geometry::Merge({&plain, &grippers}));
 }
 
 // The truth of the source for --eval: the simulated world, or view --camera-view of a GraspNet

@@ -9,6 +9,8 @@
 #include "absl/strings/str_split.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
+#include "ngf/geometry/mesh_ops.h"
+#include "ngf/grasp/gripper.h"
 #include "ngf/graspness/geometric_model.h"
 #include "ngf/graspness/onnx_model.h"
 #include "ngf/io/file.h"
@@ -287,6 +289,18 @@ absl::StatusOr<MappingSession> RunMapping(const std::string& command, const Args
                          views.size(), m.result.map_s, m.result.map_s / views.size());
   if (opt.evaluate) PrintQuality(out, m.result);
   return m;
+}
+
+absl::Status WriteGraspsPly(const std::string& path, const scene::Scene& scene,
+                            const grasp::GraspGroup& grasps_W, size_t max_grippers) {
+  TriangleMesh plain = scene.ExportMesh(scene::MeshColoring::kAppearance);
+  plain.vertex_scalars.clear();
+  plain.normals.clear();
+  if (!plain.has_colors()) plain.colors.assign(plain.num_vertices(), Rgb8{180, 180, 180});
+  grasp::GripperMeshOptions options;
+  options.color = Rgb8{40, 200, 60};
+  const TriangleMesh grippers = grasp::GripperMeshes(grasps_W, max_grippers, options);
+  return io::WritePly(path, geometry::Merge({&plain, &grippers}));
 }
 
 }  // namespace ngf::cli

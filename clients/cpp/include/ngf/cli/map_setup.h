@@ -71,6 +71,11 @@ absl::Status WriteMappingOutputs(const std::string& dir, const scene::Scene& sce
                                  const std::vector<int>& views,
                                  const scene::SimMappingResult& result);
 
+// Writes the scene's mesh (appearance colours) with the gripper meshes of the best
+// `max_grippers` of `grasps_W` as one PLY.
+absl::Status WriteGraspsPly(const std::string& path, const scene::Scene& scene,
+                            const grasp::GraspGroup& grasps_W, size_t max_grippers);
+
 }  // namespace ngf::cli
 
 #endif  // NGF_CLI_MAP_SETUP_H_
