@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages ngf builds and runs with. Idempotent: packages
 # already present are skipped by apt-get. Run as root (or with sudo available).
+# `setup.sh --tools` also installs what the offline tools need (PyTorch for
+# tools/train_graspness.py); the build, the tests and CI do not need it.
 set -euo pipefail
 
 PACKAGES=(
@@ -19,6 +21,10 @@ PACKAGES=(
   qemu-user  # tests: the default build on emulated older CPUs (no AVX, no AVX-512)
   libbenchmark-dev
 )
+
+if [ "${1:-}" = "--tools" ]; then
+  PACKAGES+=(python3-torch python3-numpy)  # tools/train_graspness.py (CPU training, ONNX export)
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
