@@ -147,6 +147,19 @@ TEST_F(EvalCommandTest, GraspNetFolderWithCameraFrameGrasps) {
   auto jf = io::Json::Parse(folder.out);
   ASSERT_TRUE(jf.ok()) << jf.status();
   EXPECT_EQ(*jf->GetString("frame"), "camera");
+  // The per-grasp records are in the input's (camera) frame, not the table's: the view's camera
+  // is far from the table origin, so the two differ by decimetres.
+  const grasp::GraspGroup in_camera = grasps_W_.Transformed(space->pose(view).inverse());
+  auto records = jf->GetArray("grasps");
+  ASSERT_TRUE(records.ok() && !(*records)->empty());
+  for (const io::Json& rec : **records) {
+    const size_t input = static_cast<size_t>(*rec.GetNumber("input_index"));
+    const auto* tt = &rec.Find("t")->as_array();
+    ASSERT_EQ(tt->size(), 3u);
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR((*tt)[a].as_number(), in_camera[input].t[a], 1e-6);
+    EXPECT_GT((in_camera[input].t - grasps_W_[input].t).norm(), 0.1);
+    EXPECT_NEAR(rec.Find("R")->as_array()[0].as_number(), in_camera[input].R(0, 0), 1e-6);
+  }
   // The same camera-frame dump on the simulated scene (crop in camera axes too).
   std::vector<std::string> args = SimArgs();
   args[1] = cam_path;

@@ -69,6 +69,7 @@ struct Prepared {
   int view = -1;  // -1: no view (sim scene in W)
   std::string source;
   std::string frame;
+  SE3 T_W_F;  // the input grasps' frame F (the camera with --frame camera; else identity)
 };
 
 absl::StatusOr<int> GetNonNegativeInt(const Args& args, const std::string& key) {
@@ -108,7 +109,8 @@ absl::StatusOr<Prepared> Prepare(const Args& args) {
     p.source = absl::StrFormat("%s (models from %s)",
                                io::GraspNetCameraDir(root, p.scene_id, camera), models_from);
     NGF_ASSIGN_OR_RETURN(p.scene, eval::EvalScene::FromGraspNetView(*reader, p.view, loader));
-    p.grasps_W = p.frame == "camera" ? grasps.Transformed(*p.scene.camera_pose()) : grasps;
+    if (p.frame == "camera") p.T_W_F = *p.scene.camera_pose();
+    p.grasps_W = grasps.Transformed(p.T_W_F);
     return p;
   }
 
@@ -131,7 +133,8 @@ absl::StatusOr<Prepared> Prepare(const Args& args) {
     return InvalidArgument("--view applies to simulated scenes only with --frame camera");
   }
   NGF_ASSIGN_OR_RETURN(p.scene, eval::EvalScene::FromSimWorld(*setup.world, options));
-  p.grasps_W = p.frame == "camera" ? grasps.Transformed(T_W_C) : grasps;
+  if (p.frame == "camera") p.T_W_F = T_W_C;
+  p.grasps_W = grasps.Transformed(p.T_W_F);
   return p;
 }
 
@@ -173,6 +176,7 @@ int RunEvalCommand(int argc, char** argv) {
 
   if (args.GetBool("json")) {
     eval::EvalJsonOptions json_options;
+    json_options.T_out_W = prepared->T_W_F.inverse();  // the records in the input's frame
     io::Json j = eval::FrameEvaluationToJson(*result, json_options);
     j["scene_id"] = prepared->scene_id;
     j["view"] = prepared->view;

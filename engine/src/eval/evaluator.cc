@@ -354,6 +354,7 @@ io::Json FrameEvaluationToJson(const FrameEvaluation& eval, const EvalJsonOption
     io::Json::Array list;
     for (size_t i = 0; i < eval.grasps.size() && i < options.max_grasps; ++i) {
       const GraspRecord& r = eval.grasps[i];
+      const grasp::Grasp out = r.grasp.Transformed(options.T_out_W);
       io::Json g;
       g["rank"] = static_cast<uint64_t>(i + 1);
       g["input_index"] = static_cast<uint64_t>(r.input_index);
@@ -365,8 +366,8 @@ io::Json FrameEvaluationToJson(const FrameEvaluation& eval, const EvalJsonOption
       g["depth"] = r.grasp.depth;
       io::Json::Array R, t;
       for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b < 3; ++b) R.push_back(r.grasp.R(a, b));
-        t.push_back(r.grasp.t[a]);
+        for (int b = 0; b < 3; ++b) R.push_back(out.R(a, b));
+        t.push_back(out.t[a]);
       }
       g["R"] = io::Json(std::move(R));
       g["t"] = io::Json(std::move(t));

@@ -168,12 +168,15 @@ struct EvalJsonOptions {
   bool include_precision = true;  // the top_k × |µ| table
   bool include_grasps = true;     // per-grasp records
   size_t max_grasps = 1000;
+  // The frame F the per-grasp R and t are written in, as T_F_W (the records are in W): e.g.
+  // the inverse camera pose when the input grasps were in a camera frame. Identity: W.
+  SE3 T_out_W;
 };
 // {"ap", "ap_0.4", "ap_0.8", "ap_per_mu": [...], "friction_coefficients",
 //  "top_k", "counts": {...}, "precision": [[...] per k], "grasps": [{"rank",
 //  "input_index", "object_index", "object_id", "score", "width", "depth",
-//  "height", "R" (row-major 9), "t", "collided", "empty", "num_inner_points",
-//  "contacts_found", "required_friction" (null when +inf), "friction"}]}
+//  "height", "R" (row-major 9), "t" (both in options.T_out_W's frame), "collided", "empty",
+//  "num_inner_points", "contacts_found", "required_friction" (null when +inf), "friction"}]}
 io::Json FrameEvaluationToJson(const FrameEvaluation& eval, const EvalJsonOptions& options = {});
 // A few readable lines: AP, AP0.8, AP0.4, counts, precision@{1,10,50} and the
 // first `max_grasps` grasps.
