@@ -120,6 +120,11 @@ TEST_F(EvalCommandTest, ErrorsNameTheFlag) {
   r = RunEval(args);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("row 4"), std::string::npos) << r.err;
+  // --lenient skips it, as graspnetAPI does, and says so.
+  args.push_back("--lenient");
+  r = RunEval(args);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("lenient: 1 rows skipped"), std::string::npos) << r.out;
 
   r = RunEval({"--help"});
   EXPECT_EQ(r.code, 0);

@@ -40,8 +40,14 @@ constexpr const char* kUsage =
     "  --top-k N        precision@k for k = 1..N (default 50)\n"
     "  --show N         top grasps listed in the text summary (default 10)\n"
     "  --json           print the evaluation as JSON (AP, counts, precision table, grasps)\n"
+    "  --lenient        read the file as graspnetAPI does (below) instead of refusing it\n"
     "FILE.npy is an (N,17) GraspNet grasp array (score, width, height, depth, R, t, object id).\n"
-    "Widths above 0.1 m are clipped; non-finite or non-orthonormal rows are rejected.\n";
+    "Widths above 0.1 m are clipped to 0.1 in both modes. By default (strict) one bad row\n"
+    "fails the whole file with an error naming the row and field: a NaN or inf entry, a\n"
+    "negative width, a reflected or non-orthonormal R. --lenient evaluates what graspnetAPI\n"
+    "would: rows with a NaN or inf are skipped, negative widths become 0, a reflected R keeps\n"
+    "its approach and closing columns (z = x cross y); it prints how many rows it skipped or\n"
+    "changed. Non-orthonormal rotations are refused in both modes.\n";
 
 // --scene takes any GraspNet-1Billion id with --graspnet-root, so its range is checked by the
 // simulated path (SetUpScene) or the folder reader.
@@ -57,7 +63,8 @@ FlagSpecs EvalFlags() {
                       {"per-object", IntFlag(1, 100000)},
                       {"top-k", IntFlag(1, 100000)},
                       {"show", IntFlag(0, 100000)},
-                      {"json", BoolFlag()}}});
+                      {"json", BoolFlag()},
+                      {"lenient", BoolFlag()}}});
 }
 
 int Fail(const absl::Status& st) { return FailCommand("eval", st); }
@@ -70,6 +77,7 @@ struct Prepared {
   std::string source;
   std::string frame;
   SE3 T_W_F;  // the input grasps' frame F (the camera with --frame camera; else identity)
+  grasp::LenientRepairs repairs;  // what --lenient changed
 };
 
 absl::StatusOr<int> GetNonNegativeInt(const Args& args, const std::string& key) {
@@ -83,9 +91,13 @@ absl::StatusOr<Prepared> Prepare(const Args& args) {
   if (!args.Has("scene")) return InvalidArgument("--scene ID is required");
   const std::string path = args.GetString("grasps", "");
   NGF_RETURN_IF_ERROR(io::CheckRegularFile(path, "--grasps"));
-  NGF_ASSIGN_OR_RETURN(grasp::GraspGroup grasps, grasp::ReadGraspNpy(path));
-
   Prepared p;
+  NGF_ASSIGN_OR_RETURN(grasp::GraspGroup grasps,
+                       grasp::ReadGraspNpy(path,
+                                           args.GetBool("lenient") ? grasp::GraspReadMode::kLenient
+                                                                   : grasp::GraspReadMode::kStrict,
+                                           &p.repairs));
+
   const bool folder = args.Has("graspnet-root");
   p.frame = args.GetString("frame", folder ? "camera" : "world");
   if (p.frame != "world" && p.frame != "camera") {
@@ -181,6 +193,13 @@ int RunEvalCommand(int argc, char** argv) {
     j["scene_id"] = prepared->scene_id;
     j["view"] = prepared->view;
     j["source"] = prepared->source;
+    if (args.GetBool("lenient")) {
+      io::Json l;
+      l["skipped_non_finite"] = static_cast<uint64_t>(prepared->repairs.skipped_non_finite);
+      l["widths_clipped"] = static_cast<uint64_t>(prepared->repairs.widths_clipped);
+      l["rotations_unreflected"] = static_cast<uint64_t>(prepared->repairs.rotations_unreflected);
+      j["lenient"] = std::move(l);
+    }
     j["frame"] = prepared->frame;
     j["grasps_file"] = args.GetString("grasps", "");
     j["max_grasps_per_object"] = config.max_grasps_per_object;
@@ -197,6 +216,13 @@ int RunEvalCommand(int argc, char** argv) {
       prepared->view >= 0 ? absl::StrFormat(", view %d", prepared->view) : std::string(),
       prepared->scene.num_objects(), args.GetString("grasps", ""), prepared->frame,
       config.max_grasps_per_object, config.top_k);
+  if (args.GetBool("lenient")) {
+    const grasp::LenientRepairs& l = prepared->repairs;
+    std::cout << absl::StrFormat(
+        "lenient: %d rows skipped (non-finite), %d widths clipped to 0, %d reflected rotations "
+        "read by their approach and closing axes\n",
+        l.skipped_non_finite, l.widths_clipped, l.rotations_unreflected);
+  }
   std::cout << eval::FormatEvaluationSummary(*result, static_cast<size_t>(*show));
   std::cout << absl::StrFormat("evaluated in %.3f s (scene set-up %.2f s)\n", eval_s, setup_s);
   return 0;

@@ -271,7 +271,34 @@ void GraspGroup::ClipWidths(double lo, double hi) {
   for (Grasp& g : grasps_) g.width = std::clamp(g.width, lo, hi);
 }
 
-absl::StatusOr<GraspGroup> ReadGraspNpy(const std::string& path) {
+bool RepairGraspRowLenient(GraspRow* row, LenientRepairs* repairs) {
+  for (double v : *row) {
+    if (!std::isfinite(v)) {
+      ++repairs->skipped_non_finite;
+      return false;
+    }
+  }
+  GraspRow& r = *row;
+  if (r[kColWidth] < 0) {
+    r[kColWidth] = 0;
+    ++repairs->widths_clipped;
+  }
+  Mat3d R;
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) R(a, b) = r[kColRotation + 3 * a + b];
+  }
+  if (R.determinant() < 0) {
+    const Vec3d z = R.col(0).cross(R.col(1));
+    for (int a = 0; a < 3; ++a) r[kColRotation + 3 * a + 2] = z[a];
+    ++repairs->rotations_unreflected;
+  }
+  return true;
+}
+
+absl::StatusOr<GraspGroup> ReadGraspNpy(const std::string& path, GraspReadMode mode,
+                                        LenientRepairs* repairs) {
+  LenientRepairs local;
+  LenientRepairs* counts = repairs != nullptr ? repairs : &local;
   NGF_ASSIGN_OR_RETURN(const std::string file, io::ReadFile(path));
   NGF_ASSIGN_OR_RETURN(const io::NpyHeader array, io::ParseNpyHeader(file, path));
   if (array.dtype != io::NpyDtype::kFloat64 && array.dtype != io::NpyDtype::kFloat32) {
@@ -299,6 +326,7 @@ absl::StatusOr<GraspGroup> ReadGraspNpy(const std::string& path) {
         std::memcpy(&row[c], elements + i * sizeof(double), sizeof(double));
       }
     }
+    if (mode == GraspReadMode::kLenient && !RepairGraspRowLenient(&row, counts)) continue;
     if (AppendRowIssues(row.data(), r, kMaxReportedIssues, &issues)) break;
     if (issues.empty()) grasps.push_back(Grasp::FromRow(row));
   }

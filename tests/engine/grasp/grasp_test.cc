@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "ngf/core/random.h"
+#include "ngf/grasp/approach_views.h"
 #include "ngf/io/npy.h"
 #include "testing/test_paths.h"
 
@@ -386,6 +387,52 @@ TEST(GraspNpyTest, RejectsBadShapeDtypeAndRows) {
   EXPECT_NE(nan.status().message().find("row 1 field width"), std::string::npos) << nan.status();
 
   EXPECT_FALSE(ReadGraspNpy(dir + "/missing.npy").ok());
+}
+
+}  // namespace
+}  // namespace ngf::grasp
+
+namespace ngf::grasp {
+namespace {
+
+// The rows strict reading refuses and lenient reading repairs as graspnetAPI reads them.
+TEST(GraspLenientTest, StrictRefusesWhatLenientRepairsOrSkips) {
+  GraspGroup g;
+  for (int i = 0; i < 5; ++i) {
+    Grasp x;
+    x.score = 1.0 - 0.1 * i;
+    x.width = 0.05;
+    x.depth = 0.02;
+    x.R = ViewpointToMatrix(Vec3d(0.1 * i, 0.2, -1.0), 0.3 * i);
+    x.t = Vec3d(0.01 * i, 0, 0.05);
+    g.Add(x);
+  }
+  std::vector<double> rows = g.ToArray();
+  rows[1 * kGraspRowLen + kColTranslation] = std::numeric_limits<double>::quiet_NaN();
+  rows[2 * kGraspRowLen + kColWidth] = -0.01;
+  for (int a = 0; a < 3; ++a) rows[3 * kGraspRowLen + kColRotation + 3 * a + 2] *= -1;  // reflect
+  const std::string dir = ::ngf::testing::MakeTempDir();
+  const std::string path = dir + "/bad.npy";
+  ASSERT_TRUE(io::WriteNpy(path, absl::Span<const double>(rows), {5, kGraspRowLen}).ok());
+  auto strict = ReadGraspNpy(path);
+  ASSERT_FALSE(strict.ok());
+  EXPECT_NE(strict.status().message().find("row 1"), std::string::npos) << strict.status();
+  LenientRepairs repairs;
+  auto lenient = ReadGraspNpy(path, GraspReadMode::kLenient, &repairs);
+  ASSERT_TRUE(lenient.ok()) << lenient.status();
+  EXPECT_EQ(lenient->size(), 4u);  // the NaN row is skipped
+  EXPECT_EQ(repairs.skipped_non_finite, 1u);
+  EXPECT_EQ(repairs.widths_clipped, 1u);
+  EXPECT_EQ(repairs.rotations_unreflected, 1u);
+  EXPECT_EQ((*lenient)[1].width, 0.0);                    // row 2, clipped
+  EXPECT_NEAR((*lenient)[2].R.determinant(), 1.0, 1e-9);  // row 3: a rotation again
+  EXPECT_EQ((*lenient)[2].R.col(0), g[3].R.col(0));       // with the same approach and closing axes
+  EXPECT_EQ((*lenient)[2].R.col(1), g[3].R.col(1));
+  EXPECT_EQ((*lenient)[3], g[4]);  // untouched rows stay bit-exact
+  // Non-orthonormal rotations are refused in both modes.
+  rows[4 * kGraspRowLen + kColRotation] = 2.0;
+  ASSERT_TRUE(io::WriteNpy(path, absl::Span<const double>(rows), {5, kGraspRowLen}).ok());
+  EXPECT_FALSE(ReadGraspNpy(path, GraspReadMode::kLenient).ok());
 }
 
 }  // namespace

@@ -175,10 +175,33 @@ class GraspGroup {
   std::vector<Grasp> grasps_;
 };
 
+// How ReadGraspNpy treats rows the validation policy refuses.
+enum class GraspReadMode {
+  kStrict,   // any bad row fails the whole file, naming the row and field (the default)
+  kLenient,  // first repaired as graspnetAPI reads them (RepairGraspRowLenient), then validated
+};
+
+// What lenient reading changed.
+struct LenientRepairs {
+  size_t skipped_non_finite = 0;     // rows with a NaN or ±inf entry, dropped
+  size_t widths_clipped = 0;         // negative widths set to 0 (graspnetAPI clips to [0, 0.1])
+  size_t rotations_unreflected = 0;  // det R < 0: z replaced by x × y (graspnetAPI uses only the
+                                     // approach and closing columns)
+  size_t total() const { return skipped_non_finite + widths_clipped + rotations_unreflected; }
+};
+
+// graspnetAPI's reading of one row: false (skip it) when an entry is not finite; otherwise a
+// negative width becomes 0 and a reflected rotation gets z = x × y. Other problems (a rotation
+// that is not orthonormal, sizes beyond the plausibility limits) are left for validation.
+bool RepairGraspRowLenient(GraspRow* row, LenientRepairs* repairs);
+
 // Reads an (N,17) .npy grasp dump (float64 or float32, C order; N may be 0)
-// and validates it (policy above). Errors name the path and, for bad rows, the
-// row index and field.
-absl::StatusOr<GraspGroup> ReadGraspNpy(const std::string& path);
+// and validates it (policy above; with kLenient after RepairGraspRowLenient, counting the
+// repairs in `repairs` when given). Errors name the path and, for bad rows, the row index and
+// field.
+absl::StatusOr<GraspGroup> ReadGraspNpy(const std::string& path,
+                                        GraspReadMode mode = GraspReadMode::kStrict,
+                                        LenientRepairs* repairs = nullptr);
 // Writes `grasps` as an (N,17) float64 C-order .npy (np.load-compatible,
 // graspnetAPI GraspGroup.save_npy layout). Does not validate.
 absl::Status WriteGraspNpy(const std::string& path, const GraspGroup& grasps);
