@@ -11,10 +11,10 @@
 // detect-quality: AP / AP0.8 / AP0.4 under the graspnetAPI and the 5-per-object protocols after
 // 1, 11 and 64 views of a ring walk from view 0 (seed 0), on --scenes (default five per test
 // split: 100-104, 130-134, 160-164), with the chosen graspness model (--graspness onnx|gt|
-// geometric, default onnx); beside it, per scene, the detector on the true mesh with ground-truth
-// graspness (the ceiling) and, after the last checkpoint, the Fig. 5 comparison sampler
-// (graspness predicted by the same model on depth rendered from the reconstructed mesh at the
-// observed views).
+// geometric, default onnx) and seed threshold (--threshold T, default 0.1); beside it, per
+// scene, the detector on the true mesh with ground-truth graspness (the ceiling) and, after the
+// last checkpoint, the Fig. 5 comparison sampler (graspness predicted by the same model on depth
+// rendered from the reconstructed mesh at the observed views).
 #include <algorithm>
 #include <functional>
 #include <map>
@@ -114,8 +114,8 @@ absl::Status TimeDetection(std::ostream& out, const std::string& what, const Det
     grasp::DetectionStats stats;
     NGF_RETURN_IF_ERROR(detect(&stats).status());
     runs.push_back(stats);
-    out << absl::StrFormat("  %s run %d: %.1f ms (%d seeds, %d grasps)\n", what, r,
-                           stats.total_ms, stats.detect.seeds, stats.detect.grasps);
+    out << absl::StrFormat("  %s run %d: %.1f ms (%d seeds, %d grasps)\n", what, r, stats.total_ms,
+                           stats.detect.seeds, stats.detect.grasps);
   }
   PrintTimings(out, what, runs);
   return absl::OkStatus();
@@ -189,7 +189,14 @@ absl::Status QualityScene(std::ostream& out, const BenchOptions& o,
                        space.RandomWalk(0, checkpoints.back() - 1, /*seed=*/0));
   NGF_ASSIGN_OR_RETURN(const auto model, QualityModel(o, s));
   NGF_ASSIGN_OR_RETURN(auto scene, scene::Scene::Create(scene::SceneConfig{}, model));
-  const grasp::DetectionConfig config;
+  grasp::DetectionConfig config;
+  if (auto it = o.extra.find("threshold"); it != o.extra.end()) {
+    double t = 0;
+    if (!absl::SimpleAtod(it->second, &t) || !(t >= 0 && t <= 1)) {
+      return InvalidArgument("--threshold=", it->second, ": must be a number in [0, 1]");
+    }
+    config.seeds.threshold = static_cast<float>(t);
+  }
   int mapped = 0;
   for (int n : checkpoints) {
     Timer t;

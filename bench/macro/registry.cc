@@ -100,7 +100,7 @@ const std::vector<BenchInfo>& AllBenchmarks() {
       {"detect-quality",
        "AP after 1/11/64 views per test split vs the ceiling and the Fig. 5 sampler",
        RunDetectQualityBench,
-       {"scenes", "graspness"},
+       {"scenes", "graspness", "threshold"},
        {}},
   };
   return kAll;

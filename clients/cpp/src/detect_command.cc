@@ -32,6 +32,7 @@ constexpr char kUsage[] =
     "       ngf detect --load FILE.ngfscene [--graspness onnx|geometric|none]\n"
     "  options: [--out DIR] [--frame table|camera] [--camera-view N] [--threshold T]\n"
     "           [--seeds N] [--cone DEG] [--no-nms] [--ply-grasps N] [--eval] [--ceiling]\n"
+    "           [--graspness-weight W] [--smooth-normals | --face-normals]\n"
     "  Maps the views (default: view 0 and a 10-step ring walk of simulated scene --scene;\n"
     "  with --graspnet the RealSense views LIST of a GraspNet-1Billion folder with their\n"
     "  camera poses, at 1/--downsample (default 2); with --load a saved scene as is),\n"
@@ -63,6 +64,9 @@ FlagSpecs DetectFlags() {
                       {"seeds", IntFlag(1, 1000000)},
                       {"cone", NumberFlag(0, 90)},
                       {"no-nms", BoolFlag()},
+                      {"smooth-normals", BoolFlag()},
+                      {"face-normals", BoolFlag()},
+                      {"graspness-weight", NumberFlag(0, 1)},
                       {"ply-grasps", IntFlag(0, 100000)},
                       {"eval", BoolFlag()},
                       {"ceiling", BoolFlag()}}});
@@ -77,6 +81,10 @@ absl::StatusOr<grasp::DetectionConfig> DetectionConfigFromArgs(const Args& args)
   NGF_ASSIGN_OR_RETURN(c.detector.approach_cone_deg,
                        args.GetDouble("cone", c.detector.approach_cone_deg));
   c.detector.apply_nms = !args.GetBool("no-nms");
+  if (args.GetBool("smooth-normals")) c.detector.smooth_contact_normals = true;
+  if (args.GetBool("face-normals")) c.detector.smooth_contact_normals = false;
+  NGF_ASSIGN_OR_RETURN(c.detector.graspness_weight,
+                       args.GetDouble("graspness-weight", c.detector.graspness_weight));
   NGF_RETURN_IF_ERROR(c.Validate());
   return c;
 }

@@ -66,8 +66,8 @@ Vec3f ContactSurface::NormalAt(uint32_t primitive_id, const Vec2f& uv) const {
 }
 
 void ContactSurface::CloseJaws(absl::Span<const Vec3f> centers, absl::Span<const Vec3f> axes,
-                               absl::Span<const float> openings,
-                               std::vector<JawContacts>* out) const {
+                               absl::Span<const float> openings, std::vector<JawContacts>* out,
+                               bool smooth_normals) const {
   const size_t n = std::min({centers.size(), axes.size(), openings.size()});
   out->assign(n, JawContacts{});
   // Ray 2i: jaw 0 from c − (w/2)y towards +y; ray 2i+1: jaw 1 from c + (w/2)y towards −y.
@@ -98,7 +98,7 @@ void ContactSurface::CloseJaws(absl::Span<const Vec3f> centers, absl::Span<const
         break;
       }
       c.point[k] = origins[r] + hits.t[r] * dirs[r];
-      c.normal[k] = hits.normal[r];
+      c.normal[k] = smooth_normals ? NormalAt(hits.primitive_id[r], hits.uv[r]) : hits.normal[r];
     }
     c.found = ok;
   }

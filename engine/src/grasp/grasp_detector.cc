@@ -199,7 +199,7 @@ void EvaluateGrid(const GraspSeed& seed, const GraspDetectorConfig& c,
     axes[k] = R.col(1).cast<float>();
   }
   std::vector<JawContacts> contacts;
-  surface.CloseJaws(centers, axes, openings, &contacts);
+  surface.CloseJaws(centers, axes, openings, &contacts, c.smooth_contact_normals);
   const double g = std::clamp(static_cast<double>(seed.graspness), 0.0, 1.0);
   const double graspness_factor = (1.0 - c.graspness_weight) + c.graspness_weight * g;
   for (size_t k = 0; k < count; ++k) {
@@ -392,8 +392,9 @@ absl::StatusOr<GraspGroup> DetectGrasps(std::shared_ptr<const TriangleMesh> mesh
   GraspGroup grasps;
   if (!seeds.empty()) {
     stage.Reset();
-    NGF_ASSIGN_OR_RETURN(const std::unique_ptr<GraspDetector> detector,
-                         GraspDetector::Create(std::move(mesh_W), config.detector, std::move(rays)));
+    NGF_ASSIGN_OR_RETURN(
+        const std::unique_ptr<GraspDetector> detector,
+        GraspDetector::Create(std::move(mesh_W), config.detector, std::move(rays)));
     s.build_ms = stage.ElapsedMs();
     grasps = detector->Detect(seeds, &s.detect);
   }

@@ -63,8 +63,12 @@ class ContactSurface {
 
   // Closes the jaws for each grasp i (centres, unit closing axes and openings
   // in the object frame). `out` is resized.
+  // `smooth_normals`: contact normals interpolated from the vertex normals (NormalAt) instead
+  // of the hit triangles' geometric normals (the default, exact on flat faces; smooth normals
+  // suit reconstructed meshes, whose facets are noisy).
   void CloseJaws(absl::Span<const Vec3f> centers, absl::Span<const Vec3f> axes,
-                 absl::Span<const float> openings, std::vector<JawContacts>* out) const;
+                 absl::Span<const float> openings, std::vector<JawContacts>* out,
+                 bool smooth_normals = false) const;
   JawContacts CloseJaws(const Vec3f& center, const Vec3f& axis, float opening) const;
 
   const TriangleMesh& mesh() const { return *mesh_; }

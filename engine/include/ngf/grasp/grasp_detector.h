@@ -44,18 +44,19 @@
 namespace ngf::grasp {
 
 struct GraspDetectorConfig {
-  double approach_cone_deg = 30.0;     // half-angle of the approach cone around the normal
-  double max_width_m = 0.10;           // jaw opening the jaws close from; widest grasp
-  double width_margin_m = 0.01;        // added to the contact distance (as the labels do)
-  double max_friction = 1.2;           // µ* above this rejects (graspnetAPI's largest µ)
-  double graspness_weight = 0.5;       // share of the score from the seed's graspness
-  double collision_spacing_m = 0.004;  // spacing of the mesh's collision points
-  double approach_corridor_m = 0.05;   // swept volume behind the palm that must be free
-  double table_clearance_m = 0.003;    // gripper boxes must stay this far above z = 0
-  int coarse_depth_index = 1;          // depth of the coarse pass (0.02 m); −1: no coarse pass
-  int refine_pairs = 16;               // (view, angle) pairs refined over the other depths
-  int max_collision_checks = 32;       // per seed, best candidates checked for collision
-  NmsOptions nms;                      // pose NMS of the seeds' grasps
+  double approach_cone_deg = 30.0;      // half-angle of the approach cone around the normal
+  double max_width_m = 0.10;            // jaw opening the jaws close from; widest grasp
+  double width_margin_m = 0.01;         // added to the contact distance (as the labels do)
+  bool smooth_contact_normals = false;  // contact normals from vertex normals (CloseJaws)
+  double max_friction = 1.2;            // µ* above this rejects (graspnetAPI's largest µ)
+  double graspness_weight = 0.5;        // share of the score from the seed's graspness
+  double collision_spacing_m = 0.004;   // spacing of the mesh's collision points
+  double approach_corridor_m = 0.05;    // swept volume behind the palm that must be free
+  double table_clearance_m = 0.003;     // gripper boxes must stay this far above z = 0
+  int coarse_depth_index = 1;           // depth of the coarse pass (0.02 m); −1: no coarse pass
+  int refine_pairs = 16;                // (view, angle) pairs refined over the other depths
+  int max_collision_checks = 32;        // per seed, best candidates checked for collision
+  NmsOptions nms;                       // pose NMS of the seeds' grasps
   bool apply_nms = true;
 
   // InvalidArgument naming the field for a non-finite or out-of-range value.
