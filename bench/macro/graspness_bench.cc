@@ -199,6 +199,10 @@ absl::Status MeasureQuality(const BenchOptions& o, const std::vector<NamedModel>
     }
   }
   for (auto& [split, by_model] : splits) {
+    if (by_model.empty() || by_model.at(models.front().name).truth.empty()) {
+      out << "  " << split << ": no pixels with depth, skipped\n";
+      continue;
+    }
     const std::vector<float>& all_truth = by_model.at(models.front().name).truth;
     std::vector<float> truth = all_truth;
     const size_t pixels = truth.size();

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "ngf/cli/commands.h"
+#include "ngf/cli/map_setup.h"
 #include "ngf/io/ply.h"
 #include "ngf/scene/scene.h"
 #include "testing/cli_runner.h"
@@ -90,6 +91,17 @@ TEST(MapCommandTest, BadFlagsAreUsageErrors) {
   r = RunMap({"--sdf-center", "many", "--views", "0"});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("sdf-center"), std::string::npos) << r.err;
+}
+
+TEST(MapCommandTest, RenderedGraspnessFlagReachesTheSceneConfig) {
+  auto with = Args::FromVector({"--rendered-graspness"}, MapFlags());
+  ASSERT_TRUE(with.ok()) << with.status();
+  auto c = SceneConfigFromArgs(*with);
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_TRUE(c->graspness_on_rendered_depth);
+  auto without = Args::FromVector({}, MapFlags());
+  ASSERT_TRUE(without.ok());
+  EXPECT_FALSE(SceneConfigFromArgs(*without)->graspness_on_rendered_depth);
 }
 
 }  // namespace

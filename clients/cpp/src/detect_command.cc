@@ -40,8 +40,9 @@ constexpr char kUsage[] =
     "  farthest-point sampled to N seeds (1024), per seed the best collision-free antipodal\n"
     "  grasp over the template views within DEG (30) of the normal x 12 angles x 4 depths,\n"
     "  pose NMS. Writes DIR (default ngf_detect_out)/grasps.npy (N x 17 graspnetAPI rows, in\n"
-    "  the table frame, or with --frame camera in the camera frame of view --camera-view,\n"
-    "  default the last mapped view), grasps.ply (scene mesh + the best --ply-grasps (50)\n"
+    "  the table frame, or with --frame camera in the camera frame of view --camera-view:\n"
+    "  the folder's view with --graspnet, else the perception-space view; default the last\n"
+    "  mapped view), grasps.ply (scene mesh + the best --ply-grasps (50)\n"
     "  grippers) and mesh_graspness.ply. --eval scores the grasps (simulated scene, or\n"
     "  GraspNet folder with annotations: view --camera-view, models --models auto|dataset|\n"
     "  library as in ngf eval) with the graspnetAPI and the\n"
@@ -174,7 +175,12 @@ absl::StatusOr<DetectSource> LoadSaved(const Args& args) {
   NGF_ASSIGN_OR_RETURN(src.scene, scene::Scene::Load(args.GetString("load", ""), model));
   std::cout << absl::StrFormat("ngf detect: loaded %s (%d views)\n", args.GetString("load", ""),
                                src.scene->num_views());
-  if (args.Has("scene") || args.GetBool("eval") || args.GetBool("ceiling")) {
+  if ((args.GetBool("eval") || args.GetBool("ceiling")) && !args.Has("scene")) {
+    return InvalidArgument(
+        "--eval and --ceiling of a loaded scene need --scene ID (the simulated "
+        "scene it was mapped from)");
+  }
+  if (args.Has("scene")) {
     NGF_ASSIGN_OR_RETURN(SimSetup setup, SetUpScene(args));  // the truth to score against
     src.sim = std::move(setup);
   }

@@ -47,7 +47,8 @@ constexpr const char* kUsage =
     "negative width, a reflected or non-orthonormal R. --lenient evaluates what graspnetAPI\n"
     "would: rows with a NaN or inf are skipped, negative widths become 0, a reflected R keeps\n"
     "its approach and closing columns (z = x cross y); it prints how many rows it skipped or\n"
-    "changed. Non-orthonormal rotations are refused in both modes.\n";
+    "changed (with --json, input_index then counts the rows kept). Non-orthonormal rotations\n"
+    "are refused in both modes.\n";
 
 // --scene takes any GraspNet-1Billion id with --graspnet-root, so its range is checked by the
 // simulated path (SetUpScene) or the folder reader.

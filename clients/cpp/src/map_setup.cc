@@ -174,6 +174,7 @@ absl::StatusOr<scene::SceneConfig> SceneConfigFromArgs(const Args& args) {
   m.num_slots = static_cast<int>(threads);
   c.mesh.voxel_size_m = static_cast<float>(voxel);
   NGF_RETURN_IF_ERROR(c.Validate());
+  c.graspness_on_rendered_depth = args.GetBool("rendered-graspness");
   return c;
 }
 
@@ -186,6 +187,9 @@ void PrintObserveLine(std::ostream& out, int step, int view, const scene::SceneO
       s.mapping.phase_a.seconds * 1e3, s.mapping.phase_a.first_loss, s.mapping.phase_a.last_loss,
       s.mapping.phase_b.iterations, s.mapping.phase_b.seconds * 1e3, s.mesh_ms, s.mesh.faces,
       s.embree_ms, s.total_ms);
+  if (!s.mapping.target_error.empty()) {
+    out << "  step " << step << ": no graspness target (" << s.mapping.target_error << ")\n";
+  }
 }
 
 void PrintQuality(std::ostream& out, const scene::SimMappingResult& r) {

@@ -49,6 +49,10 @@ absl::StatusOr<RgbdFrame> DecimateFrame(const RgbdFrame& frame, int factor) {
   NGF_RETURN_IF_ERROR(frame.Validate());
   RgbdFrame d;
   NGF_ASSIGN_OR_RETURN(d.intrinsics, frame.intrinsics.Downsampled(factor));
+  // Coarse pixel u samples original pixel factor·u + factor/2: its ray, exactly.
+  const int k = factor / 2;
+  d.intrinsics.cx = (frame.intrinsics.cx - k) / factor;
+  d.intrinsics.cy = (frame.intrinsics.cy - k) / factor;
   d.T_W_C = frame.T_W_C;
   const int w = d.intrinsics.width, h = d.intrinsics.height;
   d.depth_m = DecimateImage(frame.depth_m, factor, w, h);

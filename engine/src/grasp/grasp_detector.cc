@@ -229,7 +229,8 @@ bool Better(const Candidate& x, const Candidate& y) {
 // refine_pairs (view, angle) pairs (or every depth of every pair when coarse_depth_index < 0).
 std::vector<Candidate> AntipodalCandidates(const GraspSeed& seed, const GraspDetectorConfig& c,
                                            const std::vector<Vec3f>& views, double cos_cone,
-                                           const ContactSurface& surface, long* evaluated) {
+                                           const ContactSurface& surface, long* evaluated,
+                                           long* antipodal = nullptr) {
   Vec3f n = seed.normal_W;
   if (!(n.squaredNorm() > 0.5f)) n = Vec3f::UnitZ();  // no normal: approach from above
   std::vector<GridIndex> grid;
@@ -260,6 +261,7 @@ std::vector<Candidate> AntipodalCandidates(const GraspSeed& seed, const GraspDet
     EvaluateGrid(seed, c, views, surface, grid, &out);
     *evaluated += static_cast<long>(grid.size());
   }
+  if (antipodal != nullptr) *antipodal = static_cast<long>(out.size());
   const size_t keep = std::min<size_t>(out.size(), c.max_collision_checks);
   std::partial_sort(out.begin(), out.begin() + keep, out.end(), Better);
   out.resize(keep);
@@ -335,11 +337,11 @@ GraspGroup GraspDetector::Detect(absl::Span<const GraspSeed> seeds, DetectStats*
   std::vector<std::vector<Candidate>> cands(seeds.size());
   std::atomic<long> evaluated{0}, antipodal{0}, checks{0};
   tbb::parallel_for(size_t{0}, seeds.size(), [&](size_t i) {
-    long n = 0;
-    cands[i] =
-        AntipodalCandidates(seeds[i], config_, impl_->views, impl_->cos_cone, *impl_->surface, &n);
+    long n = 0, passed = 0;
+    cands[i] = AntipodalCandidates(seeds[i], config_, impl_->views, impl_->cos_cone,
+                                   *impl_->surface, &n, &passed);
     evaluated += n;
-    antipodal += static_cast<long>(cands[i].size());
+    antipodal += passed;
   });
   s.candidates_ms = stage.ElapsedMs();
   // Stage 2: the best collision-free candidate per seed.

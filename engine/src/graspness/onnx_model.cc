@@ -10,6 +10,7 @@
 #include <thread>
 #include <utility>
 
+#include "absl/strings/str_cat.h"
 #include "ngf/core/status.h"
 #include "ngf/graspness/model_input.h"
 #include "ngf/io/file.h"
@@ -41,6 +42,9 @@ absl::StatusOr<GraspnessNetworkOutput> Forward(cv::dnn::Net& net, const std::str
   } catch (const cv::Exception& e) {
     return InvalidArgument("graspness model ", path, ": OpenCV DNN failed on a 1x",
                            kGraspnessInputChannels, "x", height, "x", width, " input: ", e.msg);
+  } catch (const std::exception& e) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("graspness model ", path, ": OpenCV DNN failed: ", e.what()));
   }
   if (out.dims != 4 || out.size[0] != 1 || out.size[1] != kOutputChannels ||
       out.size[2] != height || out.size[3] != width || out.type() != CV_32F) {
@@ -187,10 +191,15 @@ absl::StatusOr<GraspnessNetworkOutput> OnnxGraspnessModel::Run(const std::vector
                            kGraspnessInputChannels, "x", height, "x", width);
   }
   NGF_ASSIGN_OR_RETURN(Pool::Entry * entry, pool_->Acquire(path_, width, height));
+  // Back to the pool on every path out, exceptions included.
+  struct Returner {
+    Pool* pool;
+    Pool::Entry* entry;
+    ~Returner() { pool->Release(entry); }
+  } returner{pool_.get(), entry};
   absl::StatusOr<GraspnessNetworkOutput> out = Forward(entry->net, path_, planes, width, height);
   entry->width = width;
   entry->height = height;
-  pool_->Release(entry);
   return out;
 }
 
@@ -217,7 +226,8 @@ absl::StatusOr<FloatImage> OnnxGraspnessModel::PredictNative(const RgbdFrame& fr
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * pw + u;
       if (frame.depth_m.at(u, v) > 0 && out.objectness[i] >= threshold) {
-        g.at(u, v) = std::clamp(out.graspness[i], 0.0f, 1.0f);
+        const float x = out.graspness[i];
+        g.at(u, v) = x > 0.0f ? std::min(x, 1.0f) : 0.0f;  // NaN → 0
       }
     }
   }

@@ -188,6 +188,16 @@ absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const Float
           InvalidArgument("the target after geometry is ", target->width(), "x", target->height(),
                           ", the frame ", frame.depth_m.width(), "x", frame.depth_m.height());
     }
+    if (target.ok()) {
+      for (size_t i = 0; i < target->num_pixels(); ++i) {
+        const float g = target->data()[i];
+        if (!(g >= 0.0f && g <= 1.0f)) {
+          target = InvalidArgument("the target after geometry has ", g, " at pixel ", i,
+                                   ", outside [0, 1]");
+          break;
+        }
+      }
+    }
     if (!target.ok()) stats.target_error = std::string(target.status().message());
     keyframes_.back() = Keyframe::FromFrame(frame, target.ok() ? *target : FloatImage());
     stats.target_s = target_timer.ElapsedSeconds();

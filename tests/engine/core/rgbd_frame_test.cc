@@ -29,7 +29,10 @@ TEST(DecimateFrameTest, TakesTheBlockCentrePixelAtDownsampledIntrinsics) {
     auto K = f.intrinsics.Downsampled(factor);
     ASSERT_TRUE(K.ok());
     EXPECT_EQ(d->intrinsics.width, K->width);
-    EXPECT_EQ(d->intrinsics.cx, K->cx);
+    EXPECT_EQ(d->intrinsics.fx, K->fx);
+    if (factor % 2 == 1) {
+      EXPECT_DOUBLE_EQ(d->intrinsics.cx, K->cx);
+    }
     ASSERT_EQ(d->depth_m.width(), 13 / factor);
     ASSERT_EQ(d->depth_m.height(), 9 / factor);
     for (int v = 0; v < d->depth_m.height(); ++v) {
@@ -38,6 +41,11 @@ TEST(DecimateFrameTest, TakesTheBlockCentrePixelAtDownsampledIntrinsics) {
         ASSERT_EQ(d->depth_m.at(u, v), f.depth_m.at(su, sv));
         ASSERT_EQ(d->label.at(u, v), f.label.at(su, sv));
         ASSERT_EQ(d->rgb.at(u, v, 2), f.rgb.at(su, sv, 2));
+        // The coarse pixel's ray is the sampled pixel's.
+        ASSERT_NEAR((u - d->intrinsics.cx) / d->intrinsics.fx,
+                    (su - f.intrinsics.cx) / f.intrinsics.fx, 1e-12);
+        ASSERT_NEAR((v - d->intrinsics.cy) / d->intrinsics.fy,
+                    (sv - f.intrinsics.cy) / f.intrinsics.fy, 1e-12);
       }
     }
   }

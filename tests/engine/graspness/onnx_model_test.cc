@@ -96,9 +96,10 @@ TEST(OnnxGraspnessModelTest, PredictPadsCropsAndMasksLikeTheRawNetwork) {
   for (int v = 0; v < 43; ++v) {
     for (int u = 0; u < 66; ++u) {
       const size_t i = v * 68 + u;
-      const float expected = f.depth_m.at(u, v) > 0 && raw->objectness[i] >= 0.5f
-                                 ? std::clamp(raw->graspness[i], 0.0f, 1.0f)
-                                 : 0.0f;
+      const float expected =
+          f.depth_m.at(u, v) > 0 && raw->objectness[i] >= 0.5f
+              ? (raw->graspness[i] > 0 ? std::min(raw->graspness[i], 1.0f) : 0.0f)
+              : 0.0f;
       ASSERT_EQ(g->at(u, v), expected) << u << "," << v;
     }
   }
@@ -118,11 +119,13 @@ TEST(OnnxGraspnessModelTest, WideFramesRunAtTheWorkingResolution) {
   auto g = (*model)->Predict(f);
   ASSERT_TRUE(g.ok()) << g.status();
   ASSERT_EQ(g->width(), 132);
-  // By hand: the pixel nearest each 2 × 2 block's centre, at the Downsampled(2) intrinsics.
+  // By hand: the pixel nearest each 2 × 2 block's centre, with its own ray.
   RgbdFrame small;
   auto K = f.intrinsics.Downsampled(2);
   ASSERT_TRUE(K.ok());
   small.intrinsics = *K;
+  small.intrinsics.cx = (f.intrinsics.cx - 1) / 2;  // the ray of pixel 2u + 1 (DecimateFrame)
+  small.intrinsics.cy = (f.intrinsics.cy - 1) / 2;
   small.T_W_C = f.T_W_C;
   small.depth_m = DepthImage(66, 44, 1, 0.0f);
   for (int v = 0; v < 44; ++v) {

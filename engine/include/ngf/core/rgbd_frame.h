@@ -22,10 +22,13 @@ struct RgbdFrame {
   absl::Status Validate() const;
 };
 
-// `frame` at 1/factor of its resolution, as a camera imaging at that resolution would see it:
-// intrinsics Downsampled(factor) (pixel centres preserved), and each image takes the pixel
-// nearest its factor × factor block's centre (no averaging: depth edges stay sharp, labels stay
-// labels). factor 1 returns a copy. The errors of Validate and of Downsampled.
+// `frame` at 1/factor of its resolution: coarse pixel (u, v) is original pixel
+// (factor·u + factor/2, factor·v + factor/2), the one nearest its factor × factor block's centre
+// (no averaging: depth edges stay sharp, labels stay labels), and the intrinsics are those of
+// Downsampled(factor) with the principal point placed so that each coarse pixel keeps its
+// original pixel's ray exactly (for odd factors that is Downsampled(factor) itself; for even
+// ones half an original pixel from it). factor 1 returns a copy. The errors of Validate and of
+// Downsampled.
 absl::StatusOr<RgbdFrame> DecimateFrame(const RgbdFrame& frame, int factor);
 
 }  // namespace ngf

@@ -9,9 +9,9 @@
 //   output  1 × 2 × H × W float32: channel 0 graspness in [0, 1], channel 1 objectness
 //           probability.
 // Predict() runs the network at the working resolution it was trained at: a frame wider than
-// 1.5 × working_width is first decimated by f = round(width / working_width) (the pixel nearest
-// each f × f block's centre, with Downsampled(f) intrinsics, as the sensor renders at that
-// resolution), and the output is upsampled back by nearest pixel. It prepares the input exactly
+// 1.5 × working_width is first decimated by f = round(width / working_width) (DecimateFrame:
+// the pixel nearest each f × f block's centre, with its own ray), and the output is upsampled
+// back by nearest pixel. It prepares the input exactly
 // as the training data was prepared (PrepareGraspnessInput), zero-pads it to a multiple of 4
 // (zero is "no depth" in every channel) and crops the output back. The reported graspness is
 // channel 0 where the objectness is ≥ objectness_threshold and the pixel has depth, 0 elsewhere.

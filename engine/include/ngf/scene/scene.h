@@ -51,7 +51,9 @@ struct SceneConfig {
   // The released ActiveNGF code's variant of Observe: the graspness model runs on the field's
   // rendered surface depth of the view after phase A (at 1/rendered_graspness_downsample of the
   // frame's resolution, upsampled by nearest pixel; 0 where the sensor has no depth) instead of
-  // on the sensor depth. Not stored by Save (a policy of the caller, like the model).
+  // on the sensor depth. Not stored by Save (a policy of the caller, like the model). A model
+  // error there does not fail Observe (phase A has run by then): the view trains without a
+  // target and SceneObserveStats::mapping.target_error says why.
   bool graspness_on_rendered_depth = false;
   int rendered_graspness_downsample = 2;  // 1–16
   absl::Status Validate() const;
