@@ -68,6 +68,7 @@ FlagSpecs DetectFlags() {
                       {"smooth-normals", BoolFlag()},
                       {"face-normals", BoolFlag()},
                       {"graspness-weight", NumberFlag(0, 1)},
+                      {"robust-offset", NumberFlag(0, 0.05)},
                       {"ply-grasps", IntFlag(0, 100000)},
                       {"eval", BoolFlag()},
                       {"ceiling", BoolFlag()}}});
@@ -84,6 +85,8 @@ absl::StatusOr<grasp::DetectionConfig> DetectionConfigFromArgs(const Args& args)
   c.detector.apply_nms = !args.GetBool("no-nms");
   if (args.GetBool("smooth-normals")) c.detector.smooth_contact_normals = true;
   if (args.GetBool("face-normals")) c.detector.smooth_contact_normals = false;
+  NGF_ASSIGN_OR_RETURN(c.detector.robust_offset_m,
+                       args.GetDouble("robust-offset", c.detector.robust_offset_m));
   NGF_ASSIGN_OR_RETURN(c.detector.graspness_weight,
                        args.GetDouble("graspness-weight", c.detector.graspness_weight));
   NGF_RETURN_IF_ERROR(c.Validate());

@@ -30,6 +30,7 @@ struct Candidate {
   int16_t view = 0;
   int8_t angle = 0;
   int8_t depth = 0;
+  float mu = 0;  // required friction of the contacts
 };
 
 // The gripper volume of the collision check in the gripper frame G: fingers, palm and the
@@ -112,6 +113,11 @@ absl::Status GraspDetectorConfig::Validate() const {
   if (!in(approach_corridor_m, 0, 0.5)) {
     return InvalidArgument("GraspDetectorConfig.approach_corridor_m=", approach_corridor_m,
                            ": must be in [0, 0.5]");
+  }
+  if (!in(robust_offset_m, 0, 0.5 * kGripperHeightM)) {
+    return InvalidArgument("GraspDetectorConfig.robust_offset_m=", robust_offset_m,
+                           ": must be in [0, ", 0.5 * kGripperHeightM,
+                           "] (half the finger height)");
   }
   if (!in(table_clearance_m, -0.1, 0.1)) {
     return InvalidArgument("GraspDetectorConfig.table_clearance_m=", table_clearance_m,
@@ -209,6 +215,7 @@ void EvaluateGrid(const GraspSeed& seed, const GraspDetectorConfig& c,
     const double mu = RequiredFriction(contacts[k]);
     if (!(mu <= c.max_friction)) continue;
     Candidate cand;
+    cand.mu = static_cast<float>(mu);
     cand.score = static_cast<float>((1.0 - mu / c.max_friction) * graspness_factor);
     cand.width = static_cast<float>(width);
     cand.view = grid[k].view;
@@ -222,6 +229,45 @@ void EvaluateGrid(const GraspSeed& seed, const GraspDetectorConfig& c,
 bool Better(const Candidate& x, const Candidate& y) {
   if (x.score != y.score) return x.score > y.score;
   return std::tie(x.view, x.angle, x.depth) < std::tie(y.view, y.angle, y.depth);
+}
+
+// Re-scores `cands` with the worst friction over the closing line and two lines robust_offset_m
+// above and below it along the gripper's height axis (a finger pad, not a line), drops those
+// above max_friction, and re-sorts.
+void RescoreRobustly(const GraspSeed& seed, const GraspDetectorConfig& c,
+                     const std::vector<Vec3f>& views, const ContactSurface& surface,
+                     std::vector<Candidate>* cands) {
+  const size_t n = cands->size();
+  std::vector<Vec3f> centers(2 * n), axes(2 * n);
+  const std::vector<float> openings(2 * n, static_cast<float>(c.max_width_m));
+  const Vec3d p = seed.point_W.cast<double>();
+  for (size_t i = 0; i < n; ++i) {
+    const Candidate& k = (*cands)[i];
+    const Mat3d R = ViewpointToMatrix(-views[k.view].cast<double>(), InPlaneAngle(k.angle));
+    const Vec3d center = p + GraspDepth(k.depth) * R.col(0);
+    for (int s = 0; s < 2; ++s) {
+      centers[2 * i + s] = (center + (s ? 1.0 : -1.0) * c.robust_offset_m * R.col(2)).cast<float>();
+      axes[2 * i + s] = R.col(1).cast<float>();
+    }
+  }
+  std::vector<JawContacts> contacts;
+  surface.CloseJaws(centers, axes, openings, &contacts, c.smooth_contact_normals);
+  const double g = std::clamp(static_cast<double>(seed.graspness), 0.0, 1.0);
+  const double graspness_factor = (1.0 - c.graspness_weight) + c.graspness_weight * g;
+  std::vector<Candidate> kept;
+  for (size_t i = 0; i < n; ++i) {
+    Candidate k = (*cands)[i];
+    double mu = k.mu;
+    for (int s = 0; s < 2; ++s) {
+      if (contacts[2 * i + s].found) mu = std::max(mu, RequiredFriction(contacts[2 * i + s]));
+    }
+    if (!(mu <= c.max_friction)) continue;
+    k.mu = static_cast<float>(mu);
+    k.score = static_cast<float>((1.0 - mu / c.max_friction) * graspness_factor);
+    kept.push_back(k);
+  }
+  std::sort(kept.begin(), kept.end(), Better);
+  *cands = std::move(kept);
 }
 
 // The seed's antipodal candidates, best first, at most max_collision_checks: the coarse pass at
@@ -265,6 +311,7 @@ std::vector<Candidate> AntipodalCandidates(const GraspSeed& seed, const GraspDet
   const size_t keep = std::min<size_t>(out.size(), c.max_collision_checks);
   std::partial_sort(out.begin(), out.begin() + keep, out.end(), Better);
   out.resize(keep);
+  if (c.robust_offset_m > 0) RescoreRobustly(seed, c, views, surface, &out);
   return out;
 }
 

@@ -155,6 +155,25 @@ TEST(GraspDetectorTest, NoSeedsGiveAnEmptyGroup) {
   EXPECT_TRUE((*det)->Detect(*seeds).empty());
 }
 
+// The finger-pad re-scoring changes nothing on a box's flat faces (the three closing lines see
+// the same faces), and its offset must stay within the finger.
+TEST(GraspDetectorTest, RobustFrictionKeepsFlatFacesAndIsChecked) {
+  GraspDetectorConfig line, pads;
+  line.robust_offset_m = 0;
+  pads.robust_offset_m = 0.006;
+  auto box_line = GraspDetector::Create(Boxes(), line);
+  auto box_pads = GraspDetector::Create(Boxes(), pads);
+  ASSERT_TRUE(box_line.ok() && box_pads.ok());
+  Grasp ga, gb;
+  ASSERT_TRUE((*box_line)->DetectAtSeed(TopSeed(), &ga));
+  ASSERT_TRUE((*box_pads)->DetectAtSeed(TopSeed(), &gb));
+  EXPECT_NEAR(gb.score, ga.score, 1e-6);
+  EXPECT_EQ(gb.width, ga.width);
+  GraspDetectorConfig bad;
+  bad.robust_offset_m = 0.02;  // beyond the finger
+  EXPECT_FALSE(GraspDetector::Create(Boxes(), bad).ok());
+}
+
 TEST(GraspDetectorTest, ConfigAndMeshAreChecked) {
   GraspDetectorConfig c;
   c.approach_cone_deg = 120;

@@ -13,7 +13,8 @@
 //  2. the required friction µ* of the two contacts (RequiredFriction): above max_friction
 //     rejects it;
 //  3. quality q = 1 − µ*/max_friction, score = q · ((1 − graspness_weight) + graspness_weight · g)
-//     with g the seed's graspness;
+//     with g the seed's graspness; the best max_collision_checks are then re-scored with µ* the
+//     worst over three parallel closing lines robust_offset_m apart along the height axis;
 //  4. collision, checked for the best-scoring candidates of the seed until one passes: the
 //     gripper of gripper.h at the grasp's width (fingers, palm) plus an approach corridor of
 //     approach_corridor_m behind the palm must contain no collision point of the mesh (area
@@ -48,15 +49,19 @@ struct GraspDetectorConfig {
   double max_width_m = 0.10;            // jaw opening the jaws close from; widest grasp
   double width_margin_m = 0.01;         // added to the contact distance (as the labels do)
   bool smooth_contact_normals = false;  // contact normals from vertex normals (CloseJaws)
-  double max_friction = 1.2;            // µ* above this rejects (graspnetAPI's largest µ)
-  double graspness_weight = 0.5;        // share of the score from the seed's graspness
-  double collision_spacing_m = 0.004;   // spacing of the mesh's collision points
-  double approach_corridor_m = 0.05;    // swept volume behind the palm that must be free
-  double table_clearance_m = 0.003;     // gripper boxes must stay this far above z = 0
-  int coarse_depth_index = 1;           // depth of the coarse pass (0.02 m); −1: no coarse pass
-  int refine_pairs = 16;                // (view, angle) pairs refined over the other depths
-  int max_collision_checks = 32;        // per seed, best candidates checked for collision
-  NmsOptions nms;                       // pose NMS of the seeds' grasps
+  // > 0: the kept candidates are re-scored with the worst µ* of the closing line and of the
+  // lines this far above and below it along the height axis (the finger pads, not one line);
+  // 3 mm chosen on validation scenes (+3.8 AP there, +3.9 on the report scenes).
+  double robust_offset_m = 0.003;
+  double max_friction = 1.2;           // µ* above this rejects (graspnetAPI's largest µ)
+  double graspness_weight = 0.5;       // share of the score from the seed's graspness
+  double collision_spacing_m = 0.004;  // spacing of the mesh's collision points
+  double approach_corridor_m = 0.05;   // swept volume behind the palm that must be free
+  double table_clearance_m = 0.003;    // gripper boxes must stay this far above z = 0
+  int coarse_depth_index = 1;          // depth of the coarse pass (0.02 m); −1: no coarse pass
+  int refine_pairs = 16;               // (view, angle) pairs refined over the other depths
+  int max_collision_checks = 32;       // per seed, best candidates checked for collision
+  NmsOptions nms;                      // pose NMS of the seeds' grasps
   bool apply_nms = true;
 
   // InvalidArgument naming the field for a non-finite or out-of-range value.
