@@ -72,16 +72,6 @@ absl::Status MapViews(const SimScene& s, const sim::PerceptionSpace& space,
   return scene::MapSimViews(*s.world, space, views, s.truth.get(), opt, scene).status();
 }
 
-absl::StatusOr<int> IntFlag(const BenchOptions& o, const std::string& key, int fallback) {
-  auto it = o.extra.find(key);
-  if (it == o.extra.end()) return fallback;
-  int v = 0;
-  if (!absl::SimpleAtoi(it->second, &v) || v < 1 || v > 1000) {
-    return InvalidArgument("--", key, "=", it->second, ": must be an integer in [1, 1000]");
-  }
-  return v;
-}
-
 void PrintTimings(std::ostream& out, const std::string& mesh,
                   const std::vector<grasp::DetectionStats>& runs) {
   auto median = [&](auto field) {
@@ -190,13 +180,9 @@ absl::Status QualityScene(std::ostream& out, const BenchOptions& o,
   NGF_ASSIGN_OR_RETURN(const auto model, QualityModel(o, s));
   NGF_ASSIGN_OR_RETURN(auto scene, scene::Scene::Create(scene::SceneConfig{}, model));
   grasp::DetectionConfig config;
-  if (auto it = o.extra.find("threshold"); it != o.extra.end()) {
-    double t = 0;
-    if (!absl::SimpleAtod(it->second, &t) || !(t >= 0 && t <= 1)) {
-      return InvalidArgument("--threshold=", it->second, ": must be a number in [0, 1]");
-    }
-    config.seeds.threshold = static_cast<float>(t);
-  }
+  NGF_ASSIGN_OR_RETURN(const double threshold,
+                       NumberFlag<double>(o, "threshold", config.seeds.threshold, 0.0, 1.0));
+  config.seeds.threshold = static_cast<float>(threshold);
   int mapped = 0;
   for (int n : checkpoints) {
     Timer t;
@@ -251,7 +237,8 @@ void PrintQualityTable(std::ostream& out, const ScoreTable& table, const std::st
 }  // namespace
 
 absl::Status RunDetectBench(const BenchOptions& options, std::ostream& out) {
-  NGF_ASSIGN_OR_RETURN(const int repeats, IntFlag(options, "repeats", options.quick ? 3 : 7));
+  NGF_ASSIGN_OR_RETURN(const int repeats,
+                       NumberFlag<int>(options, "repeats", options.quick ? 3 : 7, 1, 1000));
   NGF_ASSIGN_OR_RETURN(auto library, sim::ObjectLibrary::Load(options.objects_dir));
   Timer setup;
   NGF_ASSIGN_OR_RETURN(const SimScene s, LoadScene(library, 100));

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "ngf/bench/bench.h"
@@ -52,11 +53,8 @@ struct NamedModel {
 absl::StatusOr<std::vector<NamedModel>> Models(const BenchOptions& o) {
   std::vector<NamedModel> models;
   graspness::OnnxGraspnessConfig config;
-  if (auto it = o.extra.find("objectness"); it != o.extra.end()) {
-    if (!absl::SimpleAtod(it->second, &config.objectness_threshold)) {
-      return InvalidArgument("--objectness=", it->second, ": not a number");
-    }
-  }
+  NGF_ASSIGN_OR_RETURN(config.objectness_threshold,
+                       NumberFlag<double>(o, "objectness", config.objectness_threshold, 0.0, 1.0));
   auto model = o.extra.find("model");
   const std::string path =
       model == o.extra.end() ? graspness::DefaultGraspnessModelPath() : model->second;
@@ -71,12 +69,7 @@ absl::StatusOr<std::vector<NamedModel>> Models(const BenchOptions& o) {
 
 absl::Status TimeModels(const BenchOptions& o, const std::vector<NamedModel>& models,
                         std::ostream& out) {
-  int repeats = o.quick ? 2 : 5;
-  if (auto it = o.extra.find("repeats"); it != o.extra.end()) {
-    if (!absl::SimpleAtoi(it->second, &repeats) || repeats < 1 || repeats > 1000) {
-      return InvalidArgument("--repeats=", it->second, ": must be an integer in [1, 1000]");
-    }
-  }
+  NGF_ASSIGN_OR_RETURN(const int repeats, NumberFlag<int>(o, "repeats", o.quick ? 2 : 5, 1, 1000));
   NGF_ASSIGN_OR_RETURN(auto library, sim::ObjectLibrary::Load(o.objects_dir));
   NGF_ASSIGN_OR_RETURN(const sim::SimScene scene, sim::GenerateScene(*library, 100, 0));
   NGF_ASSIGN_OR_RETURN(auto world, sim::SimWorld::Create(library, scene));
@@ -119,10 +112,13 @@ struct SplitMetrics {
   std::vector<float> truth;  // for the constant baseline
 };
 
+// A float32 NPY file of `shape` (−1: any extent); `got` receives its actual shape.
 absl::StatusOr<std::vector<float>> Floats(const std::string& path,
-                                          const std::vector<int64_t>& shape) {
+                                          const std::vector<int64_t>& shape,
+                                          std::vector<size_t>* got = nullptr) {
   NGF_ASSIGN_OR_RETURN(const io::NpyArray a, io::ReadNpy(path));
   NGF_RETURN_IF_ERROR(a.Expect(io::NpyDtype::kFloat32, shape, path));
+  if (got != nullptr) *got = a.shape;
   std::vector<float> v(a.num_elements());
   std::memcpy(v.data(), a.bytes.data(), v.size() * sizeof(float));
   return v;
@@ -136,12 +132,10 @@ absl::Status AddScene(const std::string& dir, const std::vector<NamedModel>& mod
   NGF_ASSIGN_OR_RETURN(const io::NpyArray camK, io::ReadNpy(dir + "/camK.npy"));
   NGF_RETURN_IF_ERROR(camK.Expect(io::NpyDtype::kFloat64, {3, 3}, dir + "/camK.npy"));
   const int64_t views = static_cast<int64_t>(poses.shape[0]);
-  NGF_ASSIGN_OR_RETURN(const io::NpyArray inputs_header, io::ReadNpy(dir + "/graspness.npy"));
-  NGF_RETURN_IF_ERROR(inputs_header.ExpectShape({views, -1, -1}, dir + "/graspness.npy"));
-  const int h = static_cast<int>(inputs_header.shape[1]),
-            w = static_cast<int>(inputs_header.shape[2]);
+  std::vector<size_t> shape;
   NGF_ASSIGN_OR_RETURN(const std::vector<float> truth,
-                       Floats(dir + "/graspness.npy", {views, h, w}));
+                       Floats(dir + "/graspness.npy", {views, -1, -1}, &shape));
+  const int h = static_cast<int>(shape[1]), w = static_cast<int>(shape[2]);
   NGF_ASSIGN_OR_RETURN(const std::vector<float> inputs,
                        Floats(dir + "/inputs.npy", {views, 5, h, w}));
   const std::vector<double> K = camK.ToDouble(), T = poses.ToDouble();
@@ -149,13 +143,10 @@ absl::Status AddScene(const std::string& dir, const std::vector<NamedModel>& mod
   for (int64_t v = 0; v < views; ++v) {
     RgbdFrame f;
     f.intrinsics = CameraIntrinsics{w, h, K[0], K[4], K[2], K[5]};
-    Mat3d R;
-    Vec3d t;
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) R(r, c) = T[v * 16 + r * 4 + c];
-      t(r) = T[v * 16 + r * 4 + 3];
-    }
-    f.T_W_C = SE3(R, t);
+    const Mat4d m = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(&T[v * 16]);
+    absl::StatusOr<SE3> pose = SE3::FromMatrix(m, 1e-4);
+    if (!pose.ok()) return Annotate(pose.status(), absl::StrCat(dir, "/T_W_C.npy view ", v));
+    f.T_W_C = *pose;
     f.depth_m = DepthImage(w, h, 1, 0.0f);
     std::copy_n(inputs.data() + static_cast<size_t>(v) * 5 * n, n, f.depth_m.data());
     const float* gt = truth.data() + static_cast<size_t>(v) * n;

@@ -70,26 +70,6 @@ int64_t ProcBytes(const char* path, const char* key) {
   return 0;
 }
 
-// A numeric --key of the benchmark (int or double), or `fallback` when absent.
-template <typename T>
-absl::StatusOr<T> NumberFlag(const BenchOptions& o, const std::string& key, T fallback) {
-  auto it = o.extra.find(key);
-  if (it == o.extra.end()) return fallback;
-  T v = 0;
-  bool ok = false;
-  if constexpr (std::is_integral_v<T>) {
-    ok = absl::SimpleAtoi(it->second, &v);
-  } else {
-    ok = absl::SimpleAtod(it->second, &v);
-  }
-  if (!ok) {
-    return InvalidArgument("--", key, " must be ",
-                           std::is_integral_v<T> ? "an integer" : "a number", ", got '", it->second,
-                           "'");
-  }
-  return v;
-}
-
 // `config` with the one setting of a --twin KEY=VALUE changed.
 absl::StatusOr<scene::SceneConfig> TwinConfig(const scene::SceneConfig& config,
                                               const std::string& spec) {

@@ -15,8 +15,6 @@
 #include "ngf/core/timer.h"
 #include "ngf/eval/detection_score.h"
 #include "ngf/eval/eval_scene.h"
-#include "ngf/graspness/geometric_model.h"
-#include "ngf/graspness/onnx_model.h"
 #include "ngf/io/file.h"
 #include "ngf/io/graspnet_scene.h"
 #include "ngf/scene/scene.h"
@@ -104,26 +102,6 @@ struct DetectSource {
   std::string graspnet_root;
 };
 
-// --graspness for sources without a simulator: onnx (default), geometric or none.
-absl::StatusOr<std::shared_ptr<const graspness::GraspnessModel>> ModelWithoutSimulator(
-    const Args& args) {
-  const std::string kind = args.GetString("graspness", "onnx");
-  if (kind == "none") return std::shared_ptr<const graspness::GraspnessModel>();
-  if (kind == "geometric") {
-    NGF_ASSIGN_OR_RETURN(std::shared_ptr<const graspness::GraspnessModel> m,
-                         graspness::GeometricGraspnessModel::Create());
-    return m;
-  }
-  if (kind == "onnx") {
-    NGF_ASSIGN_OR_RETURN(std::shared_ptr<const graspness::GraspnessModel> m,
-                         graspness::OnnxGraspnessModel::Load(args.GetString(
-                             "graspness-model", graspness::DefaultGraspnessModelPath())));
-    return m;
-  }
-  return InvalidArgument("--graspness must be onnx, geometric or none without a simulated scene",
-                         " (gt needs the simulator's labels), got '", kind, "'");
-}
-
 absl::StatusOr<DetectSource> MapSimulated(const Args& args) {
   DetectSource src;
   NGF_ASSIGN_OR_RETURN(MapInputs in, MapInputsFromArgs(args, {0, 10}));
@@ -145,7 +123,7 @@ absl::StatusOr<DetectSource> MapGraspNet(const Args& args) {
                                                      args.GetString("camera", "realsense")));
   NGF_ASSIGN_OR_RETURN(src.views, args.GetIntList("views", {0}));
   NGF_ASSIGN_OR_RETURN(const int64_t ds, args.GetInt("downsample", 2));
-  NGF_ASSIGN_OR_RETURN(const auto model, ModelWithoutSimulator(args));
+  NGF_ASSIGN_OR_RETURN(const auto model, GraspnessModelFromArgs(args));
   NGF_ASSIGN_OR_RETURN(const scene::SceneConfig config, SceneConfigFromArgs(args));
   NGF_ASSIGN_OR_RETURN(src.scene, scene::Scene::Create(config, model));
   std::cout << absl::StrFormat("ngf detect: GraspNet scene %d (%s), %d views, graspness %s\n",
@@ -174,7 +152,7 @@ absl::StatusOr<DetectSource> MapGraspNet(const Args& args) {
 
 absl::StatusOr<DetectSource> LoadSaved(const Args& args) {
   DetectSource src;
-  NGF_ASSIGN_OR_RETURN(const auto model, ModelWithoutSimulator(args));
+  NGF_ASSIGN_OR_RETURN(const auto model, GraspnessModelFromArgs(args));
   NGF_ASSIGN_OR_RETURN(src.scene, scene::Scene::Load(args.GetString("load", ""), model));
   std::cout << absl::StrFormat("ngf detect: loaded %s (%d views)\n", args.GetString("load", ""),
                                src.scene->num_views());

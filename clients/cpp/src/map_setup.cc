@@ -115,10 +115,6 @@ absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::Si
   if (kind != "gt" && kind != "geometric" && kind != "onnx") {
     return InvalidArgument("--graspness must be onnx, gt, geometric or none, got '", kind, "'");
   }
-  if (kind != "onnx" && args.Has("graspness-model")) {
-    return InvalidArgument("--graspness-model is the ONNX file of --graspness onnx, not of '", kind,
-                           "'");
-  }
   // The truth is the gt model's targets, and what the rendered graspness of any model is
   // scored against (not needed for geometric with --no-eval).
   if (kind == "gt" || !args.GetBool("no-eval")) {
@@ -128,13 +124,30 @@ absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::Si
   }
   if (kind == "gt") {
     g.model = std::make_shared<sim::GroundTruthGraspnessModel>(g.ground_truth);
-  } else if (kind == "onnx") {
-    NGF_ASSIGN_OR_RETURN(g.model, graspness::OnnxGraspnessModel::Load(args.GetString(
-                                      "graspness-model", graspness::DefaultGraspnessModelPath())));
   } else {
-    NGF_ASSIGN_OR_RETURN(g.model, graspness::GeometricGraspnessModel::Create());
+    NGF_ASSIGN_OR_RETURN(g.model, GraspnessModelFromArgs(args));
   }
   return g;
+}
+
+absl::StatusOr<std::shared_ptr<const graspness::GraspnessModel>> GraspnessModelFromArgs(
+    const Args& args) {
+  const std::string kind = args.GetString("graspness", "onnx");
+  if (kind != "onnx" && args.Has("graspness-model")) {
+    return InvalidArgument("--graspness-model is the ONNX file of --graspness onnx, not of '", kind,
+                           "'");
+  }
+  std::shared_ptr<const graspness::GraspnessModel> model;
+  if (kind == "onnx") {
+    NGF_ASSIGN_OR_RETURN(model, graspness::OnnxGraspnessModel::Load(args.GetString(
+                                    "graspness-model", graspness::DefaultGraspnessModelPath())));
+  } else if (kind == "geometric") {
+    NGF_ASSIGN_OR_RETURN(model, graspness::GeometricGraspnessModel::Create());
+  } else if (kind != "none") {
+    return InvalidArgument("--graspness must be onnx, geometric or none without a simulated scene",
+                           " (gt needs the simulator's labels), got '", kind, "'");
+  }
+  return model;
 }
 
 absl::StatusOr<scene::SceneConfig> SceneConfigFromArgs(const Args& args) {

@@ -1,5 +1,7 @@
 #include "ngf/core/rgbd_frame.h"
 
+#include <algorithm>
+
 #include "ngf/core/status.h"
 
 namespace ngf {
@@ -59,6 +61,20 @@ absl::StatusOr<RgbdFrame> DecimateFrame(const RgbdFrame& frame, int factor) {
   d.rgb = DecimateImage(frame.rgb, factor, w, h);
   d.label = DecimateImage(frame.label, factor, w, h);
   return d;
+}
+
+FloatImage ExpandToFrame(const FloatImage& coarse, int factor, const RgbdFrame& frame) {
+  const int w = frame.depth_m.width(), h = frame.depth_m.height();
+  FloatImage out(w, h, 1, 0.0f);
+  for (int v = 0; v < h; ++v) {
+    const int sv = std::min(v / factor, coarse.height() - 1);
+    for (int u = 0; u < w; ++u) {
+      if (frame.depth_m.at(u, v) > 0) {
+        out.at(u, v) = coarse.at(std::min(u / factor, coarse.width() - 1), sv);
+      }
+    }
+  }
+  return out;
 }
 
 }  // namespace ngf

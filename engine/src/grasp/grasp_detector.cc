@@ -189,6 +189,13 @@ struct GridIndex {
   int8_t angle, depth;
 };
 
+// Step 3 of the header: q · ((1 − w) + w · g), q = 1 − µ*/max_friction, g the seed's graspness.
+float CandidateScore(double mu, const GraspSeed& seed, const GraspDetectorConfig& c) {
+  const double g = std::clamp(static_cast<double>(seed.graspness), 0.0, 1.0);
+  return static_cast<float>((1.0 - mu / c.max_friction) *
+                            ((1.0 - c.graspness_weight) + c.graspness_weight * g));
+}
+
 // Closes the jaws of `grid` at the seed and keeps the antipodal ones (contacts found, width and
 // friction within the limits), scored; appended to `out`.
 void EvaluateGrid(const GraspSeed& seed, const GraspDetectorConfig& c,
@@ -206,8 +213,6 @@ void EvaluateGrid(const GraspSeed& seed, const GraspDetectorConfig& c,
   }
   std::vector<JawContacts> contacts;
   surface.CloseJaws(centers, axes, openings, &contacts, c.smooth_contact_normals);
-  const double g = std::clamp(static_cast<double>(seed.graspness), 0.0, 1.0);
-  const double graspness_factor = (1.0 - c.graspness_weight) + c.graspness_weight * g;
   for (size_t k = 0; k < count; ++k) {
     if (!contacts[k].found) continue;
     const double width = contacts[k].width() + c.width_margin_m;
@@ -216,7 +221,7 @@ void EvaluateGrid(const GraspSeed& seed, const GraspDetectorConfig& c,
     if (!(mu <= c.max_friction)) continue;
     Candidate cand;
     cand.mu = static_cast<float>(mu);
-    cand.score = static_cast<float>((1.0 - mu / c.max_friction) * graspness_factor);
+    cand.score = CandidateScore(mu, seed, c);
     cand.width = static_cast<float>(width);
     cand.view = grid[k].view;
     cand.angle = grid[k].angle;
@@ -252,8 +257,6 @@ void RescoreRobustly(const GraspSeed& seed, const GraspDetectorConfig& c,
   }
   std::vector<JawContacts> contacts;
   surface.CloseJaws(centers, axes, openings, &contacts, c.smooth_contact_normals);
-  const double g = std::clamp(static_cast<double>(seed.graspness), 0.0, 1.0);
-  const double graspness_factor = (1.0 - c.graspness_weight) + c.graspness_weight * g;
   std::vector<Candidate> kept;
   for (size_t i = 0; i < n; ++i) {
     Candidate k = (*cands)[i];
@@ -263,7 +266,7 @@ void RescoreRobustly(const GraspSeed& seed, const GraspDetectorConfig& c,
     }
     if (!(mu <= c.max_friction)) continue;
     k.mu = static_cast<float>(mu);
-    k.score = static_cast<float>((1.0 - mu / c.max_friction) * graspness_factor);
+    k.score = CandidateScore(mu, seed, c);
     kept.push_back(k);
   }
   std::sort(kept.begin(), kept.end(), Better);

@@ -236,21 +236,14 @@ absl::StatusOr<FloatImage> OnnxGraspnessModel::PredictNative(const RgbdFrame& fr
 
 absl::StatusOr<FloatImage> OnnxGraspnessModel::Predict(const RgbdFrame& frame) const {
   NGF_RETURN_IF_ERROR(frame.Validate());
-  const int w = frame.depth_m.width(), h = frame.depth_m.height();
+  const int w = frame.depth_m.width();
   if (config_.working_width == 0 || w <= 1.5 * config_.working_width) {
     return PredictNative(frame);
   }
   const int f = static_cast<int>(std::lround(static_cast<double>(w) / config_.working_width));
   NGF_ASSIGN_OR_RETURN(const RgbdFrame small, DecimateFrame(frame, f));
   NGF_ASSIGN_OR_RETURN(const FloatImage gs, PredictNative(small));
-  FloatImage g(w, h, 1, 0.0f);
-  for (int v = 0; v < h; ++v) {
-    const int sv = std::min(v / f, gs.height() - 1);
-    for (int u = 0; u < w; ++u) {
-      if (frame.depth_m.at(u, v) > 0) g.at(u, v) = gs.at(std::min(u / f, gs.width() - 1), sv);
-    }
-  }
-  return g;
+  return ExpandToFrame(gs, f, frame);
 }
 
 int OnnxGraspnessModel::networks_built() const { return pool_->built(); }

@@ -108,8 +108,10 @@ absl::StatusOr<std::unique_ptr<Mapper>> Mapper::Create(const MapperConfig& confi
   return m;
 }
 
-absl::Status Mapper::CheckFrame(const RgbdFrame& frame, const FloatImage& graspness) const {
-  NGF_RETURN_IF_ERROR(frame.Validate());
+namespace {
+
+// A view's graspness target: empty, or the frame's size with every value in [0, 1].
+absl::Status CheckGraspnessTarget(const RgbdFrame& frame, const FloatImage& graspness) {
   if (!graspness.empty() &&
       (graspness.width() != frame.intrinsics.width ||
        graspness.height() != frame.intrinsics.height || graspness.channels() != 1)) {
@@ -126,6 +128,14 @@ absl::Status Mapper::CheckFrame(const RgbdFrame& frame, const FloatImage& graspn
       }
     }
   }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status Mapper::CheckFrame(const RgbdFrame& frame, const FloatImage& graspness) const {
+  NGF_RETURN_IF_ERROR(frame.Validate());
+  NGF_RETURN_IF_ERROR(CheckGraspnessTarget(frame, graspness));
   size_t valid = 0, inside = 0, bad = 0;
   const Bounds3f& box = field_->bounds_W();
   for (int v = 0; v < frame.depth_m.height(); ++v) {
@@ -182,21 +192,8 @@ absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const Float
   if (after_geometry) {
     Timer target_timer;
     absl::StatusOr<FloatImage> target = after_geometry(*this, frame);
-    if (target.ok() && !target->empty() &&
-        (target->width() != frame.depth_m.width() || target->height() != frame.depth_m.height())) {
-      target =
-          InvalidArgument("the target after geometry is ", target->width(), "x", target->height(),
-                          ", the frame ", frame.depth_m.width(), "x", frame.depth_m.height());
-    }
     if (target.ok()) {
-      for (size_t i = 0; i < target->num_pixels(); ++i) {
-        const float g = target->data()[i];
-        if (!(g >= 0.0f && g <= 1.0f)) {
-          target = InvalidArgument("the target after geometry has ", g, " at pixel ", i,
-                                   ", outside [0, 1]");
-          break;
-        }
-      }
+      if (absl::Status st = CheckGraspnessTarget(frame, *target); !st.ok()) target = st;
     }
     if (!target.ok()) stats.target_error = std::string(target.status().message());
     keyframes_.back() = Keyframe::FromFrame(frame, target.ok() ? *target : FloatImage());

@@ -29,7 +29,16 @@ absl::StatusOr<std::unique_ptr<Scene>> Scene::Create(
 absl::StatusOr<SceneObserveStats> Scene::Observe(const RgbdFrame& frame) {
   NGF_RETURN_IF_ERROR(mapper_->CheckFrame(frame, {}));
   const bool predict = model_ != nullptr && config_.mapper.train_graspness;
-  if (predict && config_.graspness_on_rendered_depth) return ObserveWithRenderedTarget(frame);
+  if (predict && config_.graspness_on_rendered_depth) {
+    NGF_ASSIGN_OR_RETURN(SceneObserveStats stats,
+                         ObserveAndRefresh(frame, FloatImage(),
+                                           [this](const mapping::Mapper& m, const RgbdFrame& f) {
+                                             return PredictOnRenderedDepth(m, f);
+                                           }));
+    stats.graspness_ms = stats.mapping.target_s * 1e3;  // inside the mapping time
+    stats.mapping_ms -= stats.graspness_ms;
+    return stats;
+  }
   FloatImage target;
   Timer t;
   if (predict) {
@@ -55,40 +64,20 @@ absl::StatusOr<FloatImage> Scene::PredictOnRenderedDepth(const mapping::Mapper& 
   NGF_ASSIGN_OR_RETURN(mapping::RenderedView view, mapper.Render(rendered.intrinsics, frame.T_W_C));
   rendered.depth_m = std::move(view.surface_depth_m);
   NGF_ASSIGN_OR_RETURN(const FloatImage small, model_->Predict(rendered));
-  FloatImage target(frame.depth_m.width(), frame.depth_m.height(), 1, 0.0f);
-  for (int v = 0; v < target.height(); ++v) {
-    const int sv = std::min(v / f, small.height() - 1);
-    for (int u = 0; u < target.width(); ++u) {
-      if (frame.depth_m.at(u, v) > 0)
-        target.at(u, v) = small.at(std::min(u / f, small.width() - 1), sv);
-    }
-  }
-  return target;
-}
-
-absl::StatusOr<SceneObserveStats> Scene::ObserveWithRenderedTarget(const RgbdFrame& frame) {
-  Timer total;
-  SceneObserveStats stats;
-  NGF_ASSIGN_OR_RETURN(
-      stats.mapping,
-      mapper_->Observe(frame, FloatImage(), [this](const mapping::Mapper& m, const RgbdFrame& f) {
-        return PredictOnRenderedDepth(m, f);
-      }));
-  stats.graspness_ms = stats.mapping.target_s * 1e3;
-  stats.mapping_ms = stats.mapping.total_s * 1e3 - stats.graspness_ms;
-  if (config_.refresh_mesh) {
-    NGF_RETURN_IF_ERROR(ExtractAndSwapMesh(&stats.mesh, &stats.embree_ms));
-    stats.mesh_ms = stats.mesh.total_ms;
-  }
-  stats.total_ms = total.ElapsedMs();
-  return stats;
+  return ExpandToFrame(small, f, frame);
 }
 
 absl::StatusOr<SceneObserveStats> Scene::ObserveWithTarget(const RgbdFrame& frame,
                                                            const FloatImage& graspness) {
+  return ObserveAndRefresh(frame, graspness, nullptr);
+}
+
+absl::StatusOr<SceneObserveStats> Scene::ObserveAndRefresh(
+    const RgbdFrame& frame, const FloatImage& graspness,
+    const mapping::Mapper::TargetAfterGeometry& after_geometry) {
   Timer total;
   SceneObserveStats stats;
-  NGF_ASSIGN_OR_RETURN(stats.mapping, mapper_->Observe(frame, graspness));
+  NGF_ASSIGN_OR_RETURN(stats.mapping, mapper_->Observe(frame, graspness, after_geometry));
   stats.mapping_ms = stats.mapping.total_s * 1e3;
   if (config_.refresh_mesh) {
     NGF_RETURN_IF_ERROR(ExtractAndSwapMesh(&stats.mesh, &stats.embree_ms));

@@ -5,12 +5,17 @@
 #define NGF_BENCH_BENCH_H_
 
 #include <functional>
+#include <limits>
 #include <map>
 #include <ostream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
 #include "ngf/core/cpu.h"
 
 namespace ngf::bench {
@@ -30,6 +35,34 @@ void PrintResult(std::ostream& out, const std::string& name,
 // benchmark runs in turns; otherwise empty (the benchmark runs the active ISA once; `ngf bench
 // --isa X` sets it for the whole run).
 std::vector<Isa> IsasToCompare(const BenchOptions& options);
+// A numeric --key=value of the benchmark (BenchOptions::extra), or `fallback` when absent.
+// InvalidArgument naming the key when the value is not a number of type T (an integer for
+// integral T) or lies outside [lo, hi] (NaN never lies inside).
+template <typename T>
+absl::StatusOr<T> NumberFlag(const BenchOptions& o, const std::string& key, T fallback,
+                             T lo = std::numeric_limits<T>::lowest(),
+                             T hi = std::numeric_limits<T>::max()) {
+  auto it = o.extra.find(key);
+  if (it == o.extra.end()) return fallback;
+  T v = 0;
+  bool ok = false;
+  if constexpr (std::is_integral_v<T>) {
+    ok = absl::SimpleAtoi(it->second, &v);
+  } else {
+    ok = absl::SimpleAtod(it->second, &v);
+  }
+  if (!ok) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--", key, " must be ", std::is_integral_v<T> ? "an integer" : "a number",
+                     ", got '", it->second, "'"));
+  }
+  if (!(v >= lo && v <= hi)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--", key, "=", it->second, ": must be in [", lo, ", ", hi, "]"));
+  }
+  return v;
+}
+
 // Formats a double with `digits` decimals.
 std::string Fixed(double value, int digits = 3);
 // Median of `values` (mean of the middle two for even sizes; 0 when empty).

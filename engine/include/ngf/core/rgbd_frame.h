@@ -31,6 +31,11 @@ struct RgbdFrame {
 // Downsampled.
 absl::StatusOr<RgbdFrame> DecimateFrame(const RgbdFrame& frame, int factor);
 
+// A per-pixel map computed at 1/factor of `frame`'s resolution (e.g. on DecimateFrame's output)
+// brought back to the frame's size: pixel (u, v) takes coarse pixel (u / factor, v / factor),
+// clamped to the coarse image; 0 where the frame has no depth. `coarse` must be non-empty.
+FloatImage ExpandToFrame(const FloatImage& coarse, int factor, const RgbdFrame& frame);
+
 }  // namespace ngf
 
 #endif  // NGF_CORE_RGBD_FRAME_H_

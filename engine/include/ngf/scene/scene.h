@@ -141,9 +141,12 @@ class Scene {
 
  private:
   Scene() = default;
-  // Observe with SceneConfig::graspness_on_rendered_depth: the target from the model on the
-  // field's rendered surface depth after phase A.
-  absl::StatusOr<SceneObserveStats> ObserveWithRenderedTarget(const RgbdFrame& frame);
+  // The mapper on `frame` (its target `graspness`, or the one `after_geometry` gives after
+  // phase A), then the mesh refresh.
+  absl::StatusOr<SceneObserveStats> ObserveAndRefresh(
+      const RgbdFrame& frame, const FloatImage& graspness,
+      const mapping::Mapper::TargetAfterGeometry& after_geometry);
+  // SceneConfig::graspness_on_rendered_depth: the model on the field's rendered surface depth.
   absl::StatusOr<FloatImage> PredictOnRenderedDepth(const mapping::Mapper& mapper,
                                                     const RgbdFrame& frame) const;
   // Mesh refresh from the current field, then the Embree build and the swap.

@@ -40,6 +40,10 @@ struct GraspnessSetup {
   std::shared_ptr<const graspness::GraspnessModel> model;
 };
 absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::SimWorld& world);
+// The models that need no simulator: --graspness onnx (with --graspness-model FILE), geometric
+// or none (null); InvalidArgument for gt or another kind.
+absl::StatusOr<std::shared_ptr<const graspness::GraspnessModel>> GraspnessModelFromArgs(
+    const Args& args);
 
 // --iterations-first N, --iterations N, --rays N, --mapper-seed N, --threads N,
 // --voxel M on top of the DESIGN defaults.
