@@ -49,16 +49,17 @@ endfunction()
 
 ngf_module(core
   SOURCES colormap.cc cpu.cc depth_units.cc intrinsics.cc random.cc rgbd_frame.cc se3.cc warning.cc
-          status.cc triangle_mesh.cc
+          sdf_grid.cc status.cc triangle_mesh.cc
   PUBLIC_LIBS Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format
               absl::span)
 target_compile_definitions(ngf_core PUBLIC EIGEN_MPL2_ONLY)
 ngf_module(io
-  SOURCES file.cc file_util.cc graspnet_scene.cc image_io.cc json.cc npy.cc ply.cc
+  SOURCES file.cc file_util.cc graspnet_scene.cc image_io.cc json.cc npy.cc obj.cc ply.cc
+          sdf_file.cc
   PRIVATE_LIBS ngf::opencv nlohmann_json::nlohmann_json tinyxml2::tinyxml2)
 ngf_module(geometry
   SOURCES farthest_point.cc marching_cubes.cc marching_cubes_tables.cc mesh_ops.cc point_index.cc
-          ray_caster.cc
+          ray_caster.cc sdf_from_mesh.cc
   PUBLIC_LIBS TBB::tbb
   PRIVATE_LIBS embree Threads::Threads)
 ngf_module(field
@@ -82,12 +83,13 @@ ngf_module(grasp
           nms.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(sim
-  SOURCES graspnet_export.cc graspness_dataset.cc ground_truth.cc ground_truth_mesh.cc
+  SOURCES graspnet_export.cc graspnet_models.cc graspness_dataset.cc ground_truth.cc ground_truth_mesh.cc
           ground_truth_model.cc object_library.cc
           perception_space.cc rgbd_sensor.cc scene_generator.cc sim_world.cc support_polygon.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(eval
-  SOURCES auroc.cc detection_score.cc eval_scene.cc evaluator.cc mapping_quality.cc
+  SOURCES auroc.cc detection_score.cc dexnet_contacts.cc eval_scene.cc evaluator.cc
+          mapping_quality.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(scene
   SOURCES geometry_graspness.cc scene.cc scene_state.cc sim_mapping.cc

@@ -195,10 +195,9 @@ absl::StatusOr<eval::EvalScene> TruthForEval(const Args& args, const DetectSourc
   if (src.sim) return eval::EvalScene::FromSimWorld(*src.sim->world);
   if (src.graspnet) {
     NGF_ASSIGN_OR_RETURN(const int64_t v, args.GetInt("camera-view", src.views.back()));
-    std::string models_from;
-    NGF_ASSIGN_OR_RETURN(const eval::MeshLoader loader,
-                         GraspNetMeshLoader(args, src.graspnet_root, &models_from));
-    return eval::EvalScene::FromGraspNetView(*src.graspnet, static_cast<int>(v), loader);
+    NGF_ASSIGN_OR_RETURN(const GraspNetModels models,
+                         GraspNetModelLoaders(args, src.graspnet_root));
+    return eval::EvalScene::FromGraspNetView(*src.graspnet, static_cast<int>(v), models.meshes);
   }
   return InvalidArgument(
       "--eval needs the truth: a simulated scene (--scene) or a GraspNet folder");

@@ -41,6 +41,10 @@ constexpr const char* kUsage =
     "  --show N         top grasps listed in the text summary (default 10)\n"
     "  --json           print the evaluation as JSON (AP, counts, precision table, grasps)\n"
     "  --lenient        read the file as graspnetAPI does (below) instead of refusing it\n"
+    "  --contacts mesh|graspnet  contacts of the force-closure test: mesh (default) = exact,\n"
+    "                   on the object mesh; graspnet = graspnetAPI's dex-net contacts on the\n"
+    "                   object's SDF (DIR/models/NNN/textured.sdf, or computed from the mesh\n"
+    "                   with SDFGen's 100^3 grid for library models and simulated scenes)\n"
     "FILE.npy is an (N,17) GraspNet grasp array (score, width, height, depth, R, t, object id).\n"
     "Widths above 0.1 m are clipped to 0.1 in both modes. By default (strict) one bad row\n"
     "fails the whole file with an error naming the row and field: a NaN or inf entry, a\n"
@@ -65,7 +69,8 @@ FlagSpecs EvalFlags() {
                       {"top-k", IntFlag(1, 100000)},
                       {"show", IntFlag(0, 100000)},
                       {"json", BoolFlag()},
-                      {"lenient", BoolFlag()}}});
+                      {"lenient", BoolFlag()},
+                      {"contacts", StringFlag()}}});
 }
 
 int Fail(const absl::Status& st) { return FailCommand("eval", st); }
@@ -87,7 +92,7 @@ absl::StatusOr<int> GetNonNegativeInt(const Args& args, const std::string& key) 
   return static_cast<int>(v);
 }
 
-absl::StatusOr<Prepared> Prepare(const Args& args) {
+absl::StatusOr<Prepared> Prepare(const Args& args, eval::ContactModel contacts) {
   if (!args.Has("grasps")) return InvalidArgument("--grasps FILE.npy is required");
   if (!args.Has("scene")) return InvalidArgument("--scene ID is required");
   const std::string path = args.GetString("grasps", "");
@@ -116,12 +121,13 @@ absl::StatusOr<Prepared> Prepare(const Args& args) {
     NGF_ASSIGN_OR_RETURN(p.view, GetNonNegativeInt(args, "view"));
     auto reader = io::GraspNetSceneReader::Open(root, p.scene_id, camera);
     if (!reader.ok()) return Annotate(reader.status(), "--graspnet-root");
-    std::string models_from;
-    NGF_ASSIGN_OR_RETURN(const eval::MeshLoader loader,
-                         GraspNetMeshLoader(args, root, &models_from));
+    NGF_ASSIGN_OR_RETURN(const GraspNetModels models, GraspNetModelLoaders(args, root));
     p.source = absl::StrFormat("%s (models from %s)",
-                               io::GraspNetCameraDir(root, p.scene_id, camera), models_from);
-    NGF_ASSIGN_OR_RETURN(p.scene, eval::EvalScene::FromGraspNetView(*reader, p.view, loader));
+                               io::GraspNetCameraDir(root, p.scene_id, camera), models.from);
+    eval::EvalSceneOptions options;
+    if (contacts == eval::ContactModel::kGraspNet) options.sdf_loader = models.sdfs;
+    NGF_ASSIGN_OR_RETURN(p.scene,
+                         eval::EvalScene::FromGraspNetView(*reader, p.view, models.meshes, options));
     if (p.frame == "camera") p.T_W_F = *p.scene.camera_pose();
     p.grasps_W = grasps.Transformed(p.T_W_F);
     return p;
@@ -134,6 +140,7 @@ absl::StatusOr<Prepared> Prepare(const Args& args) {
   p.source = absl::StrFormat("simulated scene %d (%s objects, seed %d)", setup.scene.scene_id,
                              sim::SplitName(setup.scene.split), setup.scene.seed);
   eval::EvalSceneOptions options;
+  if (contacts == eval::ContactModel::kGraspNet) options.sdf_loader = eval::ComputedSdfLoader();
   SE3 T_W_C;
   if (p.frame == "camera") {
     NGF_ASSIGN_OR_RETURN(p.view, GetNonNegativeInt(args, "view"));
@@ -177,7 +184,10 @@ int RunEvalCommand(int argc, char** argv) {
   if (!show.ok()) return Fail(show.status());
 
   Timer setup_timer;
-  auto prepared = Prepare(args);
+  auto contacts = eval::ParseContactModel(args.GetString("contacts", "mesh"));
+  if (!contacts.ok()) return Fail(Annotate(contacts.status(), "--contacts"));
+  config.contacts = *contacts;
+  auto prepared = Prepare(args, config.contacts);
   if (!prepared.ok()) return Fail(prepared.status());
   const double setup_s = setup_timer.ElapsedSeconds();
   Timer eval_timer;
@@ -204,6 +214,7 @@ int RunEvalCommand(int argc, char** argv) {
     j["frame"] = prepared->frame;
     j["grasps_file"] = args.GetString("grasps", "");
     j["max_grasps_per_object"] = config.max_grasps_per_object;
+    j["contacts"] = eval::ContactModelName(config.contacts);
     io::Json::Array ids;
     for (const eval::EvalObject& o : prepared->scene.objects()) ids.push_back(o.object_id);
     j["object_ids"] = io::Json(std::move(ids));
@@ -213,10 +224,11 @@ int RunEvalCommand(int argc, char** argv) {
     return 0;
   }
   std::cout << absl::StrFormat(
-      "%s%s: %d objects; grasps %s (%s frame); %d per object, top %d\n", prepared->source,
+      "%s%s: %d objects; grasps %s (%s frame); %d per object, top %d; %s contacts\n",
+      prepared->source,
       prepared->view >= 0 ? absl::StrFormat(", view %d", prepared->view) : std::string(),
       prepared->scene.num_objects(), args.GetString("grasps", ""), prepared->frame,
-      config.max_grasps_per_object, config.top_k);
+      config.max_grasps_per_object, config.top_k, eval::ContactModelName(config.contacts));
   if (args.GetBool("lenient")) {
     const grasp::LenientRepairs& l = prepared->repairs;
     std::cout << absl::StrFormat(

@@ -14,6 +14,7 @@
 #include "ngf/io/image_io.h"
 #include "ngf/io/ply.h"
 #include "ngf/sim/graspnet_export.h"
+#include "ngf/sim/graspnet_models.h"
 #include "ngf/sim/perception_space.h"
 
 namespace ngf::cli {
@@ -29,9 +30,12 @@ constexpr const char* kUsage =
     "                 [--no-noise] [--sensor-seed N]\n"
     "      Render depth (uint16 mm), colour and label PNGs of perception-space views.\n"
     "  ngf sim export-graspnet [scene flags] --root DIR [--views LIST] [--downsample F]\n"
-    "                 [--no-noise]\n"
-    "      Write the scene as a GraspNet-1Billion folder DIR/scenes/scene_XXXX/realsense\n"
-    "      (all 256 views unless --views) plus DIR/scenes/scene_XXXX/scene.ply.\n"
+    "                 [--no-noise] [--no-models]\n"
+    "      Write the scene as a GraspNet-1Billion folder that graspnetAPI's GraspNetEval\n"
+    "      reads: DIR/scenes/scene_XXXX/realsense (annotations of all 256 views, images of\n"
+    "      --views or all), DIR/scenes/scene_XXXX/scene.ply, and DIR/models/NNN/\n"
+    "      {nontextured.ply, textured.obj, textured.sdf} of the scene's objects (SDFGen's\n"
+    "      100^3 grid; folders built from the same mesh are reused; --no-models skips them).\n"
     "scene flags: --scene ID (default 100; 0-99 train, 100-129 test-seen, 130-159\n"
     "  test-similar, 160-189 test-novel), --split, --seed, --objects DIR\n";
 
@@ -47,7 +51,8 @@ FlagSpecs SubcommandFlags(const std::string& sub) {
                        {{"views", IntListFlag(0, 255, 256)}, {"out", StringFlag()}}});
   }
   return MergeFlags(
-      {SceneFlags(), SensorFlags(), {{"views", IntListFlag(0, 255, 256)}, {"root", StringFlag()}}});
+      {SceneFlags(), SensorFlags(),
+       {{"views", IntListFlag(0, 255, 256)}, {"root", StringFlag()}, {"no-models", BoolFlag()}}});
 }
 
 int Fail(const std::string& sub, const absl::Status& st) {
@@ -184,8 +189,19 @@ int ExportCommand(const Args& args) {
   if (auto s = io::WritePly(scene_dir + "/scene.ply", setup->world->SceneMesh(true)); !s.ok()) {
     return Fail("export-graspnet", s);
   }
-  std::cout << absl::StrFormat("exported scene %d to %s/realsense in %.2f s\n",
-                               setup->scene.scene_id, scene_dir, t.ElapsedSeconds());
+  const double scene_s = t.ElapsedSeconds();
+  std::string models_note = "models not written (--no-models)";
+  if (!args.GetBool("no-models")) {
+    std::vector<int> ids;
+    for (const sim::SceneObject& o : setup->scene.objects) ids.push_back(o.object_id);
+    Timer tm;
+    auto stats = sim::ExportGraspNetModels(*setup->library, root, ids);
+    if (!stats.ok()) return Fail("export-graspnet", stats.status());
+    models_note = absl::StrFormat("models: %d written, %d reused in %.2f s -> %s/models", stats->written,
+                                  stats->reused, tm.ElapsedSeconds(), root);
+  }
+  std::cout << absl::StrFormat("exported scene %d to %s/realsense in %.2f s; %s\n",
+                               setup->scene.scene_id, scene_dir, scene_s, models_note);
   return 0;
 }
 

@@ -76,8 +76,7 @@ io::Json SceneToJson(const sim::SimScene& scene, const sim::ObjectLibrary& libra
   return j;
 }
 
-absl::StatusOr<eval::MeshLoader> GraspNetMeshLoader(const Args& args, const std::string& root,
-                                                    std::string* from) {
+absl::StatusOr<GraspNetModels> GraspNetModelLoaders(const Args& args, const std::string& root) {
   const std::string models = args.GetString("models", "auto");
   bool use_dataset = false;
   if (models == "auto") {
@@ -87,14 +86,19 @@ absl::StatusOr<eval::MeshLoader> GraspNetMeshLoader(const Args& args, const std:
   } else if (models != "library") {
     return InvalidArgument("--models must be auto, dataset or library, got '", models, "'");
   }
+  GraspNetModels out;
   if (use_dataset) {
-    *from = root + "/models";
-    return eval::DatasetMeshLoader(root);
+    out.from = root + "/models";
+    out.meshes = eval::DatasetMeshLoader(root);
+    out.sdfs = eval::DatasetSdfLoader(root);
+    return out;
   }
   NGF_ASSIGN_OR_RETURN(std::shared_ptr<sim::ObjectLibrary> library,
                        sim::ObjectLibrary::Load(ResolveObjectsDir(args)));
-  *from = "the ngf library " + library->dir();
-  return eval::LibraryMeshLoader(library);
+  out.from = "the ngf library " + library->dir();
+  out.meshes = eval::LibraryMeshLoader(library);
+  out.sdfs = eval::ComputedSdfLoader();
+  return out;
 }
 
 }  // namespace ngf::cli

@@ -2,12 +2,16 @@
 
 #include <cmath>
 #include <cstdint>
+#include <map>
+#include <mutex>
 #include <unordered_map>
+#include <utility>
 
 #include "absl/strings/str_format.h"
 #include "ngf/core/status.h"
 #include "ngf/geometry/mesh_ops.h"
 #include "ngf/io/ply.h"
+#include "ngf/io/sdf_file.h"
 
 namespace ngf::eval {
 namespace {
@@ -189,6 +193,59 @@ MeshLoader DatasetMeshLoader(const std::string& root) {
   };
 }
 
+std::string DatasetSdfPath(const std::string& root, int object_id) {
+  return absl::StrFormat("%s/models/%03d/textured.sdf", root, object_id);
+}
+
+SdfLoader DatasetSdfLoader(const std::string& root) {
+  struct State {
+    std::mutex mu;
+    std::map<int, std::shared_ptr<const DexNetSdf>> sdfs;
+  };
+  auto state = std::make_shared<State>();
+  return [root, state](int object_id, const std::shared_ptr<const TriangleMesh>&)
+             -> absl::StatusOr<std::shared_ptr<const DexNetSdf>> {
+    if (object_id < 0) return InvalidArgument("dataset SDF loader: object id ", object_id, " < 0");
+    {
+      std::lock_guard<std::mutex> lock(state->mu);
+      auto it = state->sdfs.find(object_id);
+      if (it != state->sdfs.end()) return it->second;
+    }
+    const std::string path = DatasetSdfPath(root, object_id);
+    auto grid = io::ReadSdf(path);
+    if (!grid.ok()) return Annotate(grid.status(), absl::StrCat("object ", object_id, " SDF"));
+    NGF_ASSIGN_OR_RETURN(auto sdf, DexNetSdf::Create(*std::move(grid)));
+    std::lock_guard<std::mutex> lock(state->mu);
+    return state->sdfs.emplace(object_id, std::move(sdf)).first->second;
+  };
+}
+
+SdfLoader ComputedSdfLoader(const geometry::SdfOptions& options) {
+  struct State {
+    std::mutex mu;
+    // Keyed by mesh; the entry holds the mesh so its address is never reused.
+    std::map<const TriangleMesh*,
+             std::pair<std::shared_ptr<const TriangleMesh>, std::shared_ptr<const DexNetSdf>>>
+        sdfs;
+  };
+  auto state = std::make_shared<State>();
+  return [options, state](int object_id, const std::shared_ptr<const TriangleMesh>& mesh)
+             -> absl::StatusOr<std::shared_ptr<const DexNetSdf>> {
+    if (mesh == nullptr) return InvalidArgument("computed SDF loader: object ", object_id, ": null mesh");
+    {
+      std::lock_guard<std::mutex> lock(state->mu);
+      auto it = state->sdfs.find(mesh.get());
+      if (it != state->sdfs.end()) return it->second.second;
+    }
+    auto grid = geometry::ComputeSdf(*mesh, options);
+    if (!grid.ok()) return Annotate(grid.status(), absl::StrCat("object ", object_id, " SDF"));
+    NGF_ASSIGN_OR_RETURN(auto sdf, DexNetSdf::Create(*std::move(grid)));
+    std::lock_guard<std::mutex> lock(state->mu);
+    return state->sdfs.emplace(mesh.get(), std::make_pair(mesh, std::move(sdf)))
+        .first->second.second;
+  };
+}
+
 absl::StatusOr<EvalScene> EvalScene::Create(const std::vector<EvalObjectSpec>& objects,
                                             const EvalSceneOptions& options) {
   EvalModelCache local_cache;
@@ -211,6 +268,14 @@ absl::StatusOr<EvalScene> EvalScene::Create(const std::vector<EvalObjectSpec>& o
     o.model = *std::move(model);
     o.points_W.reserve(o.model->points_O.size());
     for (const Vec3d& p : o.model->points_O) o.points_W.push_back(spec.T_W_O * p);
+    if (options.sdf_loader) {
+      auto sdf = options.sdf_loader(spec.object_id, spec.mesh);
+      if (!sdf.ok()) {
+        return Annotate(sdf.status(),
+                        absl::StrCat("evaluation object ", i, " (id ", spec.object_id, ")"));
+      }
+      o.sdf = *std::move(sdf);
+    }
     scene.objects_.push_back(std::move(o));
   }
   scene.table_points_W_ =

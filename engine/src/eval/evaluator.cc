@@ -98,6 +98,57 @@ void SortByScoreDesc(const GraspGroup& group, std::vector<size_t>* idx) {
                    [&](size_t a, size_t b) { return group[a].score > group[b].score; });
 }
 
+// 6. Force closure of the records that passed the gripper check, on `object`
+// with the configured contact model (object frame).
+void ScoreForceClosure(const EvalObject& object, const EvalConfig& config, GraspRecord* records,
+                       size_t count) {
+  const SE3 T_O_W = object.T_W_O.inverse();
+  std::vector<GraspRecord*> tested;
+  std::vector<Vec3d> centers, axes;
+  std::vector<double> widths;
+  for (size_t k = 0; k < count; ++k) {
+    if (records[k].collided || records[k].empty) continue;
+    const Grasp& g = records[k].grasp;
+    tested.push_back(&records[k]);
+    centers.push_back(T_O_W * g.fingertip_center());
+    axes.push_back((T_O_W.R() * g.closing()).normalized());
+    widths.push_back(g.width);
+  }
+  if (tested.empty()) return;
+  std::vector<double> required(tested.size());
+  std::vector<uint8_t> found(tested.size());
+  if (config.contacts == ContactModel::kGraspNet) {
+    std::vector<SdfJawContacts> contacts;
+    object.sdf->CloseFingers(centers, axes, widths, &contacts);
+    for (size_t n = 0; n < tested.size(); ++n) {
+      found[n] = contacts[n].found;
+      required[n] = DexNetRequiredFriction(contacts[n]);
+    }
+  } else {
+    std::vector<Vec3f> centers_f, axes_f;
+    std::vector<float> openings;
+    for (size_t n = 0; n < tested.size(); ++n) {
+      centers_f.push_back(centers[n].cast<float>());
+      axes_f.push_back(axes[n].cast<float>());
+      openings.push_back(static_cast<float>(widths[n]));
+    }
+    std::vector<grasp::JawContacts> contacts;
+    object.surface().CloseJaws(centers_f, axes_f, openings, &contacts);
+    for (size_t n = 0; n < tested.size(); ++n) {
+      found[n] = contacts[n].found;
+      required[n] = contacts[n].found ? grasp::RequiredFriction(contacts[n])
+                                      : std::numeric_limits<double>::infinity();
+    }
+  }
+  for (size_t n = 0; n < tested.size(); ++n) {
+    GraspRecord& r = *tested[n];
+    r.contacts_found = found[n];
+    if (!found[n]) continue;
+    r.required_friction = required[n];
+    r.friction = grasp::ScanFriction(r.required_friction, config.friction_coefficients);
+  }
+}
+
 }  // namespace
 
 EvalConfig EvalConfig::ActiveProtocol() {
@@ -171,9 +222,28 @@ std::vector<double> PrecisionTable(absl::Span<const double> friction_sorted, int
   return table;
 }
 
+const char* ContactModelName(ContactModel model) {
+  return model == ContactModel::kGraspNet ? "graspnet" : "mesh";
+}
+
+absl::StatusOr<ContactModel> ParseContactModel(const std::string& name) {
+  if (name == "mesh") return ContactModel::kMesh;
+  if (name == "graspnet") return ContactModel::kGraspNet;
+  return InvalidArgument("contact model must be mesh or graspnet, got '", name, "'");
+}
+
 absl::StatusOr<FrameEvaluation> EvaluateGrasps(const EvalScene& scene, const GraspGroup& grasps_W,
                                                const EvalConfig& config) {
   NGF_RETURN_IF_ERROR(config.Validate());
+  if (config.contacts == ContactModel::kGraspNet) {
+    for (size_t o = 0; o < scene.num_objects(); ++o) {
+      if (scene.objects()[o].sdf == nullptr) {
+        return FailedPrecondition("the graspnet contact model needs each object's SDF; object ", o,
+                                  " (id ", scene.objects()[o].object_id,
+                                  ") has none (build the scene with an SDF loader)");
+      }
+    }
+  }
   for (size_t i = 0; i < grasps_W.size(); ++i) {
     NGF_RETURN_IF_ERROR(grasp::ValidateGrasp(grasps_W[i], i));
   }
@@ -253,30 +323,7 @@ absl::StatusOr<FrameEvaluation> EvaluateGrasps(const EvalScene& scene, const Gra
                           records[k].empty = c.num_inner_points < grasp::kMinInnerPoints;
                         }
                       });
-    // 6. Force closure in the object frame for the grasps that passed.
-    const EvalObject& object = scene.objects()[o];
-    const SE3 T_O_W = object.T_W_O.inverse();
-    std::vector<size_t> tested;
-    std::vector<Vec3f> centers, axes;
-    std::vector<float> openings;
-    for (size_t k = begin; k < end; ++k) {
-      if (records[k].collided || records[k].empty) continue;
-      const Grasp& g = records[k].grasp;
-      tested.push_back(k);
-      centers.push_back((T_O_W * g.fingertip_center()).cast<float>());
-      axes.push_back((T_O_W.R() * g.closing()).normalized().cast<float>());
-      openings.push_back(static_cast<float>(g.width));
-    }
-    if (tested.empty()) continue;
-    std::vector<grasp::JawContacts> contacts;
-    object.surface().CloseJaws(centers, axes, openings, &contacts);
-    for (size_t n = 0; n < tested.size(); ++n) {
-      GraspRecord& r = records[tested[n]];
-      r.contacts_found = contacts[n].found;
-      if (!contacts[n].found) continue;
-      r.required_friction = grasp::RequiredFriction(contacts[n]);
-      r.friction = grasp::ScanFriction(r.required_friction, config.friction_coefficients);
-    }
+    ScoreForceClosure(scene.objects()[o], config, &records[begin], end - begin);
   }
 
   // 7. Scene-level ranking and precision@k.

@@ -595,8 +595,16 @@ absl::Status GraspNetSceneWriter::WriteView(int ann_id, const GraspNetView& view
   NGF_RETURN_IF_ERROR(WriteColorPng(rgb_path, view.rgb));
   NGF_RETURN_IF_ERROR(WriteDepthPng(depth_path, view.depth_m));
   NGF_RETURN_IF_ERROR(WriteLabelPng(label_path, view.label));
+  return WriteAnnotation(ann_id, view.objects);
+}
+
+absl::Status GraspNetSceneWriter::WriteAnnotation(
+    int ann_id, const std::vector<GraspNetObjectPose>& objects) const {
+  if (ann_id < 0 || ann_id >= meta_.num_views()) {
+    return OutOfRange(dir_, ": view id ", ann_id, " out of range [0, ", meta_.num_views(), ")");
+  }
   return WriteFileAtomic(ViewFile(dir_, "annotations", ann_id, "xml"),
-                         FormatAnnotationXml(view.objects));
+                         FormatAnnotationXml(objects));
 }
 
 }  // namespace ngf::io

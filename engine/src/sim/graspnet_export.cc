@@ -49,6 +49,9 @@ absl::Status ExportGraspNetScene(const SimWorld& world, const PerceptionSpace& s
   }
   const io::GraspNetSceneMeta meta = MakeGraspNetMeta(world, space, sensor.config().intrinsics);
   NGF_ASSIGN_OR_RETURN(auto writer, io::GraspNetSceneWriter::Create(root, meta));
+  for (int v = 0; v < space.size(); ++v) {
+    NGF_RETURN_IF_ERROR(writer.WriteAnnotation(v, ObjectPosesInCamera(world, space.pose(v))));
+  }
   int done = 0;
   for (int v : todo) {
     NGF_ASSIGN_OR_RETURN(RgbdFrame frame, sensor.Render(world, space.pose(v), v));
@@ -57,7 +60,7 @@ absl::Status ExportGraspNetScene(const SimWorld& world, const PerceptionSpace& s
     view.depth_m = std::move(frame.depth_m);
     view.label = std::move(frame.label);
     view.objects = ObjectPosesInCamera(world, space.pose(v));
-    NGF_RETURN_IF_ERROR(writer.WriteView(v, view));
+    NGF_RETURN_IF_ERROR(writer.WriteView(v, view));  // rewrites the same annotation
     if (progress) progress(++done, static_cast<int>(todo.size()));
   }
   return absl::OkStatus();

@@ -50,6 +50,8 @@
 #include "ngf/core/bounds.h"
 #include "ngf/core/se3.h"
 #include "ngf/core/triangle_mesh.h"
+#include "ngf/eval/dexnet_contacts.h"
+#include "ngf/geometry/sdf_from_mesh.h"
 #include "ngf/grasp/antipodal.h"
 #include "ngf/io/graspnet_scene.h"
 #include "ngf/sim/object_library.h"
@@ -115,6 +117,17 @@ MeshLoader DatasetMeshLoader(const std::string& root);
 // The file DatasetMeshLoader reads for `object_id`.
 std::string DatasetModelPath(const std::string& root, int object_id);
 
+// Loads the SDF of an object for the graspnet contact model (dexnet_contacts.h).
+using SdfLoader = std::function<absl::StatusOr<std::shared_ptr<const DexNetSdf>>(
+    int object_id, const std::shared_ptr<const TriangleMesh>& mesh)>;
+// The SDFs of a GraspNet-1Billion root (or an ngf export):
+// <root>/models/NNN/textured.sdf, read once per id (thread-safe). Errors name the file.
+SdfLoader DatasetSdfLoader(const std::string& root);
+std::string DatasetSdfPath(const std::string& root, int object_id);
+// SDFs computed from the meshes (geometry::ComputeSdf, SDFGen's grid), once per
+// mesh (thread-safe; ~0.3 s per 100³ grid): what an export would write.
+SdfLoader ComputedSdfLoader(const geometry::SdfOptions& options = {});
+
 struct EvalSceneOptions {
   double model_voxel_size_m = kModelVoxelSizeM;
   // Table points (graspnetAPI always has them); the evaluator's table is
@@ -126,6 +139,9 @@ struct EvalSceneOptions {
   // Shared model cache; nullptr = a cache local to the construction (a mesh
   // used by several objects of the scene is still processed once).
   EvalModelCache* cache = nullptr;
+  // When set, every object gets its SDF (EvalObject::sdf) for the graspnet
+  // contact model; a loader error fails the construction.
+  SdfLoader sdf_loader;
 };
 
 // One object of the scene.
@@ -134,6 +150,7 @@ struct EvalObject {
   SE3 T_W_O;
   std::shared_ptr<const EvalModel> model;
   std::vector<Vec3d> points_W;  // model->points_O posed by T_W_O
+  std::shared_ptr<const DexNetSdf> sdf;  // object frame; null unless an SDF loader was given
   const TriangleMesh& mesh() const { return *model->mesh; }
   const grasp::ContactSurface& surface() const { return *model->surface; }
 };

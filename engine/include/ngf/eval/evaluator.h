@@ -29,11 +29,14 @@
 //     than grasp::kMinInnerPoints (10) points in the closing region → empty.
 //     Either gives µ = −1 (no force-closure test, as graspnetAPI).
 //  6. Force closure: the fingertip centre t + depth·approach and the closing
-//     axis R[:,1] are taken into the object frame (T_W_O⁻¹);
-//     ContactSurface::CloseJaws with opening = width; µ =
-//     ScanFriction(RequiredFriction(contacts), friction_coefficients), i.e. the
-//     smallest listed coefficient at which the two-contact test passes; −1
-//     when a jaw finds no contact or none passes.
+//     axis R[:,1] are taken into the object frame (T_W_O⁻¹) and the jaws
+//     closed with opening = width by the configured contact model:
+//     ContactModel::kMesh, ContactSurface::CloseJaws (exact contacts on the
+//     mesh), or kGraspNet, DexNetSdf::CloseFingers (graspnetAPI's dex-net
+//     contacts on the object's SDF). µ = ScanFriction(required friction,
+//     friction_coefficients), i.e. the smallest listed coefficient at which
+//     the two-contact test passes; −1 when a jaw finds no contact or none
+//     passes.
 //  7. The evaluated grasps of all objects (object order, each in score order)
 //     are sorted by predicted score, highest first (stable). For k = 1..top_k
 //     and each listed µ: precision@k = #{i < k : 0 < µ_i ≤ µ} / k; the
@@ -69,6 +72,15 @@
 
 namespace ngf::eval {
 
+// The contacts of the force-closure test (step 6).
+enum class ContactModel {
+  kMesh,      // exact: Embree rays on the object mesh (grasp::ContactSurface), ngf's default
+  kGraspNet,  // graspnetAPI's: dex-net's march on the SDF (dexnet_contacts.h); objects need sdf
+};
+const char* ContactModelName(ContactModel model);  // "mesh", "graspnet"
+// InvalidArgument naming the value unless "mesh" or "graspnet".
+absl::StatusOr<ContactModel> ParseContactModel(const std::string& name);
+
 struct EvalConfig {
   // Grasps kept per object before pooling: 10 in graspnetAPI; the active
   // protocol of the ActiveNGF paper (§4.1) uses 5 (ActiveProtocol()).
@@ -80,6 +92,7 @@ struct EvalConfig {
   // Ascending; default graspnetAPI's [0.2, 0.4, 0.6, 0.8, 1.0, 1.2].
   std::vector<double> friction_coefficients = std::vector<double>(
       std::begin(grasp::kEvalFrictionCoefficients), std::end(grasp::kEvalFrictionCoefficients));
+  ContactModel contacts = ContactModel::kMesh;
 
   // The graspnetAPI defaults with 5 grasps per object.
   static EvalConfig ActiveProtocol();
@@ -140,7 +153,8 @@ struct FrameEvaluation {
 };
 
 // Runs steps 0–7 above. Errors: invalid config or grasp (InvalidArgument);
-// grasps given for a scene without objects (FailedPrecondition).
+// grasps given for a scene without objects, or the graspnet contact model on
+// a scene whose objects have no SDF (FailedPrecondition).
 absl::StatusOr<FrameEvaluation> EvaluateGrasps(const EvalScene& scene,
                                                const grasp::GraspGroup& grasps_W,
                                                const EvalConfig& config = {});

@@ -109,6 +109,8 @@ class GraspNetSceneWriter {
   // Writes rgb/depth/label PNGs and the annotation XML of view `ann_id`.
   // Image sizes must equal the meta intrinsics.
   absl::Status WriteView(int ann_id, const GraspNetView& view) const;
+  // Writes only the annotation XML of view `ann_id` (the object poses).
+  absl::Status WriteAnnotation(int ann_id, const std::vector<GraspNetObjectPose>& objects) const;
   const std::string& dir() const { return dir_; }
 
  private:

@@ -1,7 +1,10 @@
-// Exports a simulated scene as a GraspNet-1Billion scene folder (realsense
-// camera): scene-level files for all perception-space views, and the images
-// and annotations of the chosen views rendered with the sensor. The export is
-// read back by io::GraspNetSceneReader like the real dataset.
+// Exports a simulated scene as a GraspNet-1Billion folder that graspnetAPI's
+// GraspNetEval reads as it reads the dataset:
+//   scenes/scene_XXXX/realsense/: the scene-level files and annotation XMLs
+//     of all perception-space views (graspnetAPI takes the object list from
+//     view 0's), and the images of the chosen views rendered with the sensor;
+//   models/NNN/: the object models (sim/graspnet_models.h).
+// The export is read back by io::GraspNetSceneReader like the real dataset.
 #ifndef NGF_SIM_GRASPNET_EXPORT_H_
 #define NGF_SIM_GRASPNET_EXPORT_H_
 
@@ -25,8 +28,9 @@ io::GraspNetSceneMeta MakeGraspNetMeta(const SimWorld& world, const PerceptionSp
 // Per-view object poses T_Ci_O of the scene's objects for camera pose T_W_C.
 std::vector<io::GraspNetObjectPose> ObjectPosesInCamera(const SimWorld& world, const SE3& T_W_C);
 
-// Renders and writes `views` (all when empty) under `root`. `progress`, if
-// set, is called after each view with (done, total).
+// Writes the annotations of every view and renders and writes the images of
+// `views` (all when empty) under `root`. `progress`, if set, is called after
+// each rendered view with (done, total).
 absl::Status ExportGraspNetScene(const SimWorld& world, const PerceptionSpace& space,
                                  const RgbdSensor& sensor, const std::string& root,
                                  const std::vector<int>& views,

@@ -31,11 +31,16 @@ struct SimSetup {
 };
 absl::StatusOr<SimSetup> SetUpScene(const Args& args);
 
-// The object meshes of a GraspNet folder's annotations, by --models auto|dataset|library
-// (default auto: ROOT/models when it exists, else the ngf object library, --objects DIR).
-// `from` receives a description of the source for messages.
-absl::StatusOr<eval::MeshLoader> GraspNetMeshLoader(const Args& args, const std::string& root,
-                                                    std::string* from);
+// The object models of a GraspNet folder's annotations, by --models auto|dataset|library
+// (default auto: ROOT/models when it exists, else the ngf object library, --objects DIR):
+// meshes (ROOT/models/NNN/nontextured.ply or the library's) and SDFs for the graspnet contact
+// model (ROOT/models/NNN/textured.sdf, or computed from the library meshes).
+struct GraspNetModels {
+  eval::MeshLoader meshes;
+  eval::SdfLoader sdfs;
+  std::string from;  // a description of the source for messages
+};
+absl::StatusOr<GraspNetModels> GraspNetModelLoaders(const Args& args, const std::string& root);
 
 // Flags: --downsample F (default `default_downsample`), --no-noise, --sensor-seed N.
 absl::StatusOr<sim::SensorConfig> SensorConfigFromArgs(const Args& args,
