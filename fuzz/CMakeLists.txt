@@ -19,6 +19,8 @@ function(ngf_fuzzer name)
 endfunction()
 
 ngf_fuzzer(ply LIBS ngf_io)
+ngf_fuzzer(obj LIBS ngf_io)
+ngf_fuzzer(sdf LIBS ngf_io)
 ngf_fuzzer(npy LIBS ngf_io ngf_grasp)
 ngf_fuzzer(json LIBS ngf_io ngf_sim)
 ngf_fuzzer(xml LIBS ngf_io)

@@ -12,12 +12,15 @@
 #include "fuzz_util.h"
 #include "ngf/core/checksum.h"
 #include "ngf/geometry/mesh_ops.h"
+#include "ngf/geometry/sdf_from_mesh.h"
 #include "ngf/grasp/grasp.h"
 #include "ngf/grasp/grasp_labels.h"
 #include "ngf/io/graspnet_scene.h"
 #include "ngf/io/image_io.h"
 #include "ngf/io/npy.h"
+#include "ngf/io/obj.h"
 #include "ngf/io/ply.h"
+#include "ngf/io/sdf_file.h"
 #include "ngf/scene/scene.h"
 
 namespace {
@@ -126,6 +129,15 @@ std::vector<io::GraspNetObjectPose> SomePoses() {
     objects.push_back(o);
   }
   return objects;
+}
+
+void ObjAndSdfSeeds(Seeds& s) {
+  const TriangleMesh m = geometry::MakeBox(Vec3f(0, 0, 0), Vec3f(0.02f, 0.01f, 0.03f));
+  s.Add("obj", s.Written("m.obj", [&](const std::string& p) { return io::WriteObj(p, m); }));
+  s.Add("obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1\nf -3//1 -2//1 -1//1\n");
+  auto grid = geometry::ComputeSdf(m, {.dim = 8, .padding = 2});
+  if (grid.ok()) s.Add("sdf", io::FormatSdf(*grid));
+  s.Add("sdf", "2 1 1\n0 0 0\n0.5\n-1e-05\n0.25\n");
 }
 
 void XmlSeeds(Seeds& s) {
@@ -240,6 +252,7 @@ int main(int argc, char** argv) {
   NpySeeds(s);
   JsonSeeds(s);
   XmlSeeds(s);
+  ObjAndSdfSeeds(s);
   PngAndGraspNetSeeds(s);
   SceneStateSeeds(s);
   LabelCacheSeeds(s);

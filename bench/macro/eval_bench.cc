@@ -4,7 +4,10 @@
 // point, random width/depth) and 20% antipodal grasps built from the meshes
 // (closing along a surface normal across to the opposite surface, approach
 // and depth chosen collision-free). Reports the median wall time of repeated calls (the scene
-// set-up — contact surfaces, model and table points — is timed separately, once).
+// set-up — contact surfaces, model and table points — is timed separately, once). Each set
+// is evaluated with both contact models, mesh (exact) and graspnet (dex-net on SDFGen-grid
+// SDFs, their computation timed as a set-up), and both APs are reported with the share of
+// tested grasps whose µ agrees.
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
@@ -138,6 +141,17 @@ absl::Status RunEvalBench(const BenchOptions& options, std::ostream& out) {
   out << "eval: scene 100 with " << scene.num_objects() << " objects, " << scene.num_model_points()
       << " model points + " << scene.table_points_W().size() << " table points; set-up "
       << Fixed(setup_s, 3) << " s" << std::endl;
+  // The same scene with SDFs (SDFGen's 100³ grid) for the graspnet contact model.
+  eval::EvalSceneOptions sdf_options;
+  sdf_options.sdf_loader = eval::ComputedSdfLoader();
+  Timer t_sdf;
+  NGF_ASSIGN_OR_RETURN(const eval::EvalScene sdf_scene,
+                       eval::EvalScene::FromSimWorld(*world, sdf_options));
+  const double sdf_setup_s = t_sdf.ElapsedSeconds();
+  out << "eval: SDF set-up for the graspnet contact model " << Fixed(sdf_setup_s, 3) << " s"
+      << std::endl;
+  eval::EvalConfig graspnet_config;
+  graspnet_config.contacts = eval::ContactModel::kGraspNet;
 
   const int reps = options.quick ? 5 : 21;
   std::vector<std::pair<std::string, std::string>> kv;
@@ -152,14 +166,34 @@ absl::Status RunEvalBench(const BenchOptions& options, std::ostream& out) {
       if (!e.ok()) return e.status();
     }
     const double median = Median(times);
-    out << "eval: " << n << " grasps: " << Fixed(median * 1e3, 2) << " ms (median of " << reps
+    std::vector<double> sdf_times;
+    eval::FrameEvaluation sdf_first;
+    for (int r = 0; r < reps; ++r) {
+      Timer t;
+      NGF_ASSIGN_OR_RETURN(sdf_first, eval::EvaluateGrasps(sdf_scene, grasps, graspnet_config));
+      sdf_times.push_back(t.ElapsedSeconds());
+    }
+    // Steps 1–5 are the same for both models, so the records pair up one to one.
+    int tested = 0, same = 0;
+    for (size_t k = 0; k < first.grasps.size() && k < sdf_first.grasps.size(); ++k) {
+      if (first.grasps[k].collided || first.grasps[k].empty) continue;
+      ++tested;
+      same += first.grasps[k].friction == sdf_first.grasps[k].friction;
+    }
+    out << "eval: " << n << " grasps: " << Fixed(median * 1e3, 2) << " ms mesh contacts, "
+        << Fixed(Median(sdf_times) * 1e3, 2) << " ms graspnet contacts (median of " << reps
         << "); after NMS " << first.counts.after_nms << ", evaluated " << first.counts.evaluated
         << ", collided " << first.counts.collided << ", empty " << first.counts.empty
-        << ", force closure " << first.counts.force_closure << "; AP " << Fixed(100 * first.ap, 2)
-        << " AP0.8 " << Fixed(100 * first.ap_08(), 2) << std::endl;
+        << ", force closure " << first.counts.force_closure << " / " << sdf_first.counts.force_closure
+        << "; AP mesh " << Fixed(100 * first.ap, 2) << " graspnet " << Fixed(100 * sdf_first.ap, 2)
+        << "; same mu on " << same << " of " << tested << " tested grasps" << std::endl;
     kv.emplace_back("grasps_" + std::to_string(n) + "_s", Fixed(median, 4));
+    kv.emplace_back("grasps_" + std::to_string(n) + "_graspnet_s", Fixed(Median(sdf_times), 4));
+    kv.emplace_back("ap_" + std::to_string(n) + "_mesh", Fixed(100 * first.ap, 2));
+    kv.emplace_back("ap_" + std::to_string(n) + "_graspnet", Fixed(100 * sdf_first.ap, 2));
   }
   kv.emplace_back("setup_s", Fixed(setup_s, 3));
+  kv.emplace_back("sdf_setup_s", Fixed(sdf_setup_s, 3));
   kv.emplace_back("threads", std::to_string(threads));
   PrintResult(out, "eval", kv);
   return absl::OkStatus();

@@ -176,12 +176,44 @@ TEST_F(EvalCommandTest, GraspNetFolderWithCameraFrameGrasps) {
   EXPECT_DOUBLE_EQ(*jf->GetNumber("ap"), *js->GetNumber("ap"));
   EXPECT_EQ(*jf->Find("counts")->GetNumber("evaluated"),
             *js->Find("counts")->GetNumber("evaluated"));
-  // Missing view in the folder.
-  const RunResult missing =
+  // Every view has its annotation (evaluation needs no images), so view 31 evaluates; a view
+  // outside the perception space is an error.
+  const RunResult other =
       RunEval({"--grasps", cam_path, "--graspnet-root", root, "--scene", scene_id, "--view", "31",
                "--objects", ngf::testing::ObjectsDir()});
+  EXPECT_EQ(other.code, 0) << other.err;
+  const RunResult missing =
+      RunEval({"--grasps", cam_path, "--graspnet-root", root, "--scene", scene_id, "--view", "256",
+               "--objects", ngf::testing::ObjectsDir()});
   EXPECT_NE(missing.code, 0);
-  EXPECT_FALSE(missing.err.empty());
+  EXPECT_NE(missing.err.find("256"), std::string::npos) << missing.err;
+}
+
+TEST_F(EvalCommandTest, ContactsFlagSelectsTheGraspnetModel) {
+  std::vector<std::string> args = SimArgs();
+  args.insert(args.end(), {"--contacts", "graspnet", "--json"});
+  const RunResult r = RunEval(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto j = io::Json::Parse(r.out);
+  ASSERT_TRUE(j.ok()) << j.status();
+  EXPECT_EQ(*j->GetString("contacts"), "graspnet");
+  // The same as the engine's evaluation with SDFs computed from the library meshes.
+  EvalSceneOptions options;
+  options.sdf_loader = ComputedSdfLoader();
+  auto scene = EvalScene::FromSimWorld(*world_, options);
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  EvalConfig config;
+  config.contacts = ContactModel::kGraspNet;
+  auto direct = EvaluateGrasps(*scene, grasps_W_, config);
+  ASSERT_TRUE(direct.ok());
+  EXPECT_DOUBLE_EQ(*j->GetNumber("ap"), direct->ap);
+
+  args = SimArgs();
+  args.insert(args.end(), {"--contacts", "sdf"});
+  const RunResult bad = RunEval(args);
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--contacts"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("'sdf'"), std::string::npos) << bad.err;
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 # obviously-correct versions of the fast kernels that tests compare them with and benchmarks
 # report beside them. Not part of the engine; the server does not link it.
 add_library(ngf_reference STATIC
+  src/dexnet_contacts.cc
   src/farthest_point.cc
   src/field_optim.cc
   src/gradient_checker.cc

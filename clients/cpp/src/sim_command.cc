@@ -1,10 +1,11 @@
-// ngf sim scene | render | export-graspnet
+// ngf sim scene | views | render | export-graspnet | check-models
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "ngf/cli/commands.h"
 #include "ngf/cli/progress.h"
 #include "ngf/cli/sim_setup.h"
@@ -36,6 +37,11 @@ constexpr const char* kUsage =
     "      --views or all), DIR/scenes/scene_XXXX/scene.ply, and DIR/models/NNN/\n"
     "      {nontextured.ply, textured.obj, textured.sdf} of the scene's objects (SDFGen's\n"
     "      100^3 grid; folders built from the same mesh are reused; --no-models skips them).\n"
+    "  ngf sim check-models --root DIR [--ids LIST]\n"
+    "      Read and check DIR/models/NNN/{nontextured.ply, textured.obj, textured.sdf} (every\n"
+    "      NNN folder unless --ids): the files parse, the SDF is on SDFGen's grid for the mesh\n"
+    "      (100^3, dx = longest side / 90), its signs agree with the mesh off the surface and\n"
+    "      its values with the exact distance near it. Exit status 1 when any model fails.\n"
     "scene flags: --scene ID (default 100; 0-99 train, 100-129 test-seen, 130-159\n"
     "  test-similar, 160-189 test-novel), --split, --seed, --objects DIR\n";
 
@@ -45,6 +51,9 @@ FlagSpecs SubcommandFlags(const std::string& sub) {
     return MergeFlags({SceneFlags(), {{"json", BoolFlag()}, {"ply", StringFlag()}}});
   }
   if (sub == "views") return {{"json", BoolFlag()}};
+  if (sub == "check-models") {
+    return {{"root", StringFlag()}, {"ids", IntListFlag(0, 999, 1000)}};
+  }
   if (sub == "render") {
     return MergeFlags({SceneFlags(),
                        SensorFlags(),
@@ -205,6 +214,57 @@ int ExportCommand(const Args& args) {
   return 0;
 }
 
+// The NNN folders of ROOT/models, ascending.
+std::vector<int> ModelIds(const std::string& root) {
+  std::vector<int> ids;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(root + "/models", ec)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_directory() && name.size() == 3 &&
+        std::all_of(name.begin(), name.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+      ids.push_back(std::stoi(name));
+    }
+  }
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
+int CheckModelsCommand(const Args& args) {
+  if (!args.Has("root")) return Fail("check-models", InvalidArgument("--root DIR is required"));
+  const std::string root = args.GetString("root", "");
+  std::vector<int> todo;
+  if (args.Has("ids")) {
+    auto ids = args.GetIntList("ids", {});
+    if (!ids.ok()) return Fail("check-models", ids.status());
+    todo = *std::move(ids);
+  } else {
+    todo = ModelIds(root);
+  }
+  if (todo.empty()) {
+    return Fail("check-models", NotFound("no model folders NNN under ", root, "/models"));
+  }
+  int bad = 0;
+  for (int id : todo) {
+    auto check = sim::CheckGraspNetModel(root, id);
+    if (!check.ok()) {
+      std::cout << absl::StrFormat("model %03d: ERROR %s\n", id, check.status().ToString());
+      ++bad;
+      continue;
+    }
+    const geometry::SdfMeshCheck& s = check->sdf;
+    std::cout << absl::StrFormat(
+        "model %03d: ply %d v %d f, obj %d v %d f; sdf dx %.6g, %d/%d signs off, max near error "
+        "%.3g m: %s\n",
+        id, check->ply_vertices, check->ply_faces, check->obj_vertices, check->obj_faces, s.dx,
+        s.sign_mismatches, s.sign_checked, s.max_near_error,
+        check->problems.empty() ? "ok" : absl::StrJoin(check->problems, "; "));
+    bad += !check->problems.empty();
+  }
+  std::cout << absl::StrFormat("%d of %d models ok\n", static_cast<int>(todo.size()) - bad,
+                               todo.size());
+  return bad == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int RunSimCommand(int argc, char** argv) {
@@ -213,7 +273,8 @@ int RunSimCommand(int argc, char** argv) {
     std::cout << kUsage;
     return sub.empty() ? 2 : 0;
   }
-  if (sub != "scene" && sub != "views" && sub != "render" && sub != "export-graspnet") {
+  if (sub != "scene" && sub != "views" && sub != "render" && sub != "export-graspnet" &&
+      sub != "check-models") {
     std::cerr << "ngf sim: unknown subcommand '" << sub << "'\n" << kUsage;
     return 2;
   }
@@ -227,6 +288,7 @@ int RunSimCommand(int argc, char** argv) {
   if (sub == "scene") return SceneCommand(args);
   if (sub == "views") return ViewsCommand(args);
   if (sub == "render") return RenderCommand(args);
+  if (sub == "check-models") return CheckModelsCommand(args);
   return ExportCommand(args);
 }
 

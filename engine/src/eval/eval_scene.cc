@@ -1,5 +1,7 @@
 #include "ngf/eval/eval_scene.h"
 
+#include <tbb/parallel_for.h>
+
 #include <cmath>
 #include <cstdint>
 #include <map>
@@ -268,15 +270,22 @@ absl::StatusOr<EvalScene> EvalScene::Create(const std::vector<EvalObjectSpec>& o
     o.model = *std::move(model);
     o.points_W.reserve(o.model->points_O.size());
     for (const Vec3d& p : o.model->points_O) o.points_W.push_back(spec.T_W_O * p);
-    if (options.sdf_loader) {
-      auto sdf = options.sdf_loader(spec.object_id, spec.mesh);
-      if (!sdf.ok()) {
-        return Annotate(sdf.status(),
-                        absl::StrCat("evaluation object ", i, " (id ", spec.object_id, ")"));
-      }
-      o.sdf = *std::move(sdf);
-    }
     scene.objects_.push_back(std::move(o));
+  }
+  if (options.sdf_loader) {
+    // In parallel: a computed SDF has serial steps that overlap this way. The loaders hold no
+    // lock while they compute or read.
+    std::vector<absl::Status> status(objects.size());
+    tbb::parallel_for(size_t{0}, objects.size(), [&](size_t i) {
+      auto sdf = options.sdf_loader(objects[i].object_id, objects[i].mesh);
+      if (sdf.ok()) {
+        scene.objects_[i].sdf = *std::move(sdf);
+      } else {
+        status[i] = Annotate(sdf.status(), absl::StrCat("evaluation object ", i, " (id ",
+                                                        objects[i].object_id, ")"));
+      }
+    });
+    for (const absl::Status& st : status) NGF_RETURN_IF_ERROR(st);
   }
   scene.table_points_W_ =
       options.include_table ? DefaultTablePoints() : std::make_shared<const std::vector<Vec3d>>();

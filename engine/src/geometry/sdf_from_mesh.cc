@@ -194,8 +194,13 @@ absl::StatusOr<SdfGrid> ComputeSdf(const TriangleMesh& mesh, const SdfOptions& o
                               static_cast<float>(options.exact_band_cells * grid.dx));
   std::vector<uint8_t> fixed(nodes.size());
   for (size_t n = 0; n < nodes.size(); ++n) fixed[n] = exact.distance[n] < kInf;
-  SweepClosestPoints(grid, nodes, fixed, &exact.point, &exact.distance, 2);
-  const std::vector<uint8_t> inside = InsideAlongAxis(*scene, grid, 0, +1);
+  SweepClosestPoints(grid, nodes, fixed, &exact.point, &exact.distance, 1);
+  // Majority of three directions: a row grazing a vertex or an edge may miss a crossing.
+  const std::vector<uint8_t> in_x = InsideAlongAxis(*scene, grid, 0, +1);
+  const std::vector<uint8_t> in_y = InsideAlongAxis(*scene, grid, 1, +1);
+  const std::vector<uint8_t> in_z = InsideAlongAxis(*scene, grid, 2, +1);
+  std::vector<uint8_t> inside(nodes.size());
+  for (size_t n = 0; n < nodes.size(); ++n) inside[n] = in_x[n] + in_y[n] + in_z[n] >= 2;
   grid.values.resize(nodes.size());
   // A node no sweep reached (impossible on a connected grid) keeps SDFGen's
   // initial upper bound, (nx + ny + nz)·dx.

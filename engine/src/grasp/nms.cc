@@ -52,8 +52,34 @@ double RotationDistance(const Mat3d& A, const Mat3d& B) {
   return RotationDistanceRaw(A.data(), B.data());
 }
 
+std::vector<size_t> GraspNmsScoreOrder(const GraspGroup& grasps) {
+  // graspnms.cpp's arg_value records and array_gt comparison, sorted by the same std::sort.
+  struct ArgValue {
+    unsigned int arg;
+    double score;
+  };
+  std::vector<ArgValue> records;
+  records.reserve(grasps.size());
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    records.push_back({static_cast<unsigned int>(i), grasps[i].score});
+  }
+  std::sort(records.begin(), records.end(),
+            [](ArgValue a, ArgValue b) { return a.score > b.score; });
+  std::vector<size_t> order;
+  order.reserve(records.size());
+  for (const ArgValue& r : records) order.push_back(r.arg);
+  return order;
+}
+
+namespace {
+std::vector<size_t> NmsOrder(const GraspGroup& grasps, const NmsOptions& options) {
+  return options.tie_order == TieOrder::kGraspNms ? GraspNmsScoreOrder(grasps)
+                                                  : grasps.ScoreOrder();
+}
+}  // namespace
+
 std::vector<size_t> PoseNmsIndicesBruteForce(const GraspGroup& grasps, const NmsOptions& options) {
-  const std::vector<size_t> order = grasps.ScoreOrder();
+  const std::vector<size_t> order = NmsOrder(grasps, options);
   const size_t n = order.size();
   std::vector<bool> removed(n, false);
   std::vector<size_t> kept;
@@ -71,9 +97,9 @@ std::vector<size_t> PoseNmsIndicesBruteForce(const GraspGroup& grasps, const Nms
 std::vector<size_t> PoseNmsIndices(const GraspGroup& grasps, const NmsOptions& options) {
   const double thresh = options.translation_thresh_m;
   // No pair can satisfy "distance < thresh" (also catches NaN thresholds).
-  if (!(thresh > 0.0) || !(options.rotation_thresh_rad > 0.0)) return grasps.ScoreOrder();
+  if (!(thresh > 0.0) || !(options.rotation_thresh_rad > 0.0)) return NmsOrder(grasps, options);
 
-  const std::vector<size_t> order = grasps.ScoreOrder();
+  const std::vector<size_t> order = NmsOrder(grasps, options);
   const size_t n = order.size();
   if (n >= UINT32_MAX) return PoseNmsIndicesBruteForce(grasps, options);
   // Slightly larger than the threshold so that every pair closer than it lies

@@ -233,7 +233,8 @@ TEST(EvalSceneTest, GraspNetFolderViewMatchesSimScene) {
   }
   EXPECT_EQ(cache.size(), sim_scene->num_objects());  // assuming distinct objects
   EXPECT_FALSE(EvalScene::FromGraspNetView(*reader, 256, loader).ok());
-  EXPECT_FALSE(EvalScene::FromGraspNetView(*reader, 5, loader).ok());  // view not exported
+  // Every view's annotation is exported (graspnetAPI reads view 0's object list), images or not.
+  EXPECT_TRUE(EvalScene::FromGraspNetView(*reader, 5, loader).ok());
 }
 
 }  // namespace

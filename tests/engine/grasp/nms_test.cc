@@ -5,6 +5,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <list>
 #include <string>
 #include <vector>
 
@@ -288,6 +289,54 @@ TEST(NmsTest, DegenerateThresholdsAndHugeCoordinates) {
   Nms(far);
   GraspGroup mid = g.Transformed(SE3::Translation(Vec3d(1e5, -3e4, 7)));
   Nms(mid);
+}
+
+}  // namespace
+}  // namespace ngf::grasp
+
+namespace ngf::grasp {
+namespace {
+
+// graspnms (grasp_nms.nms_grasp) transcribed: its argsort, then the greedy walk over a linked
+// list that erases every later grasp the current one suppresses.
+std::vector<size_t> GraspNmsTranscript(const GraspGroup& grasps, const NmsOptions& options) {
+  const std::vector<size_t> order = GraspNmsScoreOrder(grasps);
+  std::list<size_t> sorted_arg(order.begin(), order.end());
+  for (auto current = sorted_arg.begin(); current != sorted_arg.end(); ++current) {
+    auto num = std::next(current);
+    while (num != sorted_arg.end()) {
+      const Grasp& a = grasps[*current];
+      const Grasp& b = grasps[*num];
+      if (TranslationDistance(a.t, b.t) < options.translation_thresh_m &&
+          RotationDistance(a.R, b.R) < options.rotation_thresh_rad) {
+        num = sorted_arg.erase(num);
+      } else {
+        ++num;
+      }
+    }
+  }
+  return std::vector<size_t>(sorted_arg.begin(), sorted_arg.end());
+}
+
+TEST(NmsTest, GraspNmsTieOrderIsStdSortsAndDiffersFromStable) {
+  Rng rng(4);
+  GraspGroup grasps;
+  for (int i = 0; i < 60; ++i) {
+    // Three score levels, many ties; translations on a 2 cm lattice so that neighbours suppress.
+    grasps.Add(MakeGrasp(0.25 * (1 + i % 3), Vec3d(0.02 * (i % 8), 0.02 * (i / 8), 0),
+                         RotZ(rng.Uniform(-20, 20))));
+  }
+  const std::vector<size_t> order = GraspNmsScoreOrder(grasps);
+  ASSERT_EQ(order.size(), grasps.size());
+  for (size_t i = 1; i < order.size(); ++i) {
+    EXPECT_GE(grasps[order[i - 1]].score, grasps[order[i]].score);
+  }
+  EXPECT_NE(order, grasps.ScoreOrder());  // 20 equal scores per level: std::sort reorders ties
+  NmsOptions options;
+  options.tie_order = TieOrder::kGraspNms;
+  EXPECT_EQ(PoseNmsIndices(grasps, options), GraspNmsTranscript(grasps, options));
+  EXPECT_EQ(PoseNmsIndicesBruteForce(grasps, options), GraspNmsTranscript(grasps, options));
+  EXPECT_NE(PoseNmsIndices(grasps, options), PoseNmsIndices(grasps, NmsOptions()));
 }
 
 }  // namespace

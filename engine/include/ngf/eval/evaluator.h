@@ -11,7 +11,8 @@
 //     not reject). The clipped width is the one the gripper check and the
 //     force-closure test use and the one GraspRecord reports.
 //  2. Pose NMS (grasp::PoseNmsIndices: 0.03 m AND 30°, class-agnostic, score
-//     order, stable on ties).
+//     order; equal scores in graspnms's own order, std::sort's, so the same
+//     grasps survive as in graspnetAPI).
 //  3. Each kept grasp is assigned to the object owning the posed model point
 //     nearest to its translation t (column 16, object_id, is ignored; exact
 //     search, ties to the lower point index).
@@ -42,6 +43,11 @@
 //     and each listed µ: precision@k = #{i < k : 0 < µ_i ≤ µ} / k; the
 //     denominator is k even when fewer than k grasps were evaluated
 //     (graspnetAPI issue #20).
+// Tied scores after NMS: graspnetAPI orders them in steps 4 and 7 with
+// numpy's unstable np.argsort (quicksort; its tie order depends on the numpy
+// version and, from numpy 1.26 on AVX-512 CPUs, on the SIMD sort used), so no
+// fixed order reproduces it everywhere; ngf keeps ties in NMS order (stable
+// sorts). Only files with equal scores are affected.
 // AP = mean of the top_k × |µ| table; AP_µ = mean of one column (AP0.4 and
 // AP0.8 are columns 1 and 3 of the default list).
 //
@@ -86,7 +92,8 @@ struct EvalConfig {
   // protocol of the ActiveNGF paper (§4.1) uses 5 (ActiveProtocol()).
   int max_grasps_per_object = 10;
   int top_k = 50;
-  grasp::NmsOptions nms;
+  // graspnms's thresholds and its tie order (std::sort; see grasp/nms.h).
+  grasp::NmsOptions nms = {.tie_order = grasp::TieOrder::kGraspNms};
   double max_width_m = grasp::kMaxGraspWidthM;  // widths are clipped to [0, this]
   double crop_margin_m = 0.05;                  // graspnetAPI `outlier`
   // Ascending; default graspnetAPI's [0.2, 0.4, 0.6, 0.8, 1.0, 1.2].

@@ -12,11 +12,12 @@
 // distance to a neighbour's closest surface point, propagated by fast
 // sweeping (8 directions, twice), an upper bound that is exact for most
 // nodes (SDFGen does the same with closest triangles). Sign: a node is
-// inside (negative) when the first surface crossing after it along +x is
-// back-facing (the ray leaves the material there). Unlike SDFGen's crossing
-// parity this is local, so a hole elsewhere in the mesh does not flip a
-// whole row; it needs consistently outward-wound faces (ngf's object meshes
-// are checked for that). Values are rounded with RoundToSdfText, so the
+// inside (negative) when the first surface crossing after it is back-facing
+// (the ray leaves the material there) along at least two of +x, +y and +z
+// (a ray grazing a vertex or an edge may miss a crossing). Unlike SDFGen's
+// crossing parity this is local, so a hole elsewhere in the mesh does not
+// flip a whole row; it needs consistently outward-wound faces (ngf's object
+// meshes are). Values are rounded with RoundToSdfText, so the
 // grid equals the file io::WriteSdf writes of it.
 //
 // Cost: one Embree point query per node in the band, one ray per grid row
@@ -54,7 +55,7 @@ struct SdfMeshCheck {
   bool grid_matches = false;  // dims, origin and dx equal SdfGenGridFor(mesh) (to 6 digits)
   std::string grid_mismatch;  // what differs, when not
   // Nodes more than 1.5 cells from the surface whose sign disagrees with an
-  // inside test along another axis (first crossing along −z back-facing).
+  // inside test along another direction (first crossing along −z back-facing).
   size_t sign_checked = 0;
   size_t sign_mismatches = 0;
   // |value| against the exact surface distance at nodes within one cell.

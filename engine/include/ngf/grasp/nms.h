@@ -1,8 +1,12 @@
 // Pose non-maximum suppression of grasps with the semantics of graspnms
 // (`grasp_nms.nms_grasp`, used by graspnetAPI GraspGroup.nms and the evaluator;
 // reference/graspnet.md §4 step 2):
-//   1. order the grasps by score, highest first (stable: equal scores keep
-//      their input order; NaN scores last);
+//   1. order the grasps by score, highest first: with TieOrder::kStable
+//      equal scores keep their input order (NaN scores last); with
+//      kGraspNms ties are ordered as graspnms orders them (std::sort of
+//      (index, score) records by score, unstable: for more than 16 grasps
+//      equal scores come out in libstdc++ introsort's order, which this
+//      reproduces by running the same sort);
 //   2. walk that order; each grasp not yet suppressed is kept and suppresses
 //      every later, not yet suppressed grasp j with
 //        TranslationDistance(t_i, t_j) < translation_thresh_m   AND
@@ -28,10 +32,17 @@
 
 namespace ngf::grasp {
 
+enum class TieOrder { kStable, kGraspNms };
+
 struct NmsOptions {
   double translation_thresh_m = 0.03;
   double rotation_thresh_rad = 30.0 / 180.0 * 3.14159265358979323846;
+  TieOrder tie_order = TieOrder::kStable;
 };
+
+// graspnms's score order (argsort_grasp): indices sorted by score, highest
+// first, with std::sort on (index, score) records. Scores must not be NaN.
+std::vector<size_t> GraspNmsScoreOrder(const GraspGroup& grasps);
 
 // Euclidean distance ‖a − b‖ (m).
 double TranslationDistance(const Vec3d& a, const Vec3d& b);
