@@ -134,7 +134,8 @@ std::vector<io::GraspNetObjectPose> SomePoses() {
 void ObjAndSdfSeeds(Seeds& s) {
   const TriangleMesh m = geometry::MakeBox(Vec3f(0, 0, 0), Vec3f(0.02f, 0.01f, 0.03f));
   s.Add("obj", s.Written("m.obj", [&](const std::string& p) { return io::WriteObj(p, m); }));
-  s.Add("obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1\nf -3//1 -2//1 -1//1\n");
+  s.Add("obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1\nf -3//1 -2//1 -1//1\n");
   auto grid = geometry::ComputeSdf(m, {.dim = 8, .padding = 2});
   if (grid.ok()) s.Add("sdf", io::FormatSdf(*grid));
   s.Add("sdf", "2 1 1\n0 0 0\n0.5\n-1e-05\n0.25\n");

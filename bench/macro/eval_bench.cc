@@ -184,9 +184,10 @@ absl::Status RunEvalBench(const BenchOptions& options, std::ostream& out) {
         << Fixed(Median(sdf_times) * 1e3, 2) << " ms graspnet contacts (median of " << reps
         << "); after NMS " << first.counts.after_nms << ", evaluated " << first.counts.evaluated
         << ", collided " << first.counts.collided << ", empty " << first.counts.empty
-        << ", force closure " << first.counts.force_closure << " / " << sdf_first.counts.force_closure
-        << "; AP mesh " << Fixed(100 * first.ap, 2) << " graspnet " << Fixed(100 * sdf_first.ap, 2)
-        << "; same mu on " << same << " of " << tested << " tested grasps" << std::endl;
+        << ", force closure " << first.counts.force_closure << " / "
+        << sdf_first.counts.force_closure << "; AP mesh " << Fixed(100 * first.ap, 2)
+        << " graspnet " << Fixed(100 * sdf_first.ap, 2) << "; same mu on " << same << " of "
+        << tested << " tested grasps" << std::endl;
     kv.emplace_back("grasps_" + std::to_string(n) + "_s", Fixed(median, 4));
     kv.emplace_back("grasps_" + std::to_string(n) + "_graspnet_s", Fixed(Median(sdf_times), 4));
     kv.emplace_back("ap_" + std::to_string(n) + "_mesh", Fixed(100 * first.ap, 2));

@@ -126,8 +126,8 @@ absl::StatusOr<Prepared> Prepare(const Args& args, eval::ContactModel contacts) 
                                io::GraspNetCameraDir(root, p.scene_id, camera), models.from);
     eval::EvalSceneOptions options;
     if (contacts == eval::ContactModel::kGraspNet) options.sdf_loader = models.sdfs;
-    NGF_ASSIGN_OR_RETURN(p.scene,
-                         eval::EvalScene::FromGraspNetView(*reader, p.view, models.meshes, options));
+    NGF_ASSIGN_OR_RETURN(
+        p.scene, eval::EvalScene::FromGraspNetView(*reader, p.view, models.meshes, options));
     if (p.frame == "camera") p.T_W_F = *p.scene.camera_pose();
     p.grasps_W = grasps.Transformed(p.T_W_F);
     return p;

@@ -60,7 +60,8 @@ FlagSpecs SubcommandFlags(const std::string& sub) {
                        {{"views", IntListFlag(0, 255, 256)}, {"out", StringFlag()}}});
   }
   return MergeFlags(
-      {SceneFlags(), SensorFlags(),
+      {SceneFlags(),
+       SensorFlags(),
        {{"views", IntListFlag(0, 255, 256)}, {"root", StringFlag()}, {"no-models", BoolFlag()}}});
 }
 
@@ -206,8 +207,8 @@ int ExportCommand(const Args& args) {
     Timer tm;
     auto stats = sim::ExportGraspNetModels(*setup->library, root, ids);
     if (!stats.ok()) return Fail("export-graspnet", stats.status());
-    models_note = absl::StrFormat("models: %d written, %d reused in %.2f s -> %s/models", stats->written,
-                                  stats->reused, tm.ElapsedSeconds(), root);
+    models_note = absl::StrFormat("models: %d written, %d reused in %.2f s -> %s/models",
+                                  stats->written, stats->reused, tm.ElapsedSeconds(), root);
   }
   std::cout << absl::StrFormat("exported scene %d to %s/realsense in %.2f s; %s\n",
                                setup->scene.scene_id, scene_dir, scene_s, models_note);

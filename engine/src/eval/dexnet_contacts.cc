@@ -164,8 +164,7 @@ std::optional<Vec3d> DexNetSdf::SurfaceNormal(const Vec3d& g) const {
   return n;
 }
 
-bool DexNetSdf::FindContact(const std::vector<Vec3d>& line, Vec3d* point_O,
-                            Vec3d* normal_O) const {
+bool DexNetSdf::FindContact(const std::vector<Vec3d>& line, Vec3d* point_O, Vec3d* normal_O) const {
   const int n = static_cast<int>(line.size());
   std::vector<double> s(n);
   Vec3d zc = Vec3d::Zero();
@@ -183,12 +182,12 @@ bool DexNetSdf::FindContact(const std::vector<Vec3d>& line, Vec3d* point_O,
           refine(FindZeroCrossingQuadratic(line[0], s[0], line[1], after, line[2], after_after));
       if (!ok || std::fabs(after) < std::fabs(s[0])) found = false;
     } else if (i == n - 1) {
-      found = refine(FindZeroCrossingQuadratic(line[i - 2], s[i - 2], line[i - 1], s[i - 1],
-                                               line[i], s[i]));
+      found = refine(
+          FindZeroCrossingQuadratic(line[i - 2], s[i - 2], line[i - 1], s[i - 1], line[i], s[i]));
     } else {
       const double after = Value(line[i + 1]);
-      const bool ok =
-          refine(FindZeroCrossingQuadratic(line[i - 1], s[i - 1], line[i], s[i], line[i + 1], after));
+      const bool ok = refine(
+          FindZeroCrossingQuadratic(line[i - 1], s[i - 1], line[i], s[i], line[i + 1], after));
       if (!ok || std::fabs(after) < std::fabs(s[i])) found = false;
     }
   }
@@ -210,7 +209,8 @@ SdfJawContacts DexNetSdf::CloseFingers(const Vec3d& center_O, const Vec3d& axis_
   SdfJawContacts out;
   const double width_grid = inv_dx_ * width;
   const double samples = 2.0 * width_grid / 2.0;
-  const int n = std::max(std::isfinite(samples) && samples < 1e6 ? static_cast<int>(samples) : 3, 3);
+  const int n =
+      std::max(std::isfinite(samples) && samples < 1e6 ? static_cast<int>(samples) : 3, 3);
   const Vec3d tip[2] = {center_O - (width / 2) * axis_O, center_O + (width / 2) * axis_O};
   const Vec3d dir[2] = {axis_O, -axis_O};
   std::vector<Vec3d> line(n);

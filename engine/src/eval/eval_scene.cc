@@ -233,7 +233,8 @@ SdfLoader ComputedSdfLoader(const geometry::SdfOptions& options) {
   auto state = std::make_shared<State>();
   return [options, state](int object_id, const std::shared_ptr<const TriangleMesh>& mesh)
              -> absl::StatusOr<std::shared_ptr<const DexNetSdf>> {
-    if (mesh == nullptr) return InvalidArgument("computed SDF loader: object ", object_id, ": null mesh");
+    if (mesh == nullptr)
+      return InvalidArgument("computed SDF loader: object ", object_id, ": null mesh");
     {
       std::lock_guard<std::mutex> lock(state->mu);
       auto it = state->sdfs.find(mesh.get());

@@ -235,16 +235,16 @@ absl::StatusOr<SdfMeshCheck> CheckSdfAgainstMesh(const SdfGrid& grid, const Tria
   check.dx = grid.dx;
   const double tol = 2e-5 * expected.dx * options.dim;  // 6-digit rounding of the header
   if (grid.dims != expected.dims) {
-    check.grid_mismatch = absl::StrFormat("dims %dx%dx%d, SDFGen gives %dx%dx%d", grid.dims.x(),
-                                          grid.dims.y(), grid.dims.z(), expected.dims.x(),
-                                          expected.dims.y(), expected.dims.z());
+    check.grid_mismatch =
+        absl::StrFormat("dims %dx%dx%d, SDFGen gives %dx%dx%d", grid.dims.x(), grid.dims.y(),
+                        grid.dims.z(), expected.dims.x(), expected.dims.y(), expected.dims.z());
   } else if (std::fabs(grid.dx - expected.dx) > 1e-5 * expected.dx) {
     check.grid_mismatch = absl::StrFormat("dx %.6g, SDFGen gives %.6g", grid.dx, expected.dx);
   } else if ((grid.origin - expected.origin).cwiseAbs().maxCoeff() > tol) {
-    check.grid_mismatch = absl::StrFormat("origin (%.6g, %.6g, %.6g), SDFGen gives (%.6g, %.6g, %.6g)",
-                                          grid.origin.x(), grid.origin.y(), grid.origin.z(),
-                                          expected.origin.x(), expected.origin.y(),
-                                          expected.origin.z());
+    check.grid_mismatch =
+        absl::StrFormat("origin (%.6g, %.6g, %.6g), SDFGen gives (%.6g, %.6g, %.6g)",
+                        grid.origin.x(), grid.origin.y(), grid.origin.z(), expected.origin.x(),
+                        expected.origin.y(), expected.origin.z());
   }
   check.grid_matches = check.grid_mismatch.empty();
 

@@ -44,7 +44,8 @@ absl::Status ParseVertex(const std::vector<std::string_view>& f, const std::stri
     float x = 0;
     const auto r = std::from_chars(t.data(), t.data() + t.size(), x);
     if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size()) {
-      return InvalidArgument(where, ": vertex coordinate ", a, " is not a number: ", Quote(f[1 + a]));
+      return InvalidArgument(where, ": vertex coordinate ", a,
+                             " is not a number: ", Quote(f[1 + a]));
     }
     if (!(std::fabs(x) <= kMaxObjCoordinate)) {
       return InvalidArgument(where, ": vertex coordinate ", a, " = ", Quote(f[1 + a]),
@@ -131,7 +132,8 @@ absl::Status WriteObj(const std::string& path, const TriangleMesh& mesh) {
     }
     out += '\n';
   }
-  for (const Triangle& t : mesh.faces) absl::StrAppend(&out, "f ", t[0] + 1, " ", t[1] + 1, " ", t[2] + 1, "\n");
+  for (const Triangle& t : mesh.faces)
+    absl::StrAppend(&out, "f ", t[0] + 1, " ", t[1] + 1, " ", t[2] + 1, "\n");
   return WriteFileAtomic(path, out);
 }
 

@@ -14,7 +14,9 @@ namespace {
 
 using internal::Av;
 
-bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f'; }
+bool IsSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
+}
 
 // Whitespace-separated tokens of the file, read one at a time.
 class Tokens {
@@ -76,7 +78,8 @@ absl::StatusOr<SdfGrid> ParseSdf(std::string_view text, const std::string& name)
   Tokens tokens(text);
   SdfGrid grid;
   for (int a = 0; a < 3; ++a) {
-    NGF_RETURN_IF_ERROR(ParseInt(tokens.Next(), name, absl::StrCat("dims[", a, "]"), &grid.dims[a]));
+    NGF_RETURN_IF_ERROR(
+        ParseInt(tokens.Next(), name, absl::StrCat("dims[", a, "]"), &grid.dims[a]));
     if (grid.dims[a] < 1 || grid.dims[a] > kMaxSdfDim) {
       return InvalidArgument(name, ": dims[", a, "] = ", grid.dims[a], " is outside [1, ",
                              kMaxSdfDim, "]");
@@ -101,7 +104,8 @@ absl::StatusOr<SdfGrid> ParseSdf(std::string_view text, const std::string& name)
   }
   grid.values.resize(n);
   for (size_t i = 0; i < n; ++i) {
-    NGF_RETURN_IF_ERROR(ParseFinite(tokens.Next(), name, absl::StrCat("value ", i), &grid.values[i]));
+    NGF_RETURN_IF_ERROR(
+        ParseFinite(tokens.Next(), name, absl::StrCat("value ", i), &grid.values[i]));
   }
   const std::string_view extra = tokens.Next();
   if (!extra.empty()) {

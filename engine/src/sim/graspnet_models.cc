@@ -109,7 +109,8 @@ absl::StatusOr<ModelCheck> CheckGraspNetModel(const std::string& root, int objec
   check.obj_faces = obj.faces.size();
   if (obj.faces.empty()) return InvalidArgument(dir, "/textured.obj: no faces");
   const Bounds3f a = ply.Bounds(), b = obj.Bounds();
-  const float gap = std::max((a.min - b.min).cwiseAbs().maxCoeff(), (a.max - b.max).cwiseAbs().maxCoeff());
+  const float gap =
+      std::max((a.min - b.min).cwiseAbs().maxCoeff(), (a.max - b.max).cwiseAbs().maxCoeff());
   if (!(gap <= 1e-3f)) {
     check.problems.push_back(absl::StrFormat(
         "textured.obj's bounding box differs from nontextured.ply's by %.4g m", gap));

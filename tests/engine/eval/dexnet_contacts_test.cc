@@ -58,15 +58,18 @@ void ExpectSameAsReference(const DexNetSdf& sdf, const Vec3d& center, const Vec3
     // SVD and the symmetric eigensolver agree on the plane normal to rounding.
     EXPECT_LT((a.normal[jaw] - b.normal[jaw]).norm(), 1e-6) << "jaw " << jaw;
   }
-  const double score_a = grasp::ScanFriction(DexNetRequiredFriction(a),
-                                             grasp::kEvalFrictionCoefficients);
+  const double score_a =
+      grasp::ScanFriction(DexNetRequiredFriction(a), grasp::kEvalFrictionCoefficients);
   EXPECT_EQ(score_a, reference::DexNetGraspScoreReference(b));
 }
 
 TEST(DexNetSdfTest, ValueIsTrilinearAndOutOfGridIsFar) {
-  const SdfGrid grid = AnalyticGrid(Vec3d::Zero(), 0.001, 20, [](const Vec3d& p) {
-    return p.x() + 2 * p.y() - 3 * p.z();  // linear: trilinear interpolation is exact
-  }, true);
+  const SdfGrid grid = AnalyticGrid(
+      Vec3d::Zero(), 0.001, 20,
+      [](const Vec3d& p) {
+        return p.x() + 2 * p.y() - 3 * p.z();  // linear: trilinear interpolation is exact
+      },
+      true);
   auto sdf = DexNetSdf::Create(grid);
   ASSERT_TRUE(sdf.ok()) << sdf.status();
   Rng rng(3);
@@ -112,9 +115,10 @@ TEST(DexNetSdfTest, ZeroCrossingOfAParabolaAndItsRejections) {
 
 TEST(DexNetSdfTest, SphereEqualsReferenceAndLiesOnTheSurface) {
   const double r = 0.03, dx = 0.07 / 90;
-  auto sdf = DexNetSdf::Create(
-      AnalyticGrid(Vec3d(0.01, -0.02, 0.005), dx, 100,
-                   [&](const Vec3d& p) { return (p - Vec3d(0.01, -0.02, 0.005)).norm() - r; }));
+  auto sdf =
+      DexNetSdf::Create(AnalyticGrid(Vec3d(0.01, -0.02, 0.005), dx, 100, [&](const Vec3d& p) {
+        return (p - Vec3d(0.01, -0.02, 0.005)).norm() - r;
+      }));
   ASSERT_TRUE(sdf.ok()) << sdf.status();
   Rng rng(11);
   int found = 0;
@@ -132,8 +136,8 @@ TEST(DexNetSdfTest, SphereEqualsReferenceAndLiesOnTheSurface) {
   }
   EXPECT_GT(found, 50);
   // A grasp through the centre needs little friction (the plane-fit normal is a few degrees off).
-  const SdfJawContacts centred = (*sdf)->CloseFingers(Vec3d(0.01, -0.02, 0.005), Vec3d(0, 0.6, 0.8),
-                                                      0.08);
+  const SdfJawContacts centred =
+      (*sdf)->CloseFingers(Vec3d(0.01, -0.02, 0.005), Vec3d(0, 0.6, 0.8), 0.08);
   ASSERT_TRUE(centred.found);
   EXPECT_LT(DexNetRequiredFriction(centred), 0.1);
 }

@@ -1,6 +1,8 @@
 // The GraspNet export (sim/graspnet_export.h, sim/graspnet_models.h) holds every file
 // graspnetAPI's GraspNetEval opens, in forms ngf's readers (the same formats dex-net and
 // Open3D read) accept, and the graspnet contact model evaluates on it.
+#include "ngf/sim/graspnet_export.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -16,7 +18,6 @@
 #include "ngf/io/obj.h"
 #include "ngf/io/ply.h"
 #include "ngf/io/sdf_file.h"
-#include "ngf/sim/graspnet_export.h"
 #include "ngf/sim/graspnet_models.h"
 #include "ngf/sim/perception_space.h"
 #include "testing/test_paths.h"
@@ -39,7 +40,8 @@ class GraspNetExportTest : public ::testing::Test {
     sensor_config.intrinsics = *k;
     root_ = new std::string(ngf::testing::MakeTempDir());
     ASSERT_TRUE(
-        sim::ExportGraspNetScene(*world, *space, sim::RgbdSensor(sensor_config), *root_, {64}).ok());
+        sim::ExportGraspNetScene(*world, *space, sim::RgbdSensor(sensor_config), *root_, {64})
+            .ok());
     std::vector<int> ids;
     for (const sim::SceneObject& o : world->scene().objects) ids.push_back(o.object_id);
     auto stats = sim::ExportGraspNetModels(*testing::SharedLibrary(), *root_, ids);

@@ -60,7 +60,7 @@ TEST(SdfFromMeshTest, BoxValuesAreSignedDistances) {
     }
   }
   EXPECT_GT(inside, 1000);
-  EXPECT_LT(max_band_error, 1e-6);  // exact (float) distances, 6-digit rounding
+  EXPECT_LT(max_band_error, 1e-6);        // exact (float) distances, 6-digit rounding
   EXPECT_LT(max_far_error, 0.5 * g->dx);  // propagated closest points: upper bounds
   auto check = CheckSdfAgainstMesh(*g, box, options);
   ASSERT_TRUE(check.ok()) << check.status();

@@ -10,9 +10,12 @@
 namespace ngf::reference {
 namespace {
 
-Vec3d F32(const Vec3d& v) { return Vec3d(double(float(v[0])), double(float(v[1])), double(float(v[2]))); }
+Vec3d F32(const Vec3d& v) {
+  return Vec3d(double(float(v[0])), double(float(v[1])), double(float(v[2])));
+}
 
-// SimilarityTransform T_world_grid (scale 1/res, translation −origin/res) applied to a float32 point.
+// SimilarityTransform T_world_grid (scale 1/res, translation −origin/res) applied to a float32
+// point.
 Vec3d ObjToGrid(const SdfGrid& grid, const Vec3d& x) {
   const double inv_scale = 1.0 / grid.dx;
   const Vec3d trans = -inv_scale * grid.origin;
@@ -101,8 +104,8 @@ bool FindContact(const SdfGrid& grid, const std::vector<Vec3d>& line_of_action, 
                                          sdf_after_after));
         if (!have_zc || std::fabs(sdf_after) < std::fabs(sdf_here)) contact_found = false;
       } else if (i == line_of_action.size() - 1) {
-        keep(DexNetZeroCrossingReference(pt_before_before, sdf_before_before, pt_before,
-                                         sdf_before, pt_grid, sdf_here));
+        keep(DexNetZeroCrossingReference(pt_before_before, sdf_before_before, pt_before, sdf_before,
+                                         pt_grid, sdf_here));
         if (!have_zc) contact_found = false;
       } else {
         const Vec3d pt_after = line_of_action[i + 1];
@@ -146,7 +149,8 @@ double DexNetValueReference(const SdfGrid& grid, const Vec3d& coords) {
     Vec3d c;
     for (int a = 0; a < 3; ++a) c[a] = std::clamp(coords[a], 0.0, double(grid.dims[a] - 1));
     return grid.dx * (coords - c).norm() +
-           std::fabs(grid.at(int(std::lround(c[0])), int(std::lround(c[1])), int(std::lround(c[2]))));
+           std::fabs(
+               grid.at(int(std::lround(c[0])), int(std::lround(c[1])), int(std::lround(c[2]))));
   }
   Vec3d buf;
   for (int a = 0; a < 3; ++a) buf[a] = std::max(0.0, std::min(coords[a], double(grid.dims[a] - 1)));

@@ -56,7 +56,7 @@ namespace ngf::eval {
 
 // The contacts of one grasp, object frame. Jaw 0 starts at c − (w/2)·axis.
 struct SdfJawContacts {
-  bool found = false;                 // both jaws found a contact with a normal
+  bool found = false;  // both jaws found a contact with a normal
   bool jaw_found[2] = {false, false};
   Vec3d point[2] = {Vec3d::Zero(), Vec3d::Zero()};
   Vec3d normal[2] = {Vec3d::Zero(), Vec3d::Zero()};  // unit, against the closing direction

@@ -149,7 +149,7 @@ struct EvalObject {
   int object_id = -1;
   SE3 T_W_O;
   std::shared_ptr<const EvalModel> model;
-  std::vector<Vec3d> points_W;  // model->points_O posed by T_W_O
+  std::vector<Vec3d> points_W;           // model->points_O posed by T_W_O
   std::shared_ptr<const DexNetSdf> sdf;  // object frame; null unless an SDF loader was given
   const TriangleMesh& mesh() const { return *model->mesh; }
   const grasp::ContactSurface& surface() const { return *model->surface; }

@@ -36,8 +36,8 @@
 namespace ngf::geometry {
 
 struct SdfOptions {
-  int dim = 100;     // grid side (SDFGen's <dim>)
-  int padding = 5;   // SDFGen's <padding>: dx = extent / (dim − 2·padding)
+  int dim = 100;    // grid side (SDFGen's <dim>)
+  int padding = 5;  // SDFGen's <padding>: dx = extent / (dim − 2·padding)
   double exact_band_cells = 3.0;
 };
 
