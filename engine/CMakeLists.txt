@@ -3,7 +3,7 @@
 # dependencies, used both for linking and by the layering test (cmake/check_layering.cmake),
 # which fails when a source includes a header of a module it may not use.
 
-set(NGF_MODULES core io geometry field render mapping graspness grasp sim eval scene
+set(NGF_MODULES core io geometry field render mapping graspness grasp planning sim eval scene
     CACHE INTERNAL "engine modules, lowest first")
 set(NGF_DEPS_core "" CACHE INTERNAL "")
 set(NGF_DEPS_io core CACHE INTERNAL "")
@@ -13,9 +13,10 @@ set(NGF_DEPS_render core geometry CACHE INTERNAL "")
 set(NGF_DEPS_mapping core geometry field render CACHE INTERNAL "")
 set(NGF_DEPS_graspness core io CACHE INTERNAL "")
 set(NGF_DEPS_grasp core geometry io CACHE INTERNAL "")
+set(NGF_DEPS_planning core geometry CACHE INTERNAL "")
 set(NGF_DEPS_sim core geometry grasp graspness io CACHE INTERNAL "")
 set(NGF_DEPS_eval core geometry grasp io mapping sim CACHE INTERNAL "")
-set(NGF_DEPS_scene core eval field geometry grasp graspness io mapping sim CACHE INTERNAL "")
+set(NGF_DEPS_scene core eval field geometry grasp graspness io mapping planning sim CACHE INTERNAL "")
 
 # ngf_module(<name> SOURCES … [KERNELS …] [PUBLIC_LIBS …] [PRIVATE_LIBS …])
 function(ngf_module name)
@@ -82,6 +83,7 @@ ngf_module(grasp
   SOURCES antipodal.cc approach_views.cc grasp.cc grasp_detector.cc grasp_labels.cc grasp_seeds.cc gripper.cc
           nms.cc
   PUBLIC_LIBS TBB::tbb)
+ngf_module(planning SOURCES candidates.cc information_gain.cc)
 ngf_module(sim
   SOURCES graspnet_export.cc graspnet_models.cc graspness_dataset.cc ground_truth.cc ground_truth_mesh.cc
           ground_truth_model.cc object_library.cc
@@ -92,7 +94,7 @@ ngf_module(eval
           mapping_quality.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(scene
-  SOURCES geometry_graspness.cc scene.cc scene_state.cc sim_mapping.cc
+  SOURCES geometry_graspness.cc plan_next.cc scene.cc scene_state.cc sim_mapping.cc
   PUBLIC_LIBS TBB::tbb)
 
 # Every module, for programs that use the whole engine (the CLI, tests, benchmarks).

@@ -6,6 +6,7 @@
 //   scene->Observe(frame);                           // model → mapping → mesh refresh
 //   scene->Render(K, T_W_C);                         // depth, colour, graspness, weights
 //   scene->ExportMesh(MeshColoring::kGraspness);     // TSDF zero level with graspness
+//   scene->PlanNext(K, candidates);                  // the next best view among candidates
 //   scene->Detect();                                 // 6-DoF grasps in the table frame
 //   scene->Save(path); Scene::Load(path, model);     // the whole state, bit-exact
 //
@@ -40,6 +41,8 @@
 #include "ngf/graspness/graspness_model.h"
 #include "ngf/mapping/field_mesh.h"
 #include "ngf/mapping/mapper.h"
+#include "ngf/planning/candidates.h"
+#include "ngf/planning/information_gain.h"
 
 namespace ngf::scene {
 
@@ -78,6 +81,43 @@ struct SceneMemory {
 
 enum class MeshColoring { kAppearance, kGraspness };
 
+// Next-best-view policies of PlanNext.
+enum class PlanPolicy {
+  // Ours (paper §3.3): each candidate is rendered from the field at 1/downsample (160×90 for
+  // the D435 at 8): the field's surface depth d̂ (its TSDF zero crossing, what the mesh shows,
+  // rays guided by the mesh) and rendered graspness ĝ; the scene's graspness model on d̂ gives
+  // the pseudo-graspness g(d̂); the gain is planning::GraspnessInconsistency(d̂, ĝ, g(d̂)).
+  kGraspnessInconsistency,
+  // A uniform random gain per candidate from `seed` (the random baseline).
+  kRandom,
+};
+const char* PlanPolicyName(PlanPolicy policy);  // "graspness_inconsistency", "random"
+absl::StatusOr<PlanPolicy> ParsePlanPolicy(const std::string& name);
+
+struct PlanOptions {
+  PlanPolicy policy = PlanPolicy::kGraspnessInconsistency;
+  planning::GainForm gain_form = planning::GainForm::kBinarizedMean;
+  float graspness_threshold = planning::kGraspnessBinaryThreshold;
+  int downsample = 8;  // of the intrinsics given to PlanNext, 1–32
+  uint64_t seed = 0;   // kRandom
+  absl::Status Validate() const;
+};
+
+struct ScoredCandidate {
+  planning::CandidateView view;
+  double gain = 0;  // NaN when the rendered view has no depth (never chosen)
+  double render_ms = 0, model_ms = 0;
+};
+
+struct PlanResult {
+  std::vector<ScoredCandidate> candidates;  // in the input order
+  // Index of the chosen candidate: the highest gain, the lowest index on a tie (the released
+  // code's strict scan), never a NaN; −1 when there is none.
+  int choice = -1;
+  double render_ms = 0, model_ms = 0, total_ms = 0;
+  const ScoredCandidate* chosen() const { return choice < 0 ? nullptr : &candidates[choice]; }
+};
+
 class Scene {
  public:
   // `model` may be null: views then carry no graspness target.
@@ -94,6 +134,16 @@ class Scene {
   // preserved). Rays sample around the mesh when there is one.
   absl::StatusOr<mapping::RenderedView> Render(const CameraIntrinsics& K, const SE3& T_W_C,
                                                int downsample = 1) const;
+
+  // Scores `candidates` (camera poses for a camera with intrinsics K, full resolution) with
+  // `options.policy` and picks the next view (see PlanPolicy). Zero candidates give an empty
+  // result with choice −1. Errors: invalid options or candidates (InvalidArgument naming the
+  // candidate); kGraspnessInconsistency without a graspness model (FailedPrecondition).
+  // Candidates are rendered one after another, each in parallel over its rays. Const; the same
+  // rules as Render (must not overlap Observe).
+  absl::StatusOr<PlanResult> PlanNext(const CameraIntrinsics& K,
+                                      absl::Span<const planning::CandidateView> candidates,
+                                      const PlanOptions& options = {}) const;
 
   // Re-extracts the mesh from the field now (what Observe does at its end).
   absl::StatusOr<mapping::FieldMeshStats> RefreshMesh();

@@ -1,0 +1,155 @@
+// Scene::PlanNext on a toy scene: a sphere on a table mapped from one side.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "ngf/scene/scene.h"
+#include "ngf/core/status.h"
+#include "testing/sphere_scene.h"
+
+namespace ngf::scene {
+namespace {
+
+using ::ngf::testing::SphereScene;
+
+// A real GraspnessModel that needs only depth: 0.8 where the back-projected point is more than
+// 1.5 cm above the table (the sphere), 0 elsewhere, so it works on rendered pseudo-depth too.
+class HeightModel : public graspness::GraspnessModel {
+ public:
+  absl::StatusOr<FloatImage> Predict(const RgbdFrame& f) const override {
+    NGF_RETURN_IF_ERROR(f.Validate());
+    FloatImage g(f.depth_m.width(), f.depth_m.height(), 1, 0.0f);
+    for (int v = 0; v < g.height(); ++v) {
+      for (int u = 0; u < g.width(); ++u) {
+        const float z = f.depth_m.at(u, v);
+        if (!(z > 0)) continue;
+        const Vec3d p_C((u - f.intrinsics.cx) / f.intrinsics.fx * z,
+                        (v - f.intrinsics.cy) / f.intrinsics.fy * z, z);
+        g.at(u, v) = (f.T_W_C * p_C).z() > 0.015 ? 0.8f : 0.0f;
+      }
+    }
+    return g;
+  }
+  std::string name() const override { return "height-model"; }
+};
+
+SceneConfig ToyConfig() {
+  SceneConfig c;
+  c.mapper.field.bounds_W = Bounds3f(Vec3f(-0.15f, -0.15f, -0.01f), Vec3f(0.15f, 0.15f, 0.15f));
+  c.mapper.first_view_iterations = 150;
+  c.mapper.iterations_per_phase = 60;
+  c.mapper.rays_per_iteration = 1000;
+  c.mapper.seed = 5;
+  return c;
+}
+
+SE3 ViewAt(double azimuth_rad) {
+  return LookAt(Vec3d(0.25 * std::cos(azimuth_rad), 0.25 * std::sin(azimuth_rad), 0.22),
+                Vec3d(0, 0, 0.03));
+}
+
+class PlanNextTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto scene = Scene::Create(ToyConfig(), std::make_shared<HeightModel>());
+    ASSERT_TRUE(scene.ok()) << scene.status();
+    SphereScene sphere;
+    for (double a : {0.0, 0.25, -0.25, 0.0}) {
+      ASSERT_TRUE((*scene)->Observe(sphere.Render(ViewAt(a), 8)).ok());
+    }
+    scene_ = scene->release();
+  }
+  static void TearDownTestSuite() { delete scene_; }
+  static CameraIntrinsics K() { return CameraIntrinsics::RealSenseD435(); }
+  static Scene* scene_;
+};
+Scene* PlanNextTest::scene_ = nullptr;
+
+// The views near the mapped arc agree with the network (what disagrees is the silhouette
+// band); the far side disagrees most and is chosen; observing it removes most of its gain.
+TEST(PlanNextGainTest, TheUnseenSideWinsAndObservingItRemovesItsGain) {
+  auto scene = Scene::Create(ToyConfig(), std::make_shared<HeightModel>());
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  SphereScene sphere;
+  for (double a : {0.0, 0.25, -0.25, 0.0}) {
+    ASSERT_TRUE((*scene)->Observe(sphere.Render(ViewAt(a), 8)).ok());
+  }
+  const CameraIntrinsics K = CameraIntrinsics::RealSenseD435();
+  const std::vector<planning::CandidateView> candidates = {
+      {ViewAt(0.0), 0}, {ViewAt(0.25), 1}, {ViewAt(2.4), 2}};
+  for (planning::GainForm form : {planning::GainForm::kBinarizedMean, planning::GainForm::kEq6}) {
+    SCOPED_TRACE(planning::GainFormName(form));
+    PlanOptions options;
+    options.gain_form = form;
+    auto plan = (*scene)->PlanNext(K, candidates, options);
+    ASSERT_TRUE(plan.ok()) << plan.status();
+    ASSERT_EQ(plan->candidates.size(), 3u);
+    const double seen = std::max(plan->candidates[0].gain, plan->candidates[1].gain);
+    EXPECT_LT(seen, 0.1);
+    // Eq. 6 sums signed differences, which partly cancel: a smaller contrast.
+    EXPECT_GT(plan->candidates[2].gain,
+              (form == planning::GainForm::kEq6 ? 1.5 : 2.0) * seen);
+    EXPECT_EQ(plan->choice, 2);
+    EXPECT_GT(plan->render_ms, 0);
+    EXPECT_GT(plan->model_ms, 0);
+  }
+  const double before = (*(*scene)->PlanNext(K, candidates)).candidates[2].gain;
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE((*scene)->Observe(sphere.Render(ViewAt(2.4), 8)).ok());
+  }
+  const double after = (*(*scene)->PlanNext(K, candidates)).candidates[2].gain;
+  EXPECT_LT(after, 0.5 * before) << before << " -> " << after;
+}
+
+TEST_F(PlanNextTest, ZeroOneAndManyCandidatesAndRandomIsSeeded) {
+  auto none = scene_->PlanNext(K(), {});
+  ASSERT_TRUE(none.ok());
+  EXPECT_EQ(none->choice, -1);
+  EXPECT_EQ(none->chosen(), nullptr);
+  auto one = scene_->PlanNext(K(), std::vector<planning::CandidateView>{{ViewAt(2.0), 7}});
+  ASSERT_TRUE(one.ok());
+  EXPECT_EQ(one->choice, 0);
+  EXPECT_EQ(one->chosen()->view.view_index, 7);
+  std::vector<planning::CandidateView> many;
+  for (int k = 0; k < 6; ++k) many.push_back({ViewAt(k), k});
+  PlanOptions random;
+  random.policy = PlanPolicy::kRandom;
+  random.seed = 3;
+  auto a = scene_->PlanNext(K(), many, random);
+  auto b = scene_->PlanNext(K(), many, random);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->choice, b->choice);
+  for (size_t i = 0; i < many.size(); ++i) EXPECT_EQ(a->candidates[i].gain, b->candidates[i].gain);
+  random.seed = 4;
+  auto c = scene_->PlanNext(K(), many, random);
+  ASSERT_TRUE(c.ok());
+  EXPECT_NE(a->candidates[0].gain, c->candidates[0].gain);
+  // Identical calls of ours give identical gains.
+  auto d = scene_->PlanNext(K(), many), e = scene_->PlanNext(K(), many);
+  ASSERT_TRUE(d.ok() && e.ok());
+  for (size_t i = 0; i < many.size(); ++i) EXPECT_EQ(d->candidates[i].gain, e->candidates[i].gain);
+  EXPECT_EQ(d->choice, e->choice);
+}
+
+TEST_F(PlanNextTest, BadInputIsRefused) {
+  std::vector<planning::CandidateView> bad = {{ViewAt(0), 0}, {ViewAt(1), 1}};
+  bad[1].T_W_C.t().y() = std::nan("");
+  auto r = scene_->PlanNext(K(), bad);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(r.status().message(), ::testing::HasSubstr("candidate 1"));
+  PlanOptions options;
+  options.downsample = 0;
+  EXPECT_THAT(scene_->PlanNext(K(), {}, options).status().message(),
+              ::testing::HasSubstr("downsample"));
+  auto no_model = Scene::Create(ToyConfig(), nullptr);
+  ASSERT_TRUE(no_model.ok());
+  EXPECT_EQ((*no_model)->PlanNext(K(), bad).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ((*no_model)->PlanNext(K(), {{ViewAt(0), 0}}).status().code(),
+            absl::StatusCode::kFailedPrecondition);
+  EXPECT_FALSE(ParsePlanPolicy("greedy").ok());
+  EXPECT_EQ(*ParsePlanPolicy("random"), PlanPolicy::kRandom);
+}
+
+}  // namespace
+}  // namespace ngf::scene
