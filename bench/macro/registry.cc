@@ -102,6 +102,11 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        RunDetectQualityBench,
        {"scenes", "graspness", "threshold"},
        {}},
+      {"plan",
+       "Scene::PlanNext (graspness inconsistency) on 16 cap candidates at 160x90, by stage",
+       RunPlanBench,
+       {"repeats", "candidates"},
+       {}},
   };
   return kAll;
 }

@@ -27,6 +27,7 @@ void PrintUsage() {
          "  dataset           training data of the graspness network (NPY per scene)\n"
          "  detect            map views and detect 6-DoF grasps (.npy + gripper PLY)\n"
          "  eval              score a grasp .npy against a scene (GraspNet AP protocol)\n"
+         "  plan              score candidate next views of a saved scene (next best view)\n"
          "  bench <name>      macro benchmarks (ngf bench --help lists them)\n"
          "  --version         version, CPU and the kernel ISA in use\n\n"
          "Every command takes --help. NGF_ISA=generic|avx2|avx512 (environment) forces the\n"
@@ -84,6 +85,7 @@ int Dispatch(int argc, char** argv) {
   if (cmd == "dataset") return RunDatasetCommand(argc, argv);
   if (cmd == "detect") return RunDetectCommand(argc, argv);
   if (cmd == "eval") return RunEvalCommand(argc, argv);
+  if (cmd == "plan") return RunPlanCommand(argc, argv);
   std::cerr << "ngf: unknown command '" << cmd << "'\n";
   PrintUsage();
   return 2;

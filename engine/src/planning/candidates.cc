@@ -25,7 +25,8 @@ absl::StatusOr<std::vector<CandidateView>> RingCandidates(absl::Span<const SE3> 
                                                           const SE3& current,
                                                           absl::Span<const int> visited,
                                                           const RingOptions& options) {
-  if (!Positive(options.step_m)) return InvalidArgument("ring step_m = ", options.step_m, " must be > 0");
+  if (!Positive(options.step_m))
+    return InvalidArgument("ring step_m = ", options.step_m, " must be > 0");
   if (!Positive(options.tolerance_m)) {
     return InvalidArgument("ring tolerance_m = ", options.tolerance_m, " must be > 0");
   }
@@ -77,8 +78,8 @@ absl::StatusOr<std::vector<CandidateView>> CapCandidates(const SE3& current,
   std::vector<CandidateView> out;
   for (int k = 0; k < options.count; ++k) {
     const double phi = 2 * M_PI * k / options.count;
-    const Vec3d dir = std::cos(theta) * u +
-                      std::sin(theta) * (std::cos(phi) * e1 + std::sin(phi) * e2);
+    const Vec3d dir =
+        std::cos(theta) * u + std::sin(theta) * (std::cos(phi) * e1 + std::sin(phi) * e2);
     const Vec3d eye = options.center_W + radius * dir;
     if (std::asin(std::clamp(dir.z(), -1.0, 1.0)) < options.min_elevation_rad) continue;
     if (options.reachable_centers && !options.reachable_centers->Contains(eye)) continue;

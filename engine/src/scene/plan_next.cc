@@ -78,10 +78,9 @@ absl::StatusOr<PlanResult> Scene::PlanNext(const CameraIntrinsics& K,
     auto g = model_->Predict(pseudo);
     if (!g.ok()) return Annotate(g.status(), absl::StrCat("graspness model ", model_->name()));
     s.model_ms = t_model.ElapsedMs();
-    NGF_ASSIGN_OR_RETURN(s.gain,
-                         planning::GraspnessInconsistency(pseudo.depth_m, view.graspness, *g,
-                                                          options.gain_form,
-                                                          options.graspness_threshold));
+    NGF_ASSIGN_OR_RETURN(
+        s.gain, planning::GraspnessInconsistency(pseudo.depth_m, view.graspness, *g,
+                                                 options.gain_form, options.graspness_threshold));
     result.render_ms += s.render_ms;
     result.model_ms += s.model_ms;
     result.candidates.push_back(std::move(s));

@@ -84,8 +84,8 @@ TEST(CapCandidatesTest, PosesAreAStepAwayOnTheSphereLookingAtTheCentre) {
     EXPECT_GE(std::asin((c.T_W_C.t() - center).normalized().z()), 0.85 - 1e-9);
   }
   auto boxed = CapCandidates(
-      current, {.center_W = center,
-                .reachable_centers = Bounds3d(Vec3d(0.3, -1, -1), Vec3d(1, 1, 1))});
+      current,
+      {.center_W = center, .reachable_centers = Bounds3d(Vec3d(0.3, -1, -1), Vec3d(1, 1, 1))});
   ASSERT_TRUE(boxed.ok());
   for (const CandidateView& c : *boxed) EXPECT_GE(c.T_W_C.t().x(), 0.3);
   EXPECT_LT(boxed->size(), 16u);

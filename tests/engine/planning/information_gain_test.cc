@@ -15,7 +15,7 @@ TEST(GraspnessInconsistencyTest, BinarizedMeanOverTheDepthMask) {
   rendered.at(0, 0) = 0.5f;  // disagree (0.5 > 0.1, pseudo 0)
   pseudo.at(1, 0) = 0.2f;    // disagree
   rendered.at(2, 0) = 0.05f;
-  pseudo.at(2, 0) = 0.09f;  // both below 0.1: agree
+  pseudo.at(2, 0) = 0.09f;   // both below 0.1: agree
   rendered.at(3, 0) = 1.0f;  // masked out
   auto g = GraspnessInconsistency(d, rendered, pseudo, GainForm::kBinarizedMean);
   ASSERT_TRUE(g.ok());

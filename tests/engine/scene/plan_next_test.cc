@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "ngf/scene/scene.h"
 #include "ngf/core/status.h"
+#include "ngf/scene/scene.h"
 #include "testing/sphere_scene.h"
 
 namespace ngf::scene {
@@ -88,8 +88,7 @@ TEST(PlanNextGainTest, TheUnseenSideWinsAndObservingItRemovesItsGain) {
     const double seen = std::max(plan->candidates[0].gain, plan->candidates[1].gain);
     EXPECT_LT(seen, 0.1);
     // Eq. 6 sums signed differences, which partly cancel: a smaller contrast.
-    EXPECT_GT(plan->candidates[2].gain,
-              (form == planning::GainForm::kEq6 ? 1.5 : 2.0) * seen);
+    EXPECT_GT(plan->candidates[2].gain, (form == planning::GainForm::kEq6 ? 1.5 : 2.0) * seen);
     EXPECT_EQ(plan->choice, 2);
     EXPECT_GT(plan->render_ms, 0);
     EXPECT_GT(plan->model_ms, 0);

@@ -52,7 +52,7 @@ struct CapOptions {
   Vec3d center_W = Vec3d(0, 0, 0.02);  // the workspace centre the cameras look at
   double step_m = 0.10;                // chord from the current camera centre
   int count = 16;
-  double min_elevation_rad = 0.0;             // above the centre's horizontal plane
+  double min_elevation_rad = 0.0;                            // above the centre's horizontal plane
   std::optional<Bounds3d> reachable_centers = std::nullopt;  // camera centres outside are dropped
 };
 // InvalidArgument naming the field for a bad option (count in [0, 4096], step

@@ -31,6 +31,7 @@ int RunDatasetCommand(int argc, char** argv);  // ngf dataset
 int RunDetectCommand(int argc, char** argv);   // ngf detect
 int RunMapCommand(int argc, char** argv);      // ngf map
 int RunEvalCommand(int argc, char** argv);     // ngf eval
+int RunPlanCommand(int argc, char** argv);     // ngf plan
 
 }  // namespace ngf::cli
 
