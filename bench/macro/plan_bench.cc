@@ -2,8 +2,10 @@
 // policy. Workload: simulated test-seen scene 100 mapped from view 0 and a ring walk (seed 0;
 // 3 steps, --quick 1) at 640×360 with the shipped ONNX graspness model; then --candidates N
 // (default 16) spherical-cap candidates 10 cm from the last view, each rendered from the field
-// at 1/8 of the D435's 1280×720 (160×90, rays guided by the mesh), the ONNX model on the
-// rendered depth, the inconsistency gain; --repeats times (default 7), medians, by stage.
+// at 1/8 of the D435's 1280×720 (160×90) by the near-surface render (rays cast on the mesh, 8
+// samples in front of each hit and 8 around it) and by the full render (the dense reference),
+// the ONNX model on the rendered depth, the inconsistency gain; both in turns --repeats times
+// (default 7), medians by stage, the speed-up and Spearman's rho between the two rankings.
 #include <ostream>
 #include <vector>
 
@@ -13,6 +15,7 @@
 #include "ngf/core/timer.h"
 #include "ngf/graspness/onnx_model.h"
 #include "ngf/planning/candidates.h"
+#include "ngf/planning/ranking.h"
 #include "ngf/scene/scene.h"
 #include "ngf/scene/sim_mapping.h"
 #include "ngf/sim/perception_space.h"
@@ -47,24 +50,46 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
   NGF_ASSIGN_OR_RETURN(const std::vector<planning::CandidateView> candidates,
                        planning::CapCandidates(current, {.count = count}));
   const CameraIntrinsics K = CameraIntrinsics::RealSenseD435();
-  std::vector<double> total, render, model_ms;
-  scene::PlanResult last;
+  // Both renders in turns, `repeats` times each; medians.
+  struct Runs {
+    std::vector<double> total, render, model;
+    scene::PlanResult last;
+  } runs[2];
+  const scene::PlanRender renders[2] = {scene::PlanRender::kNearSurface, scene::PlanRender::kFull};
   for (int r = 0; r < repeats; ++r) {
-    NGF_ASSIGN_OR_RETURN(last, scene->PlanNext(K, candidates));
-    total.push_back(last.total_ms);
-    render.push_back(last.render_ms);
-    model_ms.push_back(last.model_ms);
+    for (int k = 0; k < 2; ++k) {
+      scene::PlanOptions o;
+      o.render = renders[k];
+      NGF_ASSIGN_OR_RETURN(runs[k].last, scene->PlanNext(K, candidates, o));
+      runs[k].total.push_back(runs[k].last.total_ms);
+      runs[k].render.push_back(runs[k].last.render_ms);
+      runs[k].model.push_back(runs[k].last.model_ms);
+    }
   }
-  out << absl::StrFormat(
-      "plan: %d candidates at 160x90: %.1f ms median total (render %.1f, model %.1f), %.2f ms "
-      "per candidate; chose %d (gain %.4f)\n",
-      candidates.size(), Median(total), Median(render), Median(model_ms),
-      Median(total) / candidates.size(), last.choice, last.chosen() ? last.chosen()->gain : 0.0);
+  std::vector<double> gains[2];
+  for (int k = 0; k < 2; ++k) {
+    for (const scene::ScoredCandidate& c : runs[k].last.candidates) gains[k].push_back(c.gain);
+  }
+  NGF_ASSIGN_OR_RETURN(const double rho, planning::SpearmanRho(gains[0], gains[1]));
+  const char* names[2] = {"near-surface", "full (dense reference)"};
+  for (int k = 0; k < 2; ++k) {
+    out << absl::StrFormat(
+        "plan: %s render, %d candidates at 160x90: %.1f ms median total (render %.1f, model "
+        "%.1f), %.2f ms per candidate; chose %d\n",
+        names[k], candidates.size(), Median(runs[k].total), Median(runs[k].render),
+        Median(runs[k].model), Median(runs[k].total) / candidates.size(), runs[k].last.choice);
+  }
+  out << absl::StrFormat("plan: render speed-up %.2fx (total %.2fx), Spearman rho of the gains %.3f\n",
+                         Median(runs[1].render) / Median(runs[0].render),
+                         Median(runs[1].total) / Median(runs[0].total), rho);
   PrintResult(out, "plan",
               {{"candidates", std::to_string(candidates.size())},
-               {"total_ms", Fixed(Median(total), 1)},
-               {"render_ms", Fixed(Median(render), 1)},
-               {"model_ms", Fixed(Median(model_ms), 1)},
+               {"total_ms", Fixed(Median(runs[0].total), 1)},
+               {"render_ms", Fixed(Median(runs[0].render), 1)},
+               {"model_ms", Fixed(Median(runs[0].model), 1)},
+               {"full_total_ms", Fixed(Median(runs[1].total), 1)},
+               {"full_render_ms", Fixed(Median(runs[1].render), 1)},
+               {"spearman_rho", Fixed(rho, 3)},
                {"views_mapped", std::to_string(walk.size())}});
   return absl::OkStatus();
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "ngf/core/status.h"
+#include "ngf/planning/ranking.h"
 #include "ngf/scene/scene.h"
 #include "testing/sphere_scene.h"
 
@@ -99,6 +100,27 @@ TEST(PlanNextGainTest, TheUnseenSideWinsAndObservingItRemovesItsGain) {
   }
   const double after = (*(*scene)->PlanNext(K, candidates)).candidates[2].gain;
   EXPECT_LT(after, 0.5 * before) << before << " -> " << after;
+}
+
+// The fast near-surface render ranks candidates as the dense reference does.
+TEST_F(PlanNextTest, NearSurfaceRenderRanksLikeTheFullRender) {
+  std::vector<planning::CandidateView> candidates;
+  for (int k = 0; k < 12; ++k) candidates.push_back({ViewAt(k * 0.5), k});
+  PlanOptions fast, full;
+  full.render = PlanRender::kFull;
+  auto a = scene_->PlanNext(K(), candidates, fast);
+  auto b = scene_->PlanNext(K(), candidates, full);
+  ASSERT_TRUE(a.ok() && b.ok());
+  std::vector<double> ga, gb;
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    ga.push_back(a->candidates[i].gain);
+    gb.push_back(b->candidates[i].gain);
+  }
+  auto rho = planning::SpearmanRho(ga, gb);
+  ASSERT_TRUE(rho.ok());
+  EXPECT_GE(*rho, 0.9);
+  EXPECT_EQ(a->choice, b->choice);
+  EXPECT_LT(a->render_ms, b->render_ms);
 }
 
 TEST_F(PlanNextTest, ZeroOneAndManyCandidatesAndRandomIsSeeded) {

@@ -172,6 +172,19 @@ class Mapper {
                                       const DepthImage* guide_depth = nullptr,
                                       float head_threshold = -1.0f) const;
 
+  // The planner's fast render (scene PlanNext): every pixel ray is cast on the surface guide
+  // mesh; `front_samples` evenly spaced samples from the box entry to the band (what a dense
+  // render sees of the field in front of the surface) and `band` samples on D ± 1.5τ around
+  // the hit D give the TSDF weights; the graspness head runs at the samples whose weight is
+  // ≥ the config's head_weight_threshold; the view gets depth_m, graspness, weight_sum and
+  // surface_depth_m (the + → − crossing nearest the rendered depth), as Render does; rgb is
+  // left empty. Pixels whose ray misses the mesh or the field's box stay 0.
+  // FailedPrecondition without a surface guide; InvalidArgument for invalid intrinsics, a pose
+  // that is not rigid, band < 2, front_samples < 0 or more than 64 samples. Render (the
+  // training sampling: 40 samples, colour too) is its dense reference.
+  absl::StatusOr<RenderedView> RenderNearSurface(const CameraIntrinsics& K, const SE3& T_W_C,
+                                                 int band = 8, int front_samples = 8) const;
+
   const field::NeuralGraspnessField& field() const { return *field_; }
   // Mutable access (a scene load) also drops folded_geometry(). Write through
   // the reference right away: a write after a later Observe would leave that

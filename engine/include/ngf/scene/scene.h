@@ -84,8 +84,8 @@ enum class MeshColoring { kAppearance, kGraspness };
 // Next-best-view policies of PlanNext.
 enum class PlanPolicy {
   // Ours (paper §3.3): each candidate is rendered from the field at 1/downsample (160×90 for
-  // the D435 at 8): the field's surface depth d̂ (its TSDF zero crossing, what the mesh shows,
-  // rays guided by the mesh) and rendered graspness ĝ; the scene's graspness model on d̂ gives
+  // the D435 at 8; PlanRender): the field's surface depth d̂ (its TSDF zero crossing, what the
+  // mesh shows) and rendered graspness ĝ; the scene's graspness model on d̂ gives
   // the pseudo-graspness g(d̂); the gain is planning::GraspnessInconsistency(d̂, ĝ, g(d̂)).
   kGraspnessInconsistency,
   // A uniform random gain per candidate from `seed` (the random baseline).
@@ -94,8 +94,22 @@ enum class PlanPolicy {
 const char* PlanPolicyName(PlanPolicy policy);  // "graspness_inconsistency", "random"
 absl::StatusOr<PlanPolicy> ParsePlanPolicy(const std::string& name);
 
+// How PlanNext renders a candidate for the graspness-inconsistency policy.
+enum class PlanRender {
+  // Mapper::RenderNearSurface: rays cast on the mesh, `front_samples` in front of each hit and
+  // `band_samples` around it, graspness head only (the fast path; without a mesh yet, kFull is
+  // used).
+  kNearSurface,
+  // Mapper::Render: the training sampling over the whole ray, colour and graspness heads (the
+  // dense reference).
+  kFull,
+};
+
 struct PlanOptions {
   PlanPolicy policy = PlanPolicy::kGraspnessInconsistency;
+  PlanRender render = PlanRender::kNearSurface;
+  int band_samples = 8;   // kNearSurface: around the hit (≥ 2)
+  int front_samples = 8;  // kNearSurface: in front of it (≥ 0; at most 64 in all)
   planning::GainForm gain_form = planning::GainForm::kBinarizedMean;
   float graspness_threshold = planning::kGraspnessBinaryThreshold;
   int downsample = 8;  // of the intrinsics given to PlanNext, 1–32
