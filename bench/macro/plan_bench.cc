@@ -28,6 +28,8 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
   NGF_ASSIGN_OR_RETURN(const int repeats,
                        NumberFlag<int>(options, "repeats", options.quick ? 3 : 7, 1, 1000));
   NGF_ASSIGN_OR_RETURN(const int count, NumberFlag<int>(options, "candidates", 16, 1, 4096));
+  NGF_ASSIGN_OR_RETURN(const int band, NumberFlag<int>(options, "band", 8, 2, 62));
+  NGF_ASSIGN_OR_RETURN(const int front, NumberFlag<int>(options, "front", 8, 0, 62));
   NGF_ASSIGN_OR_RETURN(auto library, sim::ObjectLibrary::Load(options.objects_dir));
   NGF_ASSIGN_OR_RETURN(const sim::SimScene sim_scene, sim::GenerateScene(*library, 100, 0));
   NGF_ASSIGN_OR_RETURN(auto world, sim::SimWorld::Create(library, sim_scene));
@@ -60,6 +62,8 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
     for (int k = 0; k < 2; ++k) {
       scene::PlanOptions o;
       o.render = renders[k];
+      o.band_samples = band;
+      o.front_samples = front;
       NGF_ASSIGN_OR_RETURN(runs[k].last, scene->PlanNext(K, candidates, o));
       runs[k].total.push_back(runs[k].last.total_ms);
       runs[k].render.push_back(runs[k].last.render_ms);

@@ -105,7 +105,7 @@ const std::vector<BenchInfo>& AllBenchmarks() {
       {"plan",
        "Scene::PlanNext (graspness inconsistency) on 16 cap candidates at 160x90, by stage",
        RunPlanBench,
-       {"repeats", "candidates"},
+       {"repeats", "candidates", "band", "front"},
        {}},
   };
   return kAll;
