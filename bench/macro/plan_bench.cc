@@ -83,9 +83,10 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
         names[k], candidates.size(), Median(runs[k].total), Median(runs[k].render),
         Median(runs[k].model), Median(runs[k].total) / candidates.size(), runs[k].last.choice);
   }
-  out << absl::StrFormat("plan: render speed-up %.2fx (total %.2fx), Spearman rho of the gains %.3f\n",
-                         Median(runs[1].render) / Median(runs[0].render),
-                         Median(runs[1].total) / Median(runs[0].total), rho);
+  out << absl::StrFormat(
+      "plan: render speed-up %.2fx (total %.2fx), Spearman rho of the gains %.3f\n",
+      Median(runs[1].render) / Median(runs[0].render),
+      Median(runs[1].total) / Median(runs[0].total), rho);
   PrintResult(out, "plan",
               {{"candidates", std::to_string(candidates.size())},
                {"total_ms", Fixed(Median(runs[0].total), 1)},

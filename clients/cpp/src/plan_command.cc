@@ -20,14 +20,16 @@ namespace {
 constexpr const char* kUsage =
     "usage: ngf plan --load FILE.ngfscene --from-view N [--visited LIST] [--cap [--count N]]\n"
     "                [--policy graspness_inconsistency|random] [--gain binarized_mean|eq6]\n"
-    "                [--downsample F] [--seed N] [--graspness onnx|geometric]\n"
+    "                [--downsample F] [--render near-surface|full] [--seed N]\n"
+    "                [--graspness onnx|geometric]\n"
     "                [--graspness-model FILE] [--json]\n"
     "  Scores candidate next views of a saved scene (ngf map --save, ngf detect) with the\n"
     "  policy and prints each candidate's gain and the choice. The camera is at simulated\n"
     "  perception-space view N; candidates are the unvisited views 9-11 cm from it (N and\n"
     "  --visited count as visited), or with --cap N (default 16) poses on the sphere around\n"
     "  the workspace centre 10 cm from it. Candidates are rendered from the field at\n"
-    "  1/F (default 8: 160x90) of the RealSense D435's 1280x720; the graspness network\n"
+    "  1/F (default 8: 160x90) of the RealSense D435's 1280x720, by default with a few\n"
+    "  samples around each mesh hit (--render full: the dense reference); the graspness network\n"
     "  (default the shipped ONNX) runs on the rendered depth; the gain is the graspness\n"
     "  inconsistency (docs/PLANNING.md).\n";
 
@@ -40,6 +42,7 @@ FlagSpecs PlanFlags() {
           {"policy", StringFlag()},
           {"gain", StringFlag()},
           {"downsample", IntFlag(1, 32)},
+          {"render", StringFlag()},
           {"seed", IntFlag(0, 1LL << 40)},
           {"graspness", StringFlag()},
           {"graspness-model", StringFlag()},
@@ -67,6 +70,12 @@ absl::StatusOr<scene::PlanOptions> Options(const Args& args) {
                        scene::ParsePlanPolicy(args.GetString("policy", "graspness_inconsistency")));
   NGF_ASSIGN_OR_RETURN(o.gain_form,
                        planning::ParseGainForm(args.GetString("gain", "binarized_mean")));
+  const std::string render = args.GetString("render", "near-surface");
+  if (render == "full") {
+    o.render = scene::PlanRender::kFull;
+  } else if (render != "near-surface") {
+    return InvalidArgument("--render must be near-surface or full, got '", render, "'");
+  }
   NGF_ASSIGN_OR_RETURN(const int64_t ds, args.GetInt("downsample", o.downsample));
   o.downsample = static_cast<int>(ds);
   NGF_ASSIGN_OR_RETURN(const int64_t seed, args.GetInt("seed", 0));

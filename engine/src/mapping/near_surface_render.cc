@@ -79,7 +79,8 @@ absl::StatusOr<RenderedView> Mapper::RenderNearSurface(const CameraIntrinsics& K
       if (!render::IntersectBox(ray.origin, ray.direction, box, &t0, &t1)) continue;
       const float D = hits.t[p];
       if (!(D >= t0 && D <= t1)) continue;
-      // Free space in front of the band (what a dense render sees of floaters there), then the band.
+      // Free space in front of the band (what a dense render sees of floaters there), then the
+      // band.
       const int nfront = front_samples;
       const float front_end = std::max(t0, D - 1.5f * tau);
       render::EvenSamples(t0, front_end, absl::MakeSpan(t, nfront));

@@ -24,8 +24,9 @@ absl::Status PlanOptions::Validate() const {
     return InvalidArgument("PlanOptions.downsample = ", downsample, " is outside [1, 32]");
   }
   if (band_samples < 2 || front_samples < 0 || band_samples + front_samples > 64) {
-    return InvalidArgument("PlanOptions: band_samples = ", band_samples, " and front_samples = ",
-                           front_samples, " (band ≥ 2, front ≥ 0, at most 64 in all)");
+    return InvalidArgument("PlanOptions: band_samples = ", band_samples,
+                           " and front_samples = ", front_samples,
+                           " (band ≥ 2, front ≥ 0, at most 64 in all)");
   }
   if (!(graspness_threshold >= 0 && graspness_threshold < 1)) {
     return InvalidArgument("PlanOptions.graspness_threshold = ", graspness_threshold,
@@ -74,10 +75,11 @@ absl::StatusOr<PlanResult> Scene::PlanNext(const CameraIntrinsics& K,
     Timer t_render;
     const bool near_surface =
         options.render == PlanRender::kNearSurface && mapper_->surface_guide() != nullptr;
-    NGF_ASSIGN_OR_RETURN(mapping::RenderedView view,
-                         near_surface ? mapper_->RenderNearSurface(Kd, c.T_W_C, options.band_samples,
-                                                                options.front_samples)
-                                      : mapper_->Render(Kd, c.T_W_C));
+    NGF_ASSIGN_OR_RETURN(
+        mapping::RenderedView view,
+        near_surface
+            ? mapper_->RenderNearSurface(Kd, c.T_W_C, options.band_samples, options.front_samples)
+            : mapper_->Render(Kd, c.T_W_C));
     s.render_ms = t_render.ElapsedMs();
     Timer t_model;
     RgbdFrame pseudo;
