@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "mapping/surface_crossing.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
 #include "ngf/mapping/train_batch.h"
@@ -404,20 +405,7 @@ absl::StatusOr<RenderedView> Mapper::Render(const CameraIntrinsics& K, const SE3
           for (int c = 0; c < 3; ++c) out.rgb.at(u, v, c) = rr.rgb[c];
           out.graspness.at(u, v) = rr.graspness;
           out.weight_sum.at(u, v) = rr.weight_sum;
-          // The + → − crossing nearest the rendered depth (a stray crossing
-          // far in front, e.g. in space no view constrains, is not the surface).
-          float best = 0, best_gap = std::numeric_limits<float>::infinity();
-          for (int i = 0; i + 1 < spr; ++i) {
-            if (sdf[i] > 0 && sdf[i + 1] <= 0) {
-              const float a = sdf[i] / (sdf[i] - sdf[i + 1]);
-              const float z = t[i] + a * (t[i + 1] - t[i]);
-              if (std::abs(z - rr.depth) < best_gap) {
-                best_gap = std::abs(z - rr.depth);
-                best = z;
-              }
-            }
-          }
-          out.surface_depth_m.at(u, v) = best;
+          out.surface_depth_m.at(u, v) = internal::NearestSurfaceCrossing(t, sdf, spr, rr.depth);
         }
       });
   return out;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "mapping/surface_crossing.h"
 #include "ngf/core/status.h"
 #include "ngf/mapping/mapper.h"
 #include "ngf/render/rays.h"
@@ -15,22 +16,6 @@ namespace ngf::mapping {
 namespace {
 
 constexpr int kMaxBandSamples = 64;
-
-// The + → − crossing of the TSDF nearest `depth` along the samples, or 0.
-float NearestCrossing(const float* t, const float* sdf, int n, float depth) {
-  float best = 0, best_gap = std::numeric_limits<float>::infinity();
-  for (int i = 0; i + 1 < n; ++i) {
-    if (sdf[i] > 0 && sdf[i + 1] <= 0) {
-      const float a = sdf[i] / (sdf[i] - sdf[i + 1]);
-      const float z = t[i] + a * (t[i + 1] - t[i]);
-      if (std::abs(z - depth) < best_gap) {
-        best_gap = std::abs(z - depth);
-        best = z;
-      }
-    }
-  }
-  return best;
-}
 
 }  // namespace
 
@@ -110,7 +95,7 @@ absl::StatusOr<RenderedView> Mapper::RenderNearSurface(const CameraIntrinsics& K
       out.depth_m.at(u, v) = rr.depth;
       out.graspness.at(u, v) = rr.graspness;
       out.weight_sum.at(u, v) = rr.weight_sum;
-      out.surface_depth_m.at(u, v) = NearestCrossing(t, sdf, samples, rr.depth);
+      out.surface_depth_m.at(u, v) = internal::NearestSurfaceCrossing(t, sdf, samples, rr.depth);
     }
   });
   return out;
