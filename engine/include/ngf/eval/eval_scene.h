@@ -140,7 +140,9 @@ struct EvalSceneOptions {
   // used by several objects of the scene is still processed once).
   EvalModelCache* cache = nullptr;
   // When set, every object gets its SDF (EvalObject::sdf) for the graspnet
-  // contact model; a loader error fails the construction.
+  // contact model; a loader error fails the construction. Called for the
+  // objects in parallel (TBB tasks): it must be thread-safe and must not hold
+  // a lock while it runs TBB work (a task waiting for it could deadlock).
   SdfLoader sdf_loader;
 };
 
