@@ -14,7 +14,8 @@
 // geometric, default onnx) and seed threshold (--threshold T, default 0.1); beside it, per
 // scene, the detector on the true mesh with ground-truth graspness (the ceiling) and, after the
 // last checkpoint, the Fig. 5 comparison sampler (graspness predicted by the same model on depth
-// rendered from the reconstructed mesh at the observed views).
+// rendered from the reconstructed mesh at the observed views). --contacts mesh|graspnet picks the
+// force-closure contact model of the scores (graspnet: dex-net on SDFs computed from the meshes).
 #include <algorithm>
 #include <functional>
 #include <map>
@@ -156,10 +157,20 @@ struct ScoreTable {
   }
 };
 
+// The contact model of the scores: --contacts mesh (default) | graspnet.
+absl::StatusOr<eval::ContactModel> ContactsFlag(const BenchOptions& o) {
+  auto it = o.extra.find("contacts");
+  if (it == o.extra.end()) return eval::ContactModel::kMesh;
+  auto c = eval::ParseContactModel(it->second);
+  if (!c.ok()) return Annotate(c.status(), "--contacts");
+  return *c;
+}
+
 absl::Status ScoreAndPrint(std::ostream& out, ScoreTable& table, const std::string& split,
                            int scene_id, const std::string& row, const eval::EvalScene& truth,
-                           const grasp::GraspGroup& grasps) {
-  NGF_ASSIGN_OR_RETURN(const eval::DetectionScore score, eval::ScoreDetection(truth, grasps));
+                           const grasp::GraspGroup& grasps, eval::ContactModel contacts) {
+  NGF_ASSIGN_OR_RETURN(const eval::DetectionScore score,
+                       eval::ScoreDetection(truth, grasps, contacts));
   out << absl::StrFormat("  scene %d %-14s %s\n", scene_id, row, eval::FormatDetectionScore(score));
   out.flush();
   table.Add(split, row, score);
@@ -173,7 +184,12 @@ absl::Status QualityScene(std::ostream& out, const BenchOptions& o,
                           const std::vector<int>& checkpoints, ScoreTable& table) {
   NGF_ASSIGN_OR_RETURN(const SimScene s, LoadScene(library, id));
   NGF_ASSIGN_OR_RETURN(const std::string split, sim::ScenePartition(id));
-  NGF_ASSIGN_OR_RETURN(const eval::EvalScene truth, eval::EvalScene::FromSimWorld(*s.world));
+  NGF_ASSIGN_OR_RETURN(const eval::ContactModel contacts, ContactsFlag(o));
+  eval::EvalSceneOptions truth_options;
+  if (contacts == eval::ContactModel::kGraspNet)
+    truth_options.sdf_loader = eval::ComputedSdfLoader();
+  NGF_ASSIGN_OR_RETURN(const eval::EvalScene truth,
+                       eval::EvalScene::FromSimWorld(*s.world, truth_options));
   NGF_ASSIGN_OR_RETURN(const sim::PerceptionSpace space, sim::PerceptionSpace::Create());
   NGF_ASSIGN_OR_RETURN(const std::vector<int> walk,
                        space.RandomWalk(0, checkpoints.back() - 1, /*seed=*/0));
@@ -191,8 +207,8 @@ absl::Status QualityScene(std::ostream& out, const BenchOptions& o,
     mapped = n;
     NGF_ASSIGN_OR_RETURN(const grasp::GraspGroup grasps, scene->Detect(config));
     out << absl::StrFormat("  scene %d: %d views mapped (%.1f s)\n", id, n, t.ElapsedSeconds());
-    NGF_RETURN_IF_ERROR(
-        ScoreAndPrint(out, table, split, id, absl::StrFormat("%d views", n), truth, grasps));
+    NGF_RETURN_IF_ERROR(ScoreAndPrint(out, table, split, id, absl::StrFormat("%d views", n), truth,
+                                      grasps, contacts));
   }
   // Fig. 5: the same model on depth rendered from the mesh at the observed views.
   std::vector<SE3> poses;
@@ -204,13 +220,14 @@ absl::Status QualityScene(std::ostream& out, const BenchOptions& o,
                        grasp::DetectGrasps(geometric_mesh, config));
   NGF_RETURN_IF_ERROR(ScoreAndPrint(out, table, split, id,
                                     absl::StrFormat("geometry %d", checkpoints.back()), truth,
-                                    from_geometry));
+                                    from_geometry, contacts));
   NGF_ASSIGN_OR_RETURN(const auto true_mesh, sim::GroundTruthGraspnessMesh(*s.world, *s.truth));
   NGF_ASSIGN_OR_RETURN(const grasp::GraspGroup ceiling, grasp::DetectGrasps(true_mesh, config));
-  return ScoreAndPrint(out, table, split, id, "ceiling", truth, ceiling);
+  return ScoreAndPrint(out, table, split, id, "ceiling", truth, ceiling, contacts);
 }
 
-void PrintQualityTable(std::ostream& out, const ScoreTable& table, const std::string& model) {
+void PrintQualityTable(std::ostream& out, const ScoreTable& table, const std::string& model,
+                       eval::ContactModel contacts) {
   for (const auto& [key, scores] : table.rows) {
     double ap = 0, ap8 = 0, ap4 = 0, aap = 0, aap8 = 0, aap4 = 0;
     for (const auto& s : scores) {
@@ -224,6 +241,7 @@ void PrintQualityTable(std::ostream& out, const ScoreTable& table, const std::st
                 {{"split", key.first},
                  {"row", row},
                  {"graspness", model},
+                 {"contacts", eval::ContactModelName(contacts)},
                  {"scenes", std::to_string(scores.size())},
                  {"AP", Fixed(100 * ap / n, 2)},
                  {"AP0.8", Fixed(100 * ap8 / n, 2)},
@@ -274,7 +292,8 @@ absl::Status RunDetectQualityBench(const BenchOptions& options, std::ostream& ou
   for (int id : ids) {
     NGF_RETURN_IF_ERROR(QualityScene(out, options, library, id, checkpoints, table));
   }
-  PrintQualityTable(out, table, model);
+  NGF_ASSIGN_OR_RETURN(const eval::ContactModel contacts, ContactsFlag(options));
+  PrintQualityTable(out, table, model, contacts);
   return absl::OkStatus();
 }
 

@@ -100,7 +100,7 @@ const std::vector<BenchInfo>& AllBenchmarks() {
       {"detect-quality",
        "AP after 1/11/64 views per test split vs the ceiling and the Fig. 5 sampler",
        RunDetectQualityBench,
-       {"scenes", "graspness", "threshold"},
+       {"scenes", "graspness", "threshold", "contacts"},
        {}},
       {"plan",
        "Scene::PlanNext (graspness inconsistency) on 16 cap candidates at 160x90, by stage",

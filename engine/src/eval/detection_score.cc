@@ -21,11 +21,14 @@ absl::StatusOr<ProtocolScore> Score(const EvalScene& scene, const grasp::GraspGr
 }  // namespace
 
 absl::StatusOr<DetectionScore> ScoreDetection(const EvalScene& scene,
-                                              const grasp::GraspGroup& grasps_W) {
+                                              const grasp::GraspGroup& grasps_W,
+                                              ContactModel contacts) {
   DetectionScore d;
   d.grasps = static_cast<int>(grasps_W.size());
-  NGF_ASSIGN_OR_RETURN(d.graspnet, Score(scene, grasps_W, EvalConfig{}));
-  NGF_ASSIGN_OR_RETURN(d.active, Score(scene, grasps_W, EvalConfig::ActiveProtocol()));
+  EvalConfig graspnet, active = EvalConfig::ActiveProtocol();
+  graspnet.contacts = active.contacts = contacts;
+  NGF_ASSIGN_OR_RETURN(d.graspnet, Score(scene, grasps_W, graspnet));
+  NGF_ASSIGN_OR_RETURN(d.active, Score(scene, grasps_W, active));
   return d;
 }
 

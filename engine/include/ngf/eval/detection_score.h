@@ -8,6 +8,7 @@
 
 #include "absl/status/statusor.h"
 #include "ngf/eval/eval_scene.h"
+#include "ngf/eval/evaluator.h"
 #include "ngf/grasp/grasp.h"
 
 namespace ngf::eval {
@@ -24,8 +25,10 @@ struct DetectionScore {
 };
 
 // The errors of EvaluateGrasps.
+// `contacts`: the force-closure contact model (kGraspNet needs the scene's SDFs).
 absl::StatusOr<DetectionScore> ScoreDetection(const EvalScene& scene,
-                                              const grasp::GraspGroup& grasps_W);
+                                              const grasp::GraspGroup& grasps_W,
+                                              ContactModel contacts = ContactModel::kMesh);
 
 // "AP 41.2 AP0.8 50.1 AP0.4 30.3 | active AP … (N grasps)", percentages.
 std::string FormatDetectionScore(const DetectionScore& score);
