@@ -140,8 +140,8 @@ std::optional<Vec3d> DexNetSdf::SurfaceNormal(const Vec3d& g) const {
   if (!(std::fabs(here) < surface_threshold_)) return std::nullopt;
   // The band points among g and 26 points on a 1.5-cell sphere around it.
   Vec3d sum = Vec3d::Zero();
-  std::vector<Vec3d> points;
-  points.reserve(27);
+  Vec3d points[27];  // no allocation: this runs twice per tested grasp
+  int count = 0;
   for (int a = -1; a <= 1; ++a) {
     for (int b = -1; b <= 1; ++b) {
       for (int c = -1; c <= 1; ++c) {
@@ -149,15 +149,15 @@ std::optional<Vec3d> DexNetSdf::SurfaceNormal(const Vec3d& g) const {
         if (a != 0 || b != 0 || c != 0) d = (kNormalDelta * d) / d.norm();
         const Vec3d q = g + d;
         if (std::fabs(Value(q)) < surface_threshold_) {
-          points.push_back(q);
+          points[count++] = q;
           sum += q;
         }
       }
     }
   }
-  const Vec3d mean = sum / static_cast<double>(points.size());
+  const Vec3d mean = sum / static_cast<double>(count);
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-  for (const Vec3d& q : points) scatter += (q - mean) * (q - mean).transpose();
+  for (int k = 0; k < count; ++k) scatter += (points[k] - mean) * (points[k] - mean).transpose();
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
   Vec3d n = eig.eigenvectors().col(0);  // smallest eigenvalue first
   if (Value(g + n * 0.01) < here) n = -n;

@@ -8,13 +8,10 @@
 namespace ngf::planning {
 namespace {
 
+// Finite and rigid, as SE3::FromMatrix checks any pose given to ngf.
 absl::Status CheckPose(const SE3& T, const char* what) {
-  if (!T.matrix().allFinite()) return InvalidArgument(what, " is not finite");
-  const Mat3d R = T.R();
-  if ((R.transpose() * R - Mat3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() < 0) {
-    return InvalidArgument(what, " is not a rigid transform");
-  }
-  return absl::OkStatus();
+  const absl::Status st = SE3::FromMatrix(T.matrix()).status();
+  return st.ok() ? st : InvalidArgument(what, ": ", st.message());
 }
 
 bool Positive(double v) { return std::isfinite(v) && v > 0; }

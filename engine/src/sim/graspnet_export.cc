@@ -1,5 +1,7 @@
 #include "ngf/sim/graspnet_export.h"
 
+#include <set>
+
 #include "ngf/core/status.h"
 
 namespace ngf::sim {
@@ -49,7 +51,11 @@ absl::Status ExportGraspNetScene(const SimWorld& world, const PerceptionSpace& s
   }
   const io::GraspNetSceneMeta meta = MakeGraspNetMeta(world, space, sensor.config().intrinsics);
   NGF_ASSIGN_OR_RETURN(auto writer, io::GraspNetSceneWriter::Create(root, meta));
+  // Every view's annotation (graspnetAPI reads view 0's object list); the rendered views get
+  // theirs from WriteView below.
+  const std::set<int> rendered(todo.begin(), todo.end());
   for (int v = 0; v < space.size(); ++v) {
+    if (rendered.count(v) > 0) continue;
     NGF_RETURN_IF_ERROR(writer.WriteAnnotation(v, ObjectPosesInCamera(world, space.pose(v))));
   }
   int done = 0;
@@ -60,7 +66,7 @@ absl::Status ExportGraspNetScene(const SimWorld& world, const PerceptionSpace& s
     view.depth_m = std::move(frame.depth_m);
     view.label = std::move(frame.label);
     view.objects = ObjectPosesInCamera(world, space.pose(v));
-    NGF_RETURN_IF_ERROR(writer.WriteView(v, view));  // rewrites the same annotation
+    NGF_RETURN_IF_ERROR(writer.WriteView(v, view));
     if (progress) progress(++done, static_cast<int>(todo.size()));
   }
   return absl::OkStatus();
