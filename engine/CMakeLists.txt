@@ -70,10 +70,10 @@ ngf_module(field
           kernels/adam_kernels.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(render
-  SOURCES losses.cc rays.cc samplers.cc volume.cc kernels/dispatch.cc
+  SOURCES losses.cc ray_uncertainty.cc rays.cc samplers.cc volume.cc kernels/dispatch.cc
   KERNELS kernels/volume_kernels.cc)
 ngf_module(mapping
-  SOURCES field_mesh.cc keyframes.cc mapper.cc near_surface_render.cc train_batch.cc train_tile.cc
+  SOURCES dense_render.cc field_mesh.cc keyframes.cc mapper.cc near_surface_render.cc train_batch.cc train_tile.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(graspness SOURCES depth_geometry.cc geometric_model.cc model_input.cc onnx_model.cc
   PRIVATE_LIBS ngf::opencv)
@@ -83,7 +83,7 @@ ngf_module(grasp
   SOURCES antipodal.cc approach_views.cc grasp.cc grasp_detector.cc grasp_labels.cc grasp_seeds.cc gripper.cc
           nms.cc
   PUBLIC_LIBS TBB::tbb)
-ngf_module(planning SOURCES candidates.cc information_gain.cc ranking.cc)
+ngf_module(planning SOURCES candidates.cc information_gain.cc ranking.cc rear_side_gain.cc)
 ngf_module(sim
   SOURCES graspnet_export.cc graspnet_models.cc graspness_dataset.cc ground_truth.cc ground_truth_mesh.cc
           ground_truth_model.cc object_library.cc
@@ -94,7 +94,7 @@ ngf_module(eval
           mapping_quality.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(scene
-  SOURCES geometry_graspness.cc plan_next.cc scene.cc scene_state.cc sim_mapping.cc
+  SOURCES geometry_graspness.cc plan_baselines.cc plan_next.cc scene.cc scene_state.cc sim_mapping.cc
   PUBLIC_LIBS TBB::tbb)
 
 # Every module, for programs that use the whole engine (the CLI, tests, benchmarks).

@@ -3,9 +3,12 @@
 // 3 steps, --quick 1) at 640×360 with the shipped ONNX graspness model; then --candidates N
 // (default 16) spherical-cap candidates 10 cm from the last view, each rendered from the field
 // at 1/8 of the D435's 1280×720 (160×90) by the near-surface render (rays cast on the mesh, 8
-// samples in front of each hit and 8 around it) and by the full render (the dense reference),
-// the ONNX model on the rendered depth, the inconsistency gain; both in turns --repeats times
-// (default 7), medians by stage, the speed-up and Spearman's rho between the two rankings.
+// samples in front of each hit and 8 around it), by the full render (Mapper::Render, the
+// training sampling) and by the dense reference (the released code's mesh-free 64 uniform, then
+// 64 + 8 samples), the ONNX model on the rendered depth, the inconsistency gain; the three in
+// turns --repeats times (default 7), medians by stage, the speed-ups and Spearman's rho between
+// the near-surface ranking and each other one. Then one PlanNext per policy on the same
+// candidates (the baselines' latency).
 #include <ostream>
 #include <vector>
 
@@ -56,10 +59,11 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
   struct Runs {
     std::vector<double> total, render, model;
     scene::PlanResult last;
-  } runs[2];
-  const scene::PlanRender renders[2] = {scene::PlanRender::kNearSurface, scene::PlanRender::kFull};
+  } runs[3];
+  const scene::PlanRender renders[3] = {scene::PlanRender::kNearSurface, scene::PlanRender::kFull,
+                                        scene::PlanRender::kDense};
   for (int r = 0; r < repeats; ++r) {
-    for (int k = 0; k < 2; ++k) {
+    for (int k = 0; k < 3; ++k) {
       scene::PlanOptions o;
       o.render = renders[k];
       o.band_samples = band;
@@ -70,13 +74,14 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
       runs[k].model.push_back(runs[k].last.model_ms);
     }
   }
-  std::vector<double> gains[2];
-  for (int k = 0; k < 2; ++k) {
+  std::vector<double> gains[3];
+  for (int k = 0; k < 3; ++k) {
     for (const scene::ScoredCandidate& c : runs[k].last.candidates) gains[k].push_back(c.gain);
   }
   NGF_ASSIGN_OR_RETURN(const double rho, planning::SpearmanRho(gains[0], gains[1]));
-  const char* names[2] = {"near-surface", "full (dense reference)"};
-  for (int k = 0; k < 2; ++k) {
+  NGF_ASSIGN_OR_RETURN(const double rho_dense, planning::SpearmanRho(gains[0], gains[2]));
+  const char* names[3] = {"near-surface", "full", "dense (reference)"};
+  for (int k = 0; k < 3; ++k) {
     out << absl::StrFormat(
         "plan: %s render, %d candidates at 160x90: %.1f ms median total (render %.1f, model "
         "%.1f), %.2f ms per candidate; chose %d\n",
@@ -84,9 +89,26 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
         Median(runs[k].model), Median(runs[k].total) / candidates.size(), runs[k].last.choice);
   }
   out << absl::StrFormat(
-      "plan: render speed-up %.2fx (total %.2fx), Spearman rho of the gains %.3f\n",
+      "plan: near-surface against full: render speed-up %.2fx (total %.2fx), Spearman rho %.3f\n",
       Median(runs[1].render) / Median(runs[0].render),
       Median(runs[1].total) / Median(runs[0].total), rho);
+  out << absl::StrFormat(
+      "plan: near-surface against dense: render speed-up %.2fx (total %.2fx), Spearman rho "
+      "%.3f\n",
+      Median(runs[2].render) / Median(runs[0].render),
+      Median(runs[2].total) / Median(runs[0].total), rho_dense);
+  for (scene::PlanPolicy policy : scene::kAllPlanPolicies) {
+    scene::PlanOptions o;
+    o.policy = policy;
+    NGF_ASSIGN_OR_RETURN(const scene::PlanResult p, scene->PlanNext(K, candidates, o));
+    PrintResult(out, "plan-policy",
+                {{"policy", scene::PlanPolicyName(policy)},
+                 {"candidates", std::to_string(candidates.size())},
+                 {"total_ms", Fixed(p.total_ms, 1)},
+                 {"prepare_ms", Fixed(p.prepare_ms, 1)},
+                 {"score_ms", Fixed(p.render_ms + p.model_ms, 1)},
+                 {"choice", std::to_string(p.choice)}});
+  }
   PrintResult(out, "plan",
               {{"candidates", std::to_string(candidates.size())},
                {"total_ms", Fixed(Median(runs[0].total), 1)},
@@ -95,6 +117,10 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
                {"full_total_ms", Fixed(Median(runs[1].total), 1)},
                {"full_render_ms", Fixed(Median(runs[1].render), 1)},
                {"spearman_rho", Fixed(rho, 3)},
+               {"dense_total_ms", Fixed(Median(runs[2].total), 1)},
+               {"dense_render_ms", Fixed(Median(runs[2].render), 1)},
+               {"dense_speedup", Fixed(Median(runs[2].total) / Median(runs[0].total), 2)},
+               {"dense_spearman_rho", Fixed(rho_dense, 3)},
                {"views_mapped", std::to_string(walk.size())}});
   return absl::OkStatus();
 }

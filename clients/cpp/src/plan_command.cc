@@ -70,12 +70,9 @@ absl::StatusOr<scene::PlanOptions> Options(const Args& args) {
                        scene::ParsePlanPolicy(args.GetString("policy", "graspness_inconsistency")));
   NGF_ASSIGN_OR_RETURN(o.gain_form,
                        planning::ParseGainForm(args.GetString("gain", "binarized_mean")));
-  const std::string render = args.GetString("render", "near-surface");
-  if (render == "full") {
-    o.render = scene::PlanRender::kFull;
-  } else if (render != "near-surface") {
-    return InvalidArgument("--render must be near-surface or full, got '", render, "'");
-  }
+  auto render = scene::ParsePlanRender(args.GetString("render", "near-surface"));
+  if (!render.ok()) return Annotate(render.status(), "--render");
+  o.render = *render;
   NGF_ASSIGN_OR_RETURN(const int64_t ds, args.GetInt("downsample", o.downsample));
   o.downsample = static_cast<int>(ds);
   NGF_ASSIGN_OR_RETURN(const int64_t seed, args.GetInt("seed", 0));

@@ -32,6 +32,27 @@ bool Overlaps(const Keyframe& cur, const Keyframe& other, Rng* rng) {
 
 }  // namespace
 
+ObservationCounter::ObservationCounter(const std::vector<Keyframe>& keyframes, float behind_m)
+    : keyframes_(keyframes), behind_m_(behind_m) {
+  T_C_W_.reserve(keyframes.size());
+  for (const Keyframe& k : keyframes) T_C_W_.push_back(k.T_W_C.inverse());
+}
+
+int ObservationCounter::Count(const Vec3d& p_W) const {
+  int n = 0;
+  for (size_t i = 0; i < keyframes_.size(); ++i) {
+    const Keyframe& k = keyframes_[i];
+    const Vec3d p_C = T_C_W_[i] * p_W;
+    Vec2d uv;
+    if (!k.intrinsics.Project(p_C, &uv) || !k.intrinsics.InImage(uv.x(), uv.y())) continue;
+    const int u = std::clamp(static_cast<int>(std::lround(uv.x())), 0, k.intrinsics.width - 1);
+    const int v = std::clamp(static_cast<int>(std::lround(uv.y())), 0, k.intrinsics.height - 1);
+    const float D = k.depth_m(u, v);
+    if (D > 0 && p_C.z() <= D + behind_m_) ++n;
+  }
+  return n;
+}
+
 Keyframe Keyframe::FromFrame(const RgbdFrame& frame, const FloatImage& graspness) {
   Keyframe kf;
   kf.intrinsics = frame.intrinsics;

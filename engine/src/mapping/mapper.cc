@@ -184,6 +184,7 @@ absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const Float
   NGF_RETURN_IF_ERROR(adam_->set_lr(field::kGraspnessPlanesGroup, 0.0f));
   NGF_RETURN_IF_ERROR(adam_->set_lr(field::kGraspDecoderGroup, 0.0f));
   folded_current_ = false;
+  folded_graspness_current_ = false;
   stats.phase_a = RunPhase(window, iters, false);
   // The geometry is frozen from here to the next Observe.
   Timer fold;
@@ -213,6 +214,11 @@ absl::StatusOr<ObserveStats> Mapper::Observe(const RgbdFrame& frame, const Float
       stats.phase_b = RunPhase(window, iters, true);
     }
   }
+  // The graspness is frozen from here to the next Observe too.
+  Timer fold_graspness;
+  folded_graspness_.Update(*field_, field::kGraspnessBranch);
+  folded_graspness_current_ = true;
+  stats.fold_s += fold_graspness.ElapsedSeconds();
   if (config_.release_scratch) train_.reset();  // MapperConfig::release_scratch
   stats.total_s = total.ElapsedSeconds();
   return stats;

@@ -1,22 +1,76 @@
 // Scene::PlanNext: the next-best-view policies on the scene's field and mesh.
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <optional>
 
+#include "absl/strings/str_cat.h"
 #include "ngf/core/random.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
+#include "ngf/mapping/keyframes.h"
+#include "ngf/planning/rear_side_gain.h"
 #include "ngf/scene/scene.h"
+#include "scene/plan_baselines.h"
 
 namespace ngf::scene {
 
 const char* PlanPolicyName(PlanPolicy policy) {
-  return policy == PlanPolicy::kRandom ? "random" : "graspness_inconsistency";
+  switch (policy) {
+    case PlanPolicy::kGraspnessInconsistency:
+      return "graspness_inconsistency";
+    case PlanPolicy::kRandom:
+      return "random";
+    case PlanPolicy::kCloseLoop:
+      return "close_loop";
+    case PlanPolicy::kAffordance:
+      return "affordance";
+    case PlanPolicy::kActiveNerf:
+      return "activenerf";
+    case PlanPolicy::kWeightEntropy:
+      return "weight_entropy";
+  }
+  return "?";
 }
 
 absl::StatusOr<PlanPolicy> ParsePlanPolicy(const std::string& name) {
-  if (name == "graspness_inconsistency") return PlanPolicy::kGraspnessInconsistency;
-  if (name == "random") return PlanPolicy::kRandom;
-  return InvalidArgument("policy must be graspness_inconsistency or random, got '", name, "'");
+  for (PlanPolicy p : kAllPlanPolicies) {
+    if (name == PlanPolicyName(p)) return p;
+  }
+  return InvalidArgument(
+      "policy must be graspness_inconsistency, random, close_loop, affordance, activenerf or "
+      "weight_entropy, got '",
+      name, "'");
+}
+
+const char* PlanRenderName(PlanRender render) {
+  switch (render) {
+    case PlanRender::kNearSurface:
+      return "near-surface";
+    case PlanRender::kFull:
+      return "full";
+    case PlanRender::kDense:
+      return "dense";
+  }
+  return "?";
+}
+
+absl::StatusOr<PlanRender> ParsePlanRender(const std::string& name) {
+  for (PlanRender r : {PlanRender::kNearSurface, PlanRender::kFull, PlanRender::kDense}) {
+    if (name == PlanRenderName(r)) return r;
+  }
+  return InvalidArgument("render must be near-surface, full or dense, got '", name, "'");
+}
+
+absl::Status StopRule::Validate() const {
+  if (min_grasps < 0 || min_grasps > 100000) {
+    return InvalidArgument("StopRule.min_grasps = ", min_grasps, " is outside [0, 100000]");
+  }
+  if (!std::isfinite(min_grasp_score) || !std::isfinite(min_gain) || min_gain < 0) {
+    return InvalidArgument("StopRule: min_grasp_score = ", min_grasp_score,
+                           " and min_gain = ", min_gain, " must be finite, min_gain ≥ 0");
+  }
+  return absl::OkStatus();
 }
 
 absl::Status PlanOptions::Validate() const {
@@ -32,7 +86,16 @@ absl::Status PlanOptions::Validate() const {
     return InvalidArgument("PlanOptions.graspness_threshold = ", graspness_threshold,
                            " is outside [0, 1)");
   }
-  return absl::OkStatus();
+  if (!(close_loop_voxel_m >= 0.002f && close_loop_voxel_m <= 0.1f)) {
+    return InvalidArgument("PlanOptions.close_loop_voxel_m = ", close_loop_voxel_m,
+                           " is outside [0.002, 0.1]");
+  }
+  if (affordance_points < 1 || affordance_points > 100000) {
+    return InvalidArgument("PlanOptions.affordance_points = ", affordance_points,
+                           " is outside [1, 100000]");
+  }
+  NGF_RETURN_IF_ERROR(detection.Validate());
+  return stop.Validate();
 }
 
 namespace {
@@ -50,7 +113,96 @@ int Choose(const std::vector<ScoredCandidate>& scored) {
   return best;
 }
 
+// Mean of `values` over the pixels where `weight_sum` > 0; NaN when there is none.
+double MeanOverRendered(const FloatImage& values, const FloatImage& weight_sum) {
+  double sum = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < values.vector().size(); ++i) {
+    if (weight_sum.vector()[i] > 0) {
+      sum += values.vector()[i];
+      ++n;
+    }
+  }
+  return n == 0 ? std::numeric_limits<double>::quiet_NaN() : sum / n;
+}
+
+bool NeedsMesh(PlanPolicy p) {
+  return p == PlanPolicy::kAffordance || p == PlanPolicy::kActiveNerf ||
+         p == PlanPolicy::kWeightEntropy;
+}
+
 }  // namespace
+
+absl::StatusOr<double> Scene::RenderedViewGain(const CameraIntrinsics& Kd, const SE3& T_W_C,
+                                               const PlanOptions& options,
+                                               ScoredCandidate* s) const {
+  Timer t_render;
+  mapping::RenderedView view;
+  if (options.policy == PlanPolicy::kGraspnessInconsistency) {
+    const bool has_mesh = mapper_->surface_guide() != nullptr;
+    const PlanRender render = options.render == PlanRender::kNearSurface && !has_mesh
+                                  ? PlanRender::kDense
+                                  : options.render;
+    mapping::NearSurfaceOptions ns;
+    ns.band = options.band_samples;
+    ns.front_samples = options.front_samples;
+    switch (render) {
+      case PlanRender::kNearSurface: {
+        NGF_ASSIGN_OR_RETURN(view, mapper_->RenderNearSurface(Kd, T_W_C, ns));
+        break;
+      }
+      case PlanRender::kFull: {
+        NGF_ASSIGN_OR_RETURN(view, mapper_->Render(Kd, T_W_C));
+        break;
+      }
+      case PlanRender::kDense: {
+        NGF_ASSIGN_OR_RETURN(view, mapper_->RenderDense(Kd, T_W_C));
+        break;
+      }
+    }
+    s->render_ms = t_render.ElapsedMs();
+    Timer t_model;
+    RgbdFrame pseudo;
+    pseudo.intrinsics = Kd;
+    pseudo.T_W_C = T_W_C;
+    pseudo.depth_m = std::move(view.surface_depth_m);
+    auto g = model_->Predict(pseudo);
+    if (!g.ok()) return Annotate(g.status(), absl::StrCat("graspness model ", model_->name()));
+    s->model_ms = t_model.ElapsedMs();
+    return planning::GraspnessInconsistency(pseudo.depth_m, view.graspness, *g, options.gain_form,
+                                            options.graspness_threshold);
+  }
+  // kActiveNerf, kWeightEntropy: statistics of the near-surface render's ray weights.
+  mapping::NearSurfaceOptions ns;
+  ns.band = options.band_samples;
+  ns.front_samples = options.front_samples;
+  std::unique_ptr<mapping::ObservationCounter> observed;
+  if (options.policy == PlanPolicy::kWeightEntropy) {
+    ns.weight_entropy = true;
+  } else {
+    observed = std::make_unique<mapping::ObservationCounter>(mapper_->keyframes(),
+                                                             mapper_->config().truncation_m);
+    ns.prior_variance = [&observed](absl::Span<const Vec3f> pts, absl::Span<float> variance) {
+      for (size_t i = 0; i < pts.size(); ++i) {
+        variance[i] =
+            internal::kActiveNerfBetaMin + 1.0f / (1.0f + observed->Count(pts[i].cast<double>()));
+      }
+    };
+  }
+  NGF_ASSIGN_OR_RETURN(view, mapper_->RenderNearSurface(Kd, T_W_C, ns));
+  s->render_ms = t_render.ElapsedMs();
+  if (options.policy == PlanPolicy::kWeightEntropy) {
+    return MeanOverRendered(view.weight_entropy, view.weight_sum);
+  }
+  double sum = 0;
+  bool any = false;
+  for (size_t i = 0; i < view.variance_reduction.vector().size(); ++i) {
+    sum += view.variance_reduction.vector()[i];
+    any = any || view.weight_sum.vector()[i] > 0;
+  }
+  return any ? sum / static_cast<double>(view.variance_reduction.vector().size())
+             : std::numeric_limits<double>::quiet_NaN();
+}
 
 absl::StatusOr<PlanResult> Scene::PlanNext(const CameraIntrinsics& K,
                                            absl::Span<const planning::CandidateView> candidates,
@@ -62,43 +214,95 @@ absl::StatusOr<PlanResult> Scene::PlanNext(const CameraIntrinsics& K,
   if (options.policy == PlanPolicy::kGraspnessInconsistency && model_ == nullptr) {
     return FailedPrecondition("the graspness_inconsistency policy needs a graspness model");
   }
+  std::shared_ptr<const TriangleMesh> current_mesh;
+  std::shared_ptr<const geometry::RayScene> rays;
+  {
+    std::lock_guard<std::mutex> lock(mesh_mu_);
+    current_mesh = mesh_;
+    rays = ray_scene_.Get();
+  }
+  if (NeedsMesh(options.policy) && (current_mesh == nullptr || current_mesh->num_faces() == 0 ||
+                                    mapper_->surface_guide() == nullptr)) {
+    return FailedPrecondition("the ", PlanPolicyName(options.policy),
+                              " policy needs the scene's mesh (observe a view first)");
+  }
   PlanResult result;
+  // Once per plan: the policy's state.
+  Timer t_prepare;
+  planning::VoxelTsdf grid;
+  std::optional<internal::AffordanceScorer> affordance;
+  if (!candidates.empty() && options.policy == PlanPolicy::kCloseLoop) {
+    NGF_ASSIGN_OR_RETURN(grid, internal::BuildObservedTsdf(*mapper_, options.close_loop_voxel_m));
+  }
+  if (!candidates.empty() && options.policy == PlanPolicy::kAffordance) {
+    NGF_ASSIGN_OR_RETURN(affordance, internal::AffordanceScorer::Create(
+                                         current_mesh, rays, options.detection.seeds.threshold,
+                                         options.affordance_points));
+  }
+  result.prepare_ms = t_prepare.ElapsedMs();
   Rng rng(options.seed);
   for (const planning::CandidateView& c : candidates) {
     ScoredCandidate s;
     s.view = c;
-    if (options.policy == PlanPolicy::kRandom) {
-      s.gain = rng.Uniform();
-      result.candidates.push_back(s);
-      continue;
+    Timer t_score;
+    switch (options.policy) {
+      case PlanPolicy::kRandom:
+        s.gain = rng.Uniform();
+        break;
+      case PlanPolicy::kCloseLoop: {
+        NGF_ASSIGN_OR_RETURN(s.gain, planning::RearSideGain(grid, Kd, c.T_W_C));
+        s.render_ms = t_score.ElapsedMs();
+        break;
+      }
+      case PlanPolicy::kAffordance:
+        s.gain = affordance->Score(c.T_W_C);
+        s.render_ms = t_score.ElapsedMs();
+        break;
+      case PlanPolicy::kGraspnessInconsistency:
+      case PlanPolicy::kActiveNerf:
+      case PlanPolicy::kWeightEntropy: {
+        NGF_ASSIGN_OR_RETURN(s.gain, RenderedViewGain(Kd, c.T_W_C, options, &s));
+        break;
+      }
     }
-    Timer t_render;
-    const bool near_surface =
-        options.render == PlanRender::kNearSurface && mapper_->surface_guide() != nullptr;
-    NGF_ASSIGN_OR_RETURN(
-        mapping::RenderedView view,
-        near_surface
-            ? mapper_->RenderNearSurface(Kd, c.T_W_C, options.band_samples, options.front_samples)
-            : mapper_->Render(Kd, c.T_W_C));
-    s.render_ms = t_render.ElapsedMs();
-    Timer t_model;
-    RgbdFrame pseudo;
-    pseudo.intrinsics = Kd;
-    pseudo.T_W_C = c.T_W_C;
-    pseudo.depth_m = std::move(view.surface_depth_m);
-    auto g = model_->Predict(pseudo);
-    if (!g.ok()) return Annotate(g.status(), absl::StrCat("graspness model ", model_->name()));
-    s.model_ms = t_model.ElapsedMs();
-    NGF_ASSIGN_OR_RETURN(
-        s.gain, planning::GraspnessInconsistency(pseudo.depth_m, view.graspness, *g,
-                                                 options.gain_form, options.graspness_threshold));
     result.render_ms += s.render_ms;
     result.model_ms += s.model_ms;
     result.candidates.push_back(std::move(s));
   }
   result.choice = Choose(result.candidates);
+  NGF_RETURN_IF_ERROR(ApplyStopRule(options, &result));
   result.total_ms = total.ElapsedMs();
   return result;
+}
+
+absl::Status Scene::ApplyStopRule(const PlanOptions& options, PlanResult* result) const {
+  const StopRule& rule = options.stop;
+  if (rule.min_grasps > 0 && mesh() != nullptr && mesh()->num_faces() > 0) {
+    Timer t;
+    NGF_ASSIGN_OR_RETURN(const grasp::GraspGroup grasps, Detect(options.detection));
+    result->detect_ms = t.ElapsedMs();
+    result->good_grasps = 0;
+    for (const grasp::Grasp& g : grasps) {
+      if (g.score >= rule.min_grasp_score) ++result->good_grasps;
+    }
+    if (result->good_grasps >= rule.min_grasps) {
+      result->stop = true;
+      result->stop_reason =
+          absl::StrCat(result->good_grasps, " grasps score ≥ ", rule.min_grasp_score);
+      return absl::OkStatus();
+    }
+  }
+  if (rule.min_gain > 0) {
+    const ScoredCandidate* best = result->chosen();
+    if (best == nullptr) {
+      result->stop = true;
+      result->stop_reason = "no candidate with a gain";
+    } else if (best->gain < rule.min_gain) {
+      result->stop = true;
+      result->stop_reason = absl::StrCat("best gain ", best->gain, " < ", rule.min_gain);
+    }
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace ngf::scene

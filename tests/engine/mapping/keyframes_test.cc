@@ -44,5 +44,25 @@ TEST(KeyframeTest, FromFrameQuantisesDepthAndTargetCompactly) {
   EXPECT_FALSE(Keyframe::FromFrame(f, {}).has_graspness());
 }
 
+// A point is observed by a keyframe that sees it at most `behind_m` behind its measured depth.
+TEST(ObservationCounterTest, CountsTheKeyframesThatSawAPoint) {
+  RgbdFrame f;
+  f.intrinsics = *CameraIntrinsics::RealSenseD435().Downsampled(16);
+  f.T_W_C = LookAt(Vec3d(0, 0, 0.5), Vec3d(0, 0, 0), Vec3d::UnitY());        // looking down
+  f.depth_m = DepthImage(f.intrinsics.width, f.intrinsics.height, 1, 0.5f);  // the plane z = 0
+  f.rgb = ColorImage(f.intrinsics.width, f.intrinsics.height, 3, 0);
+  std::vector<Keyframe> keyframes = {Keyframe::FromFrame(f, {})};
+  const ObservationCounter one(keyframes, 0.04f);
+  EXPECT_EQ(one.num_keyframes(), 1);
+  EXPECT_EQ(one.Count(Vec3d(0, 0, 0.2)), 1);    // free space in front of the plane
+  EXPECT_EQ(one.Count(Vec3d(0, 0, -0.03)), 1);  // within the band behind it
+  EXPECT_EQ(one.Count(Vec3d(0, 0, -0.06)), 0);  // hidden behind it
+  EXPECT_EQ(one.Count(Vec3d(2.0, 0, 0.0)), 0);  // outside the image
+  EXPECT_EQ(one.Count(Vec3d(0, 0, 0.8)), 0);    // behind the camera
+  keyframes.push_back(keyframes[0]);
+  const ObservationCounter two(keyframes, 0.04f);
+  EXPECT_EQ(two.Count(Vec3d(0, 0, 0.2)), 2);
+}
+
 }  // namespace
 }  // namespace ngf::mapping

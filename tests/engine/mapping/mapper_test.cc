@@ -254,8 +254,15 @@ TEST_P(MapperIsaTest, FoldedGeometryFollowsTheField) {
   field::FieldWorkspace ws;
   f.Forward(pts, field::kGeometry, ws, {absl::MakeSpan(ref), {}, {}});
   for (size_t i = 0; i < pts.size(); ++i) EXPECT_NEAR(fast[i], ref[i], 1e-5f) << i;
+  // The graspness branch is folded at the end of Observe as well.
+  const field::FoldedBranch* grasp = (*mapper)->folded_graspness();
+  ASSERT_NE(grasp, nullptr);
+  grasp->Evaluate(pts, absl::MakeSpan(fast));
+  f.Forward(pts, field::kGraspness, ws, {{}, {}, absl::MakeSpan(ref)});
+  for (size_t i = 0; i < pts.size(); ++i) EXPECT_NEAR(fast[i], ref[i], 1e-5f) << i;
   (void)(*mapper)->mutable_field();
   EXPECT_EQ((*mapper)->folded_geometry(), nullptr);
+  EXPECT_EQ((*mapper)->folded_graspness(), nullptr);
 }
 
 // Render evaluates colour and graspness only where the weight reaches the

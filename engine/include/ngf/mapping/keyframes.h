@@ -47,6 +47,23 @@ struct Keyframe {
   }
 };
 
+// Which keyframes observed a point: those whose camera sees it inside the image at a pixel
+// with depth D and no more than `behind_m` behind that measured surface (z ≤ D + behind_m
+// along the camera axis). The view planners' notion of "observed space" (close-loop's known
+// voxels, ActiveNeRF's prior variance). Holds the keyframes by reference: they must outlive it
+// and not change. Thread safety: Count is const and may run concurrently.
+class ObservationCounter {
+ public:
+  ObservationCounter(const std::vector<Keyframe>& keyframes, float behind_m);
+  int Count(const Vec3d& p_W) const;
+  int num_keyframes() const { return static_cast<int>(keyframes_.size()); }
+
+ private:
+  const std::vector<Keyframe>& keyframes_;
+  std::vector<SE3> T_C_W_;
+  float behind_m_;
+};
+
 // Indices into `keyframes` (the current frame is keyframes.back()).
 std::vector<int> SelectWindow(const std::vector<Keyframe>& keyframes, int max_random, Rng* rng);
 

@@ -137,6 +137,22 @@ struct RenderedView {
   // is biased towards the camera by ≈ τ/β·O(1) (a few mm at β = 10, as in ESLAM); the zero crossing
   // is what the mesh shows.
   DepthImage surface_depth_m;
+  // Planner statistics of RenderNearSurface, empty unless NearSurfaceOptions asks for them:
+  // render::WeightEntropy and render::VarianceReduction of each pixel's ray (0 where the ray
+  // misses the mesh or the box).
+  FloatImage weight_entropy;
+  FloatImage variance_reduction;
+};
+
+// Sampling and statistics of Mapper::RenderNearSurface.
+struct NearSurfaceOptions {
+  int band = 8;           // samples on D ± 1.5τ around the mesh hit D (≥ 2)
+  int front_samples = 8;  // evenly spaced from the box entry to the band (≥ 0; ≤ 64 in all)
+  bool weight_entropy = false;  // fill RenderedView::weight_entropy
+  // When set, RenderedView::variance_reduction is filled with the prior variance β² this gives
+  // each sample point (W, > 0); called per ray, from several threads at once, with the samples
+  // whose weight reaches the head threshold (the others change no gain by more than w²·β²).
+  std::function<void(absl::Span<const Vec3f> points_W, absl::Span<float> variance)> prior_variance;
 };
 
 class Mapper {
@@ -173,17 +189,31 @@ class Mapper {
                                       float head_threshold = -1.0f) const;
 
   // The planner's fast render (scene PlanNext): every pixel ray is cast on the surface guide
-  // mesh; `front_samples` evenly spaced samples from the box entry to the band (what a dense
-  // render sees of the field in front of the surface) and `band` samples on D ± 1.5τ around
-  // the hit D give the TSDF weights; the graspness head runs at the samples whose weight is
-  // ≥ the config's head_weight_threshold; the view gets depth_m, graspness, weight_sum and
-  // surface_depth_m (the + → − crossing nearest the rendered depth), as Render does; rgb is
-  // left empty. Pixels whose ray misses the mesh or the field's box stay 0.
+  // mesh; `options.front_samples` evenly spaced samples from the box entry to the band (what a
+  // dense render sees of the field in front of the surface) and `options.band` samples on
+  // D ± 1.5τ around the hit D give the TSDF weights; the graspness head runs at the samples whose
+  // weight is ≥ the config's head_weight_threshold; the view gets depth_m, graspness, weight_sum
+  // and surface_depth_m (the + → − crossing nearest the rendered depth), as Render does; rgb is
+  // left empty. Both heads are evaluated through folded branches (folded_geometry(),
+  // folded_graspness(), or folds made for the call). Pixels whose ray misses the mesh or the
+  // field's box stay 0.
   // FailedPrecondition without a surface guide; InvalidArgument for invalid intrinsics, a pose
   // that is not rigid, band < 2, front_samples < 0 or more than 64 samples. Render (the
   // training sampling: 40 samples, colour too) is its dense reference.
   absl::StatusOr<RenderedView> RenderNearSurface(const CameraIntrinsics& K, const SE3& T_W_C,
-                                                 int band = 8, int front_samples = 8) const;
+                                                 const NearSurfaceOptions& options = {}) const;
+
+  // The released ActiveNGF code's mesh-free candidate render (render_batch_ray_wo_gtdepth;
+  // the dense reference of the planner): per ray `uniform` (64) unperturbed samples over the
+  // box give the TSDF, the sample with the smallest |s| is the pseudo-surface S, then
+  // `resampled` (64) samples evenly on [box entry, min(1.2·S, box exit)] plus `band` (8) on
+  // S ± 1.5τ, sorted, are decoded (geometry and graspness at every sample, as the released code
+  // decodes every head; colour is not needed) and composited. Fills depth_m, graspness, weight_sum
+  // and surface_depth_m as Render does. InvalidArgument for invalid intrinsics, a pose that is not
+  // rigid, or counts outside uniform ≥ 2, resampled ≥ 2, band ≥ 2, resampled + band ≤ 192.
+  absl::StatusOr<RenderedView> RenderDense(const CameraIntrinsics& K, const SE3& T_W_C,
+                                           int uniform = 64, int resampled = 64,
+                                           int band = 8) const;
 
   const field::NeuralGraspnessField& field() const { return *field_; }
   // Mutable access (a scene load) also drops folded_geometry(). Write through
@@ -191,6 +221,7 @@ class Mapper {
   // Observe's fold stale.
   field::NeuralGraspnessField& mutable_field() {
     folded_current_ = false;
+    folded_graspness_current_ = false;
     return *field_;
   }
   // The geometry branch folded (field/folded_branch.h) right after the last
@@ -199,6 +230,11 @@ class Mapper {
   // the first Observe and after mutable_field().
   const field::FoldedBranch* folded_geometry() const {
     return folded_current_ ? &folded_geometry_ : nullptr;
+  }
+  // The graspness branch folded at the end of the last Observe (frozen until the next one), for
+  // the planner's renders; null before the first Observe and after mutable_field().
+  const field::FoldedBranch* folded_graspness() const {
+    return folded_graspness_current_ ? &folded_graspness_ : nullptr;
   }
   const field::SparseAdam& adam() const { return *adam_; }
   field::SparseAdam& mutable_adam() { return *adam_; }
@@ -232,6 +268,8 @@ class Mapper {
   std::shared_ptr<const geometry::RayScene> surface_guide_;
   field::FoldedBranch folded_geometry_;  // see folded_geometry()
   bool folded_current_ = false;
+  field::FoldedBranch folded_graspness_;  // see folded_graspness()
+  bool folded_graspness_current_ = false;
   // Per-slot workspaces and gradient buffers, kept across iterations and views.
   struct TrainBuffers;
   std::unique_ptr<TrainBuffers> train_;

@@ -81,7 +81,8 @@ struct SceneMemory {
 
 enum class MeshColoring { kAppearance, kGraspness };
 
-// Next-best-view policies of PlanNext.
+// Next-best-view policies of PlanNext, all scored on the same field and mesh (paper §4.2;
+// reference baselines_objects.md). Each gives every candidate a gain; the highest wins.
 enum class PlanPolicy {
   // Ours (paper §3.3): each candidate is rendered from the field at 1/downsample (160×90 for
   // the D435 at 8; PlanRender): the field's surface depth d̂ (its TSDF zero crossing, what the
@@ -90,19 +91,59 @@ enum class PlanPolicy {
   kGraspnessInconsistency,
   // A uniform random gain per candidate from `seed` (the random baseline).
   kRandom,
+  // Close-loop NBV (Breyer et al.): planning::RearSideGain on the field's TSDF sampled on a
+  // close_loop_voxel_m grid over the field's box, voxels observed when a keyframe saw them (at
+  // most one truncation behind its depth); rays at 1/downsample.
+  kCloseLoop,
+  // ACE-NBV-like surrogate (no view-conditioned grasp network exists here): the best grasp
+  // score the detector finds on the current mesh with the approach fixed to the candidate's
+  // optical axis (template views within 15°), over affordance_points farthest-point graspness
+  // seeds (detection.seeds.threshold; every vertex when none reaches it).
+  kAffordance,
+  // ActiveNeRF's variance reduction (render::VarianceReduction) summed over the candidate's
+  // near-surface render and divided by its pixels, with the prior variance of a sample
+  // β_min + 1/(1 + n), n = keyframes that observed the point: the closest faithful variant of
+  // its learned uncertainty head, which the NGF does not have.
+  kActiveNerf,
+  // Lee et al.'s uncertainty policy: the mean over rendered pixels of the entropy of the
+  // normalised ray weights (render::WeightEntropy) of the near-surface render.
+  kWeightEntropy,
 };
-const char* PlanPolicyName(PlanPolicy policy);  // "graspness_inconsistency", "random"
+// "graspness_inconsistency", "random", "close_loop", "affordance", "activenerf",
+// "weight_entropy".
+const char* PlanPolicyName(PlanPolicy policy);
 absl::StatusOr<PlanPolicy> ParsePlanPolicy(const std::string& name);
+inline constexpr PlanPolicy kAllPlanPolicies[] = {PlanPolicy::kGraspnessInconsistency,
+                                                  PlanPolicy::kRandom,
+                                                  PlanPolicy::kCloseLoop,
+                                                  PlanPolicy::kAffordance,
+                                                  PlanPolicy::kActiveNerf,
+                                                  PlanPolicy::kWeightEntropy};
 
 // How PlanNext renders a candidate for the graspness-inconsistency policy.
 enum class PlanRender {
   // Mapper::RenderNearSurface: rays cast on the mesh, `front_samples` in front of each hit and
-  // `band_samples` around it, graspness head only (the fast path; without a mesh yet, kFull is
+  // `band_samples` around it, graspness head only (the fast path; without a mesh yet, kDense is
   // used).
   kNearSurface,
-  // Mapper::Render: the training sampling over the whole ray, colour and graspness heads (the
-  // dense reference).
+  // Mapper::Render: the training sampling over the whole ray, colour and graspness heads.
   kFull,
+  // Mapper::RenderDense: the released code's mesh-free render, 64 uniform samples then 64 + 8
+  // (the dense reference of the fast path).
+  kDense,
+};
+const char* PlanRenderName(PlanRender render);  // "near-surface", "full", "dense"
+absl::StatusOr<PlanRender> ParsePlanRender(const std::string& name);
+
+// When PlanNext hints that the robot may stop looking and grasp (paper Fig. 1).
+struct StopRule {
+  // Stop once Detect finds at least this many grasps scoring ≥ min_grasp_score (0 = never:
+  // PlanNext then runs no detection).
+  int min_grasps = 0;
+  double min_grasp_score = 0.5;
+  // Or once the best finite gain is below this (0 = never).
+  double min_gain = 0;
+  absl::Status Validate() const;
 };
 
 struct PlanOptions {
@@ -112,14 +153,19 @@ struct PlanOptions {
   int front_samples = 8;  // kNearSurface: in front of it (≥ 0; at most 64 in all)
   planning::GainForm gain_form = planning::GainForm::kBinarizedMean;
   float graspness_threshold = planning::kGraspnessBinaryThreshold;
-  int downsample = 8;  // of the intrinsics given to PlanNext, 1–32
-  uint64_t seed = 0;   // kRandom
+  int downsample = 8;                  // of the intrinsics given to PlanNext, 1–32
+  uint64_t seed = 0;                   // kRandom
+  float close_loop_voxel_m = 0.0075f;  // kCloseLoop (active_grasp: 0.3 m / 40)
+  int affordance_points = 200;         // kAffordance (ACE-NBV: 200 target points)
+  grasp::DetectionConfig detection;    // kAffordance's seeds and the stop rule's Detect
+  StopRule stop;
   absl::Status Validate() const;
 };
 
 struct ScoredCandidate {
   planning::CandidateView view;
   double gain = 0;  // NaN when the rendered view has no depth (never chosen)
+  // The candidate's render (or ray march, or grasp search), and the graspness model on it.
   double render_ms = 0, model_ms = 0;
 };
 
@@ -128,7 +174,14 @@ struct PlanResult {
   // Index of the chosen candidate: the highest gain, the lowest index on a tie (the released
   // code's strict scan), never a NaN; −1 when there is none.
   int choice = -1;
-  double render_ms = 0, model_ms = 0, total_ms = 0;
+  // The stop hint of options.stop, and the grasps ≥ min_grasp_score it counted (−1: no
+  // detection ran).
+  bool stop = false;
+  int good_grasps = -1;
+  std::string stop_reason;  // "" when stop is false
+  // Per stage: the policy's once-per-plan state (close_loop's grid, affordance's detector),
+  // the candidates' renders and models, the stop rule's detection, and the whole call.
+  double prepare_ms = 0, render_ms = 0, model_ms = 0, detect_ms = 0, total_ms = 0;
   const ScoredCandidate* chosen() const { return choice < 0 ? nullptr : &candidates[choice]; }
 };
 
@@ -150,9 +203,11 @@ class Scene {
                                                int downsample = 1) const;
 
   // Scores `candidates` (camera poses for a camera with intrinsics K, full resolution) with
-  // `options.policy` and picks the next view (see PlanPolicy). Zero candidates give an empty
-  // result with choice −1. Errors: invalid options or candidates (InvalidArgument naming the
-  // candidate); kGraspnessInconsistency without a graspness model (FailedPrecondition).
+  // `options.policy` and picks the next view (see PlanPolicy), with the stop hint of
+  // options.stop. Zero candidates give an empty result with choice −1. Errors: invalid options
+  // or candidates (InvalidArgument naming the candidate); kGraspnessInconsistency without a
+  // graspness model, and kAffordance, kActiveNerf or kWeightEntropy before the first mesh
+  // (FailedPrecondition).
   // Candidates are rendered one after another, each in parallel over its rays. Const; the same
   // rules as Render (must not overlap Observe).
   absl::StatusOr<PlanResult> PlanNext(const CameraIntrinsics& K,
@@ -213,6 +268,12 @@ class Scene {
   // SceneConfig::graspness_on_rendered_depth: the model on the field's rendered surface depth.
   absl::StatusOr<FloatImage> PredictOnRenderedDepth(const mapping::Mapper& mapper,
                                                     const RgbdFrame& frame) const;
+  // PlanNext's gain of one candidate for the policies that render it (graspness
+  // inconsistency, ActiveNeRF, weight entropy); fills the candidate's timings.
+  absl::StatusOr<double> RenderedViewGain(const CameraIntrinsics& Kd, const SE3& T_W_C,
+                                          const PlanOptions& options, ScoredCandidate* s) const;
+  // PlanNext's stop hint (StopRule) on the scored result.
+  absl::Status ApplyStopRule(const PlanOptions& options, PlanResult* result) const;
   // Mesh refresh from the current field, then the Embree build and the swap.
   absl::Status ExtractAndSwapMesh(mapping::FieldMeshStats* mesh_stats, double* embree_ms);
 
