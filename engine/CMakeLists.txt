@@ -4,7 +4,7 @@
 # which fails when a source includes a header of a module it may not use.
 
 set(NGF_MODULES core io geometry field render mapping graspness grasp planning sim eval scene
-    CACHE INTERNAL "engine modules, lowest first")
+    active CACHE INTERNAL "engine modules, lowest first")
 set(NGF_DEPS_core "" CACHE INTERNAL "")
 set(NGF_DEPS_io core CACHE INTERNAL "")
 set(NGF_DEPS_geometry core CACHE INTERNAL "")
@@ -17,6 +17,8 @@ set(NGF_DEPS_planning core geometry CACHE INTERNAL "")
 set(NGF_DEPS_sim core geometry grasp graspness io CACHE INTERNAL "")
 set(NGF_DEPS_eval core geometry grasp io mapping sim CACHE INTERNAL "")
 set(NGF_DEPS_scene core eval field geometry grasp graspness io mapping planning sim CACHE INTERNAL "")
+set(NGF_DEPS_active core eval geometry grasp graspness io mapping planning scene sim
+    CACHE INTERNAL "")
 
 # ngf_module(<name> SOURCES … [KERNELS …] [PUBLIC_LIBS …] [PRIVATE_LIBS …])
 function(ngf_module name)
@@ -96,6 +98,8 @@ ngf_module(eval
 ngf_module(scene
   SOURCES geometry_graspness.cc plan_baselines.cc plan_next.cc scene.cc scene_state.cc sim_mapping.cc
   PUBLIC_LIBS TBB::tbb)
+
+ngf_module(active SOURCES episode.cc episode_io.cc episode_report.cc trajectory_svg.cc)
 
 # Every module, for programs that use the whole engine (the CLI, tests, benchmarks).
 add_library(ngf_engine INTERFACE)

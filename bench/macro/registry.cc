@@ -103,10 +103,18 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        {"scenes", "graspness", "threshold", "contacts"},
        {}},
       {"plan",
-       "Scene::PlanNext (graspness inconsistency) on 16 cap candidates at 160x90, by stage",
+       "Scene::PlanNext on 16 cap candidates at 160x90: near-surface vs full vs dense, every "
+       "policy",
        RunPlanBench,
        {"repeats", "candidates", "band", "front"},
        {}},
+      {"episodes",
+       "active grasp episodes per split and policy (Table 1, Fig. 4, Table 3); resumable, "
+       "--shard K/N, --merge",
+       RunEpisodesBench,
+       {"scenes", "splits", "per-split", "policies", "steps", "all-views", "seed", "threshold",
+        "contacts", "out", "shard", "jobs"},
+       {"merge"}},
   };
   return kAll;
 }

@@ -99,6 +99,7 @@ absl::Status RunObserveBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunGraspnessBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunDetectBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunDetectQualityBench(const BenchOptions& options, std::ostream& out);
+absl::Status RunEpisodesBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out);
 
 }  // namespace ngf::bench
