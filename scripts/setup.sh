@@ -24,6 +24,7 @@ PACKAGES=(
 
 if [ "${1:-}" = "--tools" ]; then
   PACKAGES+=(python3-torch python3-numpy)  # tools/train_graspness.py (CPU training, ONNX export)
+  PACKAGES+=(python3-matplotlib)  # tools/plot_episodes.py (the benchmark figures)
 fi
 
 missing=()

@@ -3,7 +3,10 @@
 // For each scene of the run and each policy (--policies, default every PlanPolicy and
 // all_views), one episode (active/episode.h): start view 0, --steps planning steps (default
 // 10) on the 9–11 cm ring, Detect and AP after every observation, 640×360 noisy frames, the
-// shipped ONNX graspness model, the detector at --threshold (default the paper's 0.1).
+// shipped ONNX graspness model, the detector at --threshold (default the paper's 0.1); the
+// planner's --gain binarized_mean|eq6, --gain-threshold T, --plan-downsample F (of the
+// D435's 1280×720; default 8) and --plan-render near-surface|full|dense select the variant of
+// ours.
 // Scenes: --scenes (ids or ranges) or --per-split N (default 10) first scenes of each split in
 // --splits (default seen,similar,novel: 100…, 130…, 160…); --quick: scene 100, 2 steps,
 // graspness_inconsistency and random.
@@ -36,6 +39,7 @@
 #include "ngf/core/timer.h"
 #include "ngf/graspness/onnx_model.h"
 #include "ngf/io/file.h"
+#include "ngf/planning/information_gain.h"
 #include "ngf/sim/scene_generator.h"
 
 namespace ngf::bench {
@@ -109,6 +113,22 @@ absl::StatusOr<active::EpisodeConfig> RunConfig(const BenchOptions& o) {
                        NumberFlag<double>(o, "threshold", c.detection.seeds.threshold, 0.0, 1.0));
   c.detection.seeds.threshold = static_cast<float>(threshold);
   c.plan.detection = c.detection;
+  if (o.extra.count("gain")) {
+    auto form = planning::ParseGainForm(Flag(o, "gain", ""));
+    if (!form.ok()) return Annotate(form.status(), "--gain");
+    c.plan.gain_form = *form;
+  }
+  NGF_ASSIGN_OR_RETURN(
+      const double gain_threshold,
+      NumberFlag<double>(o, "gain-threshold", c.plan.graspness_threshold, 0.0, 0.99));
+  c.plan.graspness_threshold = static_cast<float>(gain_threshold);
+  if (o.extra.count("plan-render")) {
+    auto render = scene::ParsePlanRender(Flag(o, "plan-render", ""));
+    if (!render.ok()) return Annotate(render.status(), "--plan-render");
+    c.plan.render = *render;
+  }
+  NGF_ASSIGN_OR_RETURN(c.plan.downsample,
+                       NumberFlag<int>(o, "plan-downsample", c.plan.downsample, 1, 32));
   if (o.extra.count("contacts")) {
     auto contacts = eval::ParseContactModel(Flag(o, "contacts", ""));
     if (!contacts.ok()) return Annotate(contacts.status(), "--contacts");
@@ -122,10 +142,11 @@ absl::StatusOr<active::EpisodeConfig> RunConfig(const BenchOptions& o) {
 std::string RunKey(const active::EpisodeConfig& c) {
   return absl::StrFormat(
       "episodes v1: steps=%d start=%d all_views=%d seed=%d threshold=%g contacts=%s sensor=%dx%d "
-      "model=onnx",
+      "model=onnx gain=%s gain_threshold=%g plan_downsample=%d plan_render=%s",
       c.steps, c.start_view, c.all_views_count, static_cast<int>(c.seed),
       c.detection.seeds.threshold, eval::ContactModelName(c.contacts), c.sensor.intrinsics.width,
-      c.sensor.intrinsics.height);
+      c.sensor.intrinsics.height, planning::GainFormName(c.plan.gain_form),
+      c.plan.graspness_threshold, c.plan.downsample, scene::PlanRenderName(c.plan.render));
 }
 
 absl::Status Report(const std::string& dir, std::ostream& out) {

@@ -113,7 +113,8 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        "--shard K/N, --merge",
        RunEpisodesBench,
        {"scenes", "splits", "per-split", "policies", "steps", "all-views", "seed", "threshold",
-        "contacts", "out", "shard", "jobs"},
+        "contacts", "out", "shard", "jobs", "gain", "gain-threshold", "plan-downsample",
+        "plan-render"},
        {"merge"}},
   };
   return kAll;
