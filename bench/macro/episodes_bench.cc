@@ -5,8 +5,8 @@
 // 10) on the 9–11 cm ring, Detect and AP after every observation, 640×360 noisy frames, the
 // shipped ONNX graspness model, the detector at --threshold (default the paper's 0.1); the
 // planner's --gain binarized_mean|eq6, --gain-threshold T, --plan-downsample F (of the
-// D435's 1280×720; default 8) and --plan-render near-surface|full|dense select the variant of
-// ours.
+// D435's 1280×720; default 8), --model-upsample U (default 2) and --plan-render
+// near-surface|full|dense select the variant of ours.
 // Scenes: --scenes (ids or ranges) or --per-split N (default 10) first scenes of each split in
 // --splits (default seen,similar,novel: 100…, 130…, 160…); --quick: scene 100, 2 steps,
 // graspness_inconsistency and random.
@@ -127,6 +127,8 @@ absl::StatusOr<active::EpisodeConfig> RunConfig(const BenchOptions& o) {
     if (!render.ok()) return Annotate(render.status(), "--plan-render");
     c.plan.render = *render;
   }
+  NGF_ASSIGN_OR_RETURN(c.plan.model_upsample,
+                       NumberFlag<int>(o, "model-upsample", c.plan.model_upsample, 1, 8));
   NGF_ASSIGN_OR_RETURN(c.plan.downsample,
                        NumberFlag<int>(o, "plan-downsample", c.plan.downsample, 1, 32));
   if (o.extra.count("contacts")) {
@@ -142,11 +144,12 @@ absl::StatusOr<active::EpisodeConfig> RunConfig(const BenchOptions& o) {
 std::string RunKey(const active::EpisodeConfig& c) {
   return absl::StrFormat(
       "episodes v1: steps=%d start=%d all_views=%d seed=%d threshold=%g contacts=%s sensor=%dx%d "
-      "model=onnx gain=%s gain_threshold=%g plan_downsample=%d plan_render=%s",
+      "model=onnx gain=%s gain_threshold=%g plan_downsample=%d plan_render=%s model_upsample=%d",
       c.steps, c.start_view, c.all_views_count, static_cast<int>(c.seed),
       c.detection.seeds.threshold, eval::ContactModelName(c.contacts), c.sensor.intrinsics.width,
       c.sensor.intrinsics.height, planning::GainFormName(c.plan.gain_form),
-      c.plan.graspness_threshold, c.plan.downsample, scene::PlanRenderName(c.plan.render));
+      c.plan.graspness_threshold, c.plan.downsample, scene::PlanRenderName(c.plan.render),
+      c.plan.model_upsample);
 }
 
 absl::Status Report(const std::string& dir, std::ostream& out) {

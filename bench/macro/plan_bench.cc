@@ -7,8 +7,10 @@
 // training sampling) and by the dense reference (the released code's mesh-free 64 uniform, then
 // 64 + 8 samples), the ONNX model on the rendered depth, the inconsistency gain; the three in
 // turns --repeats times (default 7), medians by stage, the speed-ups and Spearman's rho between
-// the near-surface ranking and each other one. Then one PlanNext per policy on the same
-// candidates (the baselines' latency).
+// the near-surface ranking and each other one; the near-surface render once more with the
+// network at the render's 160×90 (model_upsample 1, the paper's 1/8 throughout; the default
+// gives it 320×180). Then one PlanNext per policy on the same candidates (the baselines'
+// latency).
 #include <ostream>
 #include <vector>
 
@@ -55,17 +57,19 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
   NGF_ASSIGN_OR_RETURN(const std::vector<planning::CandidateView> candidates,
                        planning::CapCandidates(current, {.count = count}));
   const CameraIntrinsics K = CameraIntrinsics::RealSenseD435();
-  // Both renders in turns, `repeats` times each; medians.
+  // The renders in turns, `repeats` times each; medians. The fourth is the near-surface render
+  // with the network at the render's own 160×90 (model_upsample 1).
   struct Runs {
     std::vector<double> total, render, model;
     scene::PlanResult last;
-  } runs[3];
-  const scene::PlanRender renders[3] = {scene::PlanRender::kNearSurface, scene::PlanRender::kFull,
-                                        scene::PlanRender::kDense};
+  } runs[4];
+  const scene::PlanRender renders[4] = {scene::PlanRender::kNearSurface, scene::PlanRender::kFull,
+                                        scene::PlanRender::kDense, scene::PlanRender::kNearSurface};
   for (int r = 0; r < repeats; ++r) {
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < 4; ++k) {
       scene::PlanOptions o;
       o.render = renders[k];
+      if (k == 3) o.model_upsample = 1;
       o.band_samples = band;
       o.front_samples = front;
       NGF_ASSIGN_OR_RETURN(runs[k].last, scene->PlanNext(K, candidates, o));
@@ -80,8 +84,9 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
   }
   NGF_ASSIGN_OR_RETURN(const double rho, planning::SpearmanRho(gains[0], gains[1]));
   NGF_ASSIGN_OR_RETURN(const double rho_dense, planning::SpearmanRho(gains[0], gains[2]));
-  const char* names[3] = {"near-surface", "full", "dense (reference)"};
-  for (int k = 0; k < 3; ++k) {
+  const char* names[4] = {"near-surface", "full", "dense (reference)",
+                          "near-surface, network at 160x90"};
+  for (int k = 0; k < 4; ++k) {
     out << absl::StrFormat(
         "plan: %s render, %d candidates at 160x90: %.1f ms median total (render %.1f, model "
         "%.1f), %.2f ms per candidate; chose %d\n",
@@ -121,6 +126,8 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
                {"dense_render_ms", Fixed(Median(runs[2].render), 1)},
                {"dense_speedup", Fixed(Median(runs[2].total) / Median(runs[0].total), 2)},
                {"dense_spearman_rho", Fixed(rho_dense, 3)},
+               {"native_net_total_ms", Fixed(Median(runs[3].total), 1)},
+               {"native_net_model_ms", Fixed(Median(runs[3].model), 1)},
                {"views_mapped", std::to_string(walk.size())}});
   return absl::OkStatus();
 }

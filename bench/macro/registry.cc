@@ -114,7 +114,7 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        RunEpisodesBench,
        {"scenes", "splits", "per-split", "policies", "steps", "all-views", "seed", "threshold",
         "contacts", "out", "shard", "jobs", "gain", "gain-threshold", "plan-downsample",
-        "plan-render"},
+        "plan-render", "model-upsample"},
        {"merge"}},
   };
   return kAll;

@@ -90,6 +90,9 @@ absl::Status PlanOptions::Validate() const {
     return InvalidArgument("PlanOptions.close_loop_voxel_m = ", close_loop_voxel_m,
                            " is outside [0.002, 0.1]");
   }
+  if (model_upsample < 1 || model_upsample > 8) {
+    return InvalidArgument("PlanOptions.model_upsample = ", model_upsample, " is outside [1, 8]");
+  }
   if (affordance_points < 1 || affordance_points > 100000) {
     return InvalidArgument("PlanOptions.affordance_points = ", affordance_points,
                            " is outside [1, 100000]");
@@ -124,6 +127,43 @@ double MeanOverRendered(const FloatImage& values, const FloatImage& weight_sum) 
     }
   }
   return n == 0 ? std::numeric_limits<double>::quiet_NaN() : sum / n;
+}
+
+// The model on `frame` seen by a camera with `factor`× the pixels (each depth pixel repeated
+// factor × factor times, the intrinsics scaled with pixel centres kept), its output averaged
+// back over each block: the network sees objects at the scale it was trained at.
+absl::StatusOr<FloatImage> PredictUpsampled(const graspness::GraspnessModel& model,
+                                            const RgbdFrame& frame, int factor) {
+  if (factor == 1) return model.Predict(frame);
+  const CameraIntrinsics& K = frame.intrinsics;
+  RgbdFrame big;
+  big.T_W_C = frame.T_W_C;
+  big.intrinsics = K;
+  big.intrinsics.width = K.width * factor;
+  big.intrinsics.height = K.height * factor;
+  big.intrinsics.fx = K.fx * factor;
+  big.intrinsics.fy = K.fy * factor;
+  big.intrinsics.cx = (K.cx + 0.5) * factor - 0.5;
+  big.intrinsics.cy = (K.cy + 0.5) * factor - 0.5;
+  big.depth_m = DepthImage(big.intrinsics.width, big.intrinsics.height, 1, 0.0f);
+  for (int v = 0; v < big.intrinsics.height; ++v) {
+    for (int u = 0; u < big.intrinsics.width; ++u) {
+      big.depth_m.at(u, v) = frame.depth_m.at(u / factor, v / factor);
+    }
+  }
+  NGF_ASSIGN_OR_RETURN(const FloatImage g, model.Predict(big));
+  FloatImage out(K.width, K.height, 1, 0.0f);
+  const float norm = 1.0f / static_cast<float>(factor * factor);
+  for (int v = 0; v < K.height; ++v) {
+    for (int u = 0; u < K.width; ++u) {
+      float sum = 0;
+      for (int b = 0; b < factor; ++b) {
+        for (int a = 0; a < factor; ++a) sum += g.at(u * factor + a, v * factor + b);
+      }
+      out.at(u, v) = sum * norm;
+    }
+  }
+  return out;
 }
 
 bool NeedsMesh(PlanPolicy p) {
@@ -166,7 +206,7 @@ absl::StatusOr<double> Scene::RenderedViewGain(const CameraIntrinsics& Kd, const
     pseudo.intrinsics = Kd;
     pseudo.T_W_C = T_W_C;
     pseudo.depth_m = std::move(view.surface_depth_m);
-    auto g = model_->Predict(pseudo);
+    auto g = PredictUpsampled(*model_, pseudo, options.model_upsample);
     if (!g.ok()) return Annotate(g.status(), absl::StrCat("graspness model ", model_->name()));
     s->model_ms = t_model.ElapsedMs();
     return planning::GraspnessInconsistency(pseudo.depth_m, view.graspness, *g, options.gain_form,

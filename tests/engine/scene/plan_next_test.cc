@@ -2,6 +2,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 
 #include "ngf/core/status.h"
@@ -33,6 +34,22 @@ class HeightModel : public graspness::GraspnessModel {
     return g;
   }
   std::string name() const override { return "height-model"; }
+};
+
+// Records the size of the frames it sees; predicts 1 on the left half of them, 0 elsewhere.
+class SpyModel : public graspness::GraspnessModel {
+ public:
+  absl::StatusOr<FloatImage> Predict(const RgbdFrame& f) const override {
+    width = f.depth_m.width();
+    height = f.depth_m.height();
+    FloatImage g(f.depth_m.width(), f.depth_m.height(), 1, 0.0f);
+    for (int v = 0; v < g.height(); ++v) {
+      for (int u = 0; u < g.width() / 2; ++u) g.at(u, v) = 1.0f;
+    }
+    return g;
+  }
+  std::string name() const override { return "spy"; }
+  mutable std::atomic<int> width{0}, height{0};
 };
 
 SceneConfig ToyConfig() {
@@ -265,6 +282,34 @@ TEST_F(PlanNextTest, StopRuleHintsOnGainAndGrasps) {
   options.stop.min_grasps = -1;
   EXPECT_THAT(scene_->PlanNext(K(), candidates, options).status().message(),
               ::testing::HasSubstr("min_grasps"));
+}
+
+// The model sees the 160×90 render at twice its size (the 320×180 it was trained at) by
+// default, and the render itself with model_upsample 1; the gain reads its output back at the
+// render's size (the left half graspable, so about half the rendered pixels disagree with a
+// field whose graspness is near 0 there).
+TEST(PlanNextUpsampleTest, TheModelSeesTheRenderAtModelUpsampleTimesItsSize) {
+  auto spy = std::make_shared<SpyModel>();
+  auto scene = Scene::Create(ToyConfig(), spy);
+  ASSERT_TRUE(scene.ok());
+  SphereScene sphere;
+  ASSERT_TRUE((*scene)->ObserveWithTarget(sphere.Render(ViewAt(0), 8), FloatImage()).ok());
+  const std::vector<planning::CandidateView> one = {{ViewAt(0.1), 0}};
+  PlanOptions options;
+  auto up = (*scene)->PlanNext(CameraIntrinsics::RealSenseD435(), one, options);
+  ASSERT_TRUE(up.ok()) << up.status();
+  EXPECT_EQ(spy->width.load(), 320);
+  EXPECT_EQ(spy->height.load(), 180);
+  options.model_upsample = 1;
+  auto native = (*scene)->PlanNext(CameraIntrinsics::RealSenseD435(), one, options);
+  ASSERT_TRUE(native.ok());
+  EXPECT_EQ(spy->width.load(), 160);
+  EXPECT_NEAR(up->candidates[0].gain, native->candidates[0].gain, 0.05);
+  EXPECT_GT(up->candidates[0].gain, 0.2);
+  options.model_upsample = 9;
+  EXPECT_THAT(
+      (*scene)->PlanNext(CameraIntrinsics::RealSenseD435(), one, options).status().message(),
+      ::testing::HasSubstr("model_upsample"));
 }
 
 TEST_F(PlanNextTest, BadInputIsRefused) {

@@ -153,7 +153,13 @@ struct PlanOptions {
   int front_samples = 8;  // kNearSurface: in front of it (≥ 0; at most 64 in all)
   planning::GainForm gain_form = planning::GainForm::kBinarizedMean;
   float graspness_threshold = planning::kGraspnessBinaryThreshold;
-  int downsample = 8;                  // of the intrinsics given to PlanNext, 1–32
+  int downsample = 8;  // of the intrinsics given to PlanNext, 1–32
+  // Ours: the graspness model sees the pseudo-depth with each pixel repeated model_upsample ×
+  // model_upsample times (intrinsics scaled) and its output is averaged back per pixel, so a
+  // 160×90 render reaches the network at the 320×180 it was trained at; 1 = the render's own
+  // resolution (faster; at 160×90 the network then sees objects at half its training scale,
+  // which raises the gain of fully observed views from ≈ 0.027 to ≈ 0.047, RESULTS.md). 1–8.
+  int model_upsample = 2;
   uint64_t seed = 0;                   // kRandom
   float close_loop_voxel_m = 0.0075f;  // kCloseLoop (active_grasp: 0.3 m / 40)
   int affordance_points = 200;         // kAffordance (ACE-NBV: 200 target points)
