@@ -134,19 +134,7 @@ absl::StatusOr<std::shared_ptr<const graspness::GraspnessModel>> QualityModel(co
 
 absl::StatusOr<std::vector<int>> ScenesFlag(const BenchOptions& o) {
   auto it = o.extra.find("scenes");
-  const std::string spec = it == o.extra.end() ? "100-104,130-134,160-164" : it->second;
-  std::vector<int> ids;
-  for (absl::string_view part : absl::StrSplit(spec, ',')) {
-    const std::vector<std::string> ends = absl::StrSplit(part, '-');
-    int lo = 0, hi = 0;
-    if (ends.empty() || ends.size() > 2 || !absl::SimpleAtoi(ends[0], &lo) ||
-        !absl::SimpleAtoi(ends.back(), &hi) || lo < 100 || hi > 189 || lo > hi) {
-      return InvalidArgument("--scenes=", spec,
-                             ": a list of test scene ids or ranges in [100, 189], e.g. 100-104");
-    }
-    for (int i = lo; i <= hi; ++i) ids.push_back(i);
-  }
-  return ids;
+  return ParseTestScenes(it == o.extra.end() ? "100-104,130-134,160-164" : it->second, "scenes");
 }
 
 // Sums of scores per (split, row name), averaged at the end.

@@ -54,17 +54,7 @@ absl::StatusOr<std::vector<int>> RunScenes(const BenchOptions& o) {
   if (o.quick) return std::vector<int>{100};
   std::vector<int> ids;
   if (o.extra.count("scenes")) {
-    const std::string spec = Flag(o, "scenes", "");
-    for (absl::string_view part : absl::StrSplit(spec, ',')) {
-      const std::vector<std::string> ends = absl::StrSplit(part, '-');
-      int lo = 0, hi = 0;
-      if (ends.empty() || ends.size() > 2 || !absl::SimpleAtoi(ends[0], &lo) ||
-          !absl::SimpleAtoi(ends.back(), &hi) || lo < 100 || hi > 189 || lo > hi) {
-        return InvalidArgument("--scenes=", spec,
-                               ": test scene ids or ranges in [100, 189], e.g. 100-109,130");
-      }
-      for (int i = lo; i <= hi; ++i) ids.push_back(i);
-    }
+    NGF_ASSIGN_OR_RETURN(ids, ParseTestScenes(Flag(o, "scenes", ""), "scenes"));
   } else {
     NGF_ASSIGN_OR_RETURN(const int per_split, NumberFlag<int>(o, "per-split", 10, 1, 30));
     for (absl::string_view split : absl::StrSplit(Flag(o, "splits", "seen,similar,novel"), ',')) {

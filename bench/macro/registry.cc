@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "absl/strings/str_split.h"
 #include "ngf/bench/bench.h"
 
 namespace ngf::bench {
@@ -26,6 +27,21 @@ std::vector<Isa> IsasToCompare(const BenchOptions& options) {
   std::vector<Isa> isas = RunnableIsas();
   std::reverse(isas.begin(), isas.end());
   return isas;
+}
+
+absl::StatusOr<std::vector<int>> ParseTestScenes(const std::string& spec, const std::string& flag) {
+  std::vector<int> ids;
+  for (absl::string_view part : absl::StrSplit(spec, ',')) {
+    const std::vector<std::string> ends = absl::StrSplit(part, '-');
+    int lo = 0, hi = 0;
+    if (ends.empty() || ends.size() > 2 || !absl::SimpleAtoi(ends[0], &lo) ||
+        !absl::SimpleAtoi(ends.back(), &hi) || lo < 100 || hi > 189 || lo > hi) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--", flag, "=", spec, ": test scene ids or ranges in [100, 189], e.g. 100-104,130"));
+    }
+    for (int i = lo; i <= hi; ++i) ids.push_back(i);
+  }
+  return ids;
 }
 
 std::string Fixed(double value, int digits) {

@@ -35,17 +35,9 @@ absl::StatusOr<RenderedView> Mapper::RenderDense(const CameraIntrinsics& K, cons
   const float spacing = config_.spacing_unit();
   const float thr = 0;  // every sample through the graspness head, as the released code decodes
   const Bounds3f& box = field_->bounds_W();
-  field::FoldedBranch local_geometry, local_graspness;
-  const field::FoldedBranch* geometry = folded_geometry();
-  if (geometry == nullptr) {
-    local_geometry.Update(*field_, field::kGeometryBranch);
-    geometry = &local_geometry;
-  }
-  const field::FoldedBranch* graspness = folded_graspness();
-  if (graspness == nullptr) {
-    local_graspness.Update(*field_, field::kGraspnessBranch);
-    graspness = &local_graspness;
-  }
+  const internal::PlannerHeads heads(*this);
+  const field::FoldedBranch* geometry = &heads.geometry();
+  const field::FoldedBranch* graspness = &heads.graspness();
   const int num_pixels = K.width * K.height;
   tbb::parallel_for(tbb::blocked_range<int>(0, num_pixels, 64), [&](const auto& range) {
     internal::PlannerRay r;

@@ -7,6 +7,7 @@
 #include <limits>
 #include <memory>
 
+#include "mapping/planner_ray.h"
 #include "mapping/surface_crossing.h"
 #include "ngf/core/status.h"
 #include "ngf/mapping/mapper.h"
@@ -63,17 +64,9 @@ absl::StatusOr<RenderedView> Mapper::RenderNearSurface(const CameraIntrinsics& K
   const float spacing = config_.spacing_unit();
   const float thr = config_.head_weight_threshold;
   const Bounds3f& box = field_->bounds_W();
-  field::FoldedBranch local_geometry, local_graspness;
-  const field::FoldedBranch* geometry = folded_geometry();
-  if (geometry == nullptr) {
-    local_geometry.Update(*field_, field::kGeometryBranch);
-    geometry = &local_geometry;
-  }
-  const field::FoldedBranch* graspness = folded_graspness();
-  if (graspness == nullptr) {
-    local_graspness.Update(*field_, field::kGraspnessBranch);
-    graspness = &local_graspness;
-  }
+  const internal::PlannerHeads heads(*this);
+  const field::FoldedBranch* geometry = &heads.geometry();
+  const field::FoldedBranch* graspness = &heads.graspness();
   geometry::RayHits hits;
   surface_guide_->CastCamera(K, T_W_C, &hits);
   const int num_pixels = K.width * K.height;

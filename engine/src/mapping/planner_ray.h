@@ -9,11 +9,36 @@
 #include "absl/types/span.h"
 #include "ngf/field/field.h"
 #include "ngf/field/folded_branch.h"
+#include "ngf/mapping/mapper.h"
 #include "ngf/render/rays.h"
 #include "ngf/render/samplers.h"
 #include "ngf/render/volume.h"
 
 namespace ngf::mapping::internal {
+
+// The geometry and graspness heads of a planner render: the mapper's folded branches when they
+// are current, else folds made here (for a scene just loaded).
+class PlannerHeads {
+ public:
+  explicit PlannerHeads(const Mapper& mapper)
+      : geometry_(mapper.folded_geometry()), graspness_(mapper.folded_graspness()) {
+    if (geometry_ == nullptr) {
+      local_geometry_.Update(mapper.field(), field::kGeometryBranch);
+      geometry_ = &local_geometry_;
+    }
+    if (graspness_ == nullptr) {
+      local_graspness_.Update(mapper.field(), field::kGraspnessBranch);
+      graspness_ = &local_graspness_;
+    }
+  }
+  const field::FoldedBranch& geometry() const { return *geometry_; }
+  const field::FoldedBranch& graspness() const { return *graspness_; }
+
+ private:
+  const field::FoldedBranch* geometry_;
+  const field::FoldedBranch* graspness_;
+  field::FoldedBranch local_geometry_, local_graspness_;
+};
 
 // Scratch and results of one ray, on the stack of the caller.
 struct PlannerRay {

@@ -52,6 +52,12 @@ class SpyModel : public graspness::GraspnessModel {
   mutable std::atomic<int> width{0}, height{0};
 };
 
+std::vector<double> Gains(const PlanResult& plan) {
+  std::vector<double> g;
+  for (const ScoredCandidate& c : plan.candidates) g.push_back(c.gain);
+  return g;
+}
+
 SceneConfig ToyConfig() {
   SceneConfig c;
   c.mapper.field.bounds_W = Bounds3f(Vec3f(-0.15f, -0.15f, -0.01f), Vec3f(0.15f, 0.15f, 0.15f));
@@ -128,11 +134,7 @@ TEST_F(PlanNextTest, NearSurfaceRenderRanksLikeTheFullRender) {
   auto a = scene_->PlanNext(K(), candidates, fast);
   auto b = scene_->PlanNext(K(), candidates, full);
   ASSERT_TRUE(a.ok() && b.ok());
-  std::vector<double> ga, gb;
-  for (size_t i = 0; i < candidates.size(); ++i) {
-    ga.push_back(a->candidates[i].gain);
-    gb.push_back(b->candidates[i].gain);
-  }
+  const std::vector<double> ga = Gains(*a), gb = Gains(*b);
   auto rho = planning::SpearmanRho(ga, gb);
   ASSERT_TRUE(rho.ok());
   EXPECT_GE(*rho, 0.9);
@@ -194,11 +196,7 @@ TEST(PlanNextDenseTest, NearSurfaceRenderRanksLikeTheDenseReference) {
   auto a = (*scene)->PlanNext(K, candidates, fast);
   auto b = (*scene)->PlanNext(K, candidates, dense);
   ASSERT_TRUE(a.ok() && b.ok());
-  std::vector<double> ga, gb;
-  for (size_t i = 0; i < candidates.size(); ++i) {
-    ga.push_back(a->candidates[i].gain);
-    gb.push_back(b->candidates[i].gain);
-  }
+  const std::vector<double> ga = Gains(*a), gb = Gains(*b);
   auto rho = planning::SpearmanRho(ga, gb);
   ASSERT_TRUE(rho.ok());
   EXPECT_GE(*rho, 0.9);

@@ -63,6 +63,10 @@ absl::StatusOr<T> NumberFlag(const BenchOptions& o, const std::string& key, T fa
   return v;
 }
 
+// Test scene ids from "100-104,130,…" (ids or ranges in [100, 189]); InvalidArgument naming
+// --<flag> and the spec otherwise.
+absl::StatusOr<std::vector<int>> ParseTestScenes(const std::string& spec, const std::string& flag);
+
 // Formats a double with `digits` decimals.
 std::string Fixed(double value, int digits = 3);
 // Median of `values` (mean of the middle two for even sizes; 0 when empty).
