@@ -19,8 +19,10 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: ngf plan --load FILE.ngfscene --from-view N [--visited LIST] [--cap [--count N]]\n"
-    "                [--policy graspness_inconsistency|random] [--gain binarized_mean|eq6]\n"
-    "                [--downsample F] [--render near-surface|full] [--seed N]\n"
+    "                [--policy graspness_inconsistency|random|close_loop|affordance|\n"
+    "                          activenerf|weight_entropy] [--gain binarized_mean|eq6]\n"
+    "                [--downsample F] [--model-upsample U] [--render near-surface|full|dense]\n"
+    "                [--seed N]\n"
     "                [--graspness onnx|geometric]\n"
     "                [--graspness-model FILE] [--json]\n"
     "  Scores candidate next views of a saved scene (ngf map --save, ngf detect) with the\n"
@@ -29,9 +31,10 @@ constexpr const char* kUsage =
     "  --visited count as visited), or with --cap N (default 16) poses on the sphere around\n"
     "  the workspace centre 10 cm from it. Candidates are rendered from the field at\n"
     "  1/F (default 8: 160x90) of the RealSense D435's 1280x720, by default with a few\n"
-    "  samples around each mesh hit (--render full: the dense reference); the graspness network\n"
-    "  (default the shipped ONNX) runs on the rendered depth; the gain is the graspness\n"
-    "  inconsistency (docs/PLANNING.md).\n";
+    "  samples around each mesh hit (--render full | dense: the references); the graspness\n"
+    "  network (default the shipped ONNX) runs on the rendered depth, enlarged U times (default\n"
+    "  2: its 320x180 training scale); the gain is the graspness inconsistency, or the\n"
+    "  baseline's (docs/PLANNING.md).\n";
 
 FlagSpecs PlanFlags() {
   return {{"load", StringFlag()},
@@ -42,6 +45,7 @@ FlagSpecs PlanFlags() {
           {"policy", StringFlag()},
           {"gain", StringFlag()},
           {"downsample", IntFlag(1, 32)},
+          {"model-upsample", IntFlag(1, 8)},
           {"render", StringFlag()},
           {"seed", IntFlag(0, 1LL << 40)},
           {"graspness", StringFlag()},
@@ -75,6 +79,8 @@ absl::StatusOr<scene::PlanOptions> Options(const Args& args) {
   o.render = *render;
   NGF_ASSIGN_OR_RETURN(const int64_t ds, args.GetInt("downsample", o.downsample));
   o.downsample = static_cast<int>(ds);
+  NGF_ASSIGN_OR_RETURN(const int64_t up, args.GetInt("model-upsample", o.model_upsample));
+  o.model_upsample = static_cast<int>(up);
   NGF_ASSIGN_OR_RETURN(const int64_t seed, args.GetInt("seed", 0));
   o.seed = static_cast<uint64_t>(seed);
   return o;
@@ -87,6 +93,7 @@ void PrintPlan(const scene::PlanResult& plan, const scene::PlanOptions& options,
     j["gain_form"] = planning::GainFormName(options.gain_form);
     j["choice"] = plan.choice;
     j["total_ms"] = plan.total_ms;
+    j["prepare_ms"] = plan.prepare_ms;
     io::Json::Array list;
     for (const scene::ScoredCandidate& c : plan.candidates) {
       io::Json e;
@@ -111,9 +118,9 @@ void PrintPlan(const scene::PlanResult& plan, const scene::PlanOptions& options,
         static_cast<int>(i) == plan.choice ? "  <- chosen" : "");
   }
   std::cout << absl::StrFormat(
-      "%s (%s): %d candidates in %.1f ms (render %.1f, model %.1f); %s\n",
+      "%s (%s): %d candidates in %.1f ms (prepare %.1f, render %.1f, model %.1f); %s\n",
       scene::PlanPolicyName(options.policy), planning::GainFormName(options.gain_form),
-      plan.candidates.size(), plan.total_ms, plan.render_ms, plan.model_ms,
+      plan.candidates.size(), plan.total_ms, plan.prepare_ms, plan.render_ms, plan.model_ms,
       plan.chosen() ? absl::StrFormat("next view: candidate %d (view %d)", plan.choice,
                                       plan.chosen()->view.view_index)
                     : std::string("no candidate"));
