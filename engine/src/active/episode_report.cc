@@ -29,6 +29,14 @@ bool PolicyLess(const std::string& a, const std::string& b) {
   return std::make_tuple(PolicyRank(a), a) < std::make_tuple(PolicyRank(b), b);
 }
 
+// test_seen, test_similar, test_novel (the paper's order), others after by name.
+bool SplitLess(const std::string& a, const std::string& b) {
+  auto rank = [](const std::string& s) {
+    return s == "test_seen" ? 0 : s == "test_similar" ? 1 : s == "test_novel" ? 2 : 3;
+  };
+  return std::make_tuple(rank(a), a) < std::make_tuple(rank(b), b);
+}
+
 std::string Pct(double v) { return absl::StrFormat("%.2f", v); }
 
 }  // namespace
@@ -93,16 +101,17 @@ std::string CurvesCsv(const std::vector<StepSummary>& summary) {
 
 std::string Table1Markdown(const std::vector<StepSummary>& summary) {
   int last = 0;
-  std::set<std::string> splits;
+  std::vector<std::string> splits;
   std::vector<std::string> policies;
   for (const StepSummary& s : summary) {
     last = std::max(last, s.step);
-    splits.insert(s.split);
+    if (std::find(splits.begin(), splits.end(), s.split) == splits.end()) splits.push_back(s.split);
     if (std::find(policies.begin(), policies.end(), s.policy) == policies.end()) {
       policies.push_back(s.policy);
     }
   }
   std::sort(policies.begin(), policies.end(), PolicyLess);
+  std::sort(splits.begin(), splits.end(), SplitLess);
   std::string out = absl::StrCat("AP / AP0.8 / AP0.4 (graspnetAPI protocol, %) at step ", last,
                                  "; scenes per cell in brackets.\n\n| policy |");
   std::string rule = "|---|";

@@ -144,6 +144,12 @@ TEST(EpisodeReportTest, TablesAverageOverScenesPerSplitAndPolicy) {
   EXPECT_DOUBLE_EQ(runtime[1].plan_ms, 10.0);
   EXPECT_THAT(RuntimeMarkdown(runtime),
               HasSubstr("| random | 3 | 10.0 | 400.0 | 100.0 | 510.0 | 2.0 |"));
+  // Splits in the paper's order, not alphabetical.
+  std::vector<EpisodeResult> three = episodes;
+  three.push_back(Sample(160, "test_novel", "random", 0.5, 0.5));
+  const std::string header = Table1Markdown(SummariseSteps(three));
+  EXPECT_LT(header.find("test_seen AP"), header.find("test_similar AP"));
+  EXPECT_LT(header.find("test_similar AP"), header.find("test_novel AP"));
   const std::string dir = ::ngf::testing::MakeTempDir();
   ASSERT_TRUE(WriteEpisodeReport(dir, episodes).ok());
   auto back = ParseEpisodeCsv(::ngf::testing::ReadFileBytes(dir + "/episodes.csv"), "merged");
