@@ -10,7 +10,8 @@
 // the near-surface ranking and each other one; the near-surface render once more with the
 // network at the render's 160×90 (model_upsample 1, the paper's 1/8 throughout; the default
 // gives it 320×180). Then one PlanNext per policy on the same candidates (the baselines'
-// latency).
+// latency). Last, near-surface against dense on 64 views spread over the whole perception
+// space, whose gains differ more than those of 16 neighbouring cap poses.
 #include <ostream>
 #include <vector>
 
@@ -82,6 +83,11 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
   for (int k = 0; k < 3; ++k) {
     for (const scene::ScoredCandidate& c : runs[k].last.candidates) gains[k].push_back(c.gain);
   }
+  for (int k = 0; k < 3; ++k) {
+    out << "plan: gains (" << (k == 0 ? "near-surface" : k == 1 ? "full" : "dense") << "):";
+    for (double g : gains[k]) out << absl::StrFormat(" %.4f", g);
+    out << "\n";
+  }
   NGF_ASSIGN_OR_RETURN(const double rho, planning::SpearmanRho(gains[0], gains[1]));
   NGF_ASSIGN_OR_RETURN(const double rho_dense, planning::SpearmanRho(gains[0], gains[2]));
   const char* names[4] = {"near-surface", "full", "dense (reference)",
@@ -102,6 +108,27 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
       "%.3f\n",
       Median(runs[2].render) / Median(runs[0].render),
       Median(runs[2].total) / Median(runs[0].total), rho_dense);
+  // The ranking over candidates with more contrast: 64 views spread over the whole perception
+  // space (every fourth), seen and unseen sides, near-surface against dense, once.
+  std::vector<planning::CandidateView> spread;
+  for (int v = 0; v < space.size(); v += 4) spread.push_back({space.pose(v), v});
+  scene::PlanOptions fast_options, dense_options;
+  dense_options.render = scene::PlanRender::kDense;
+  NGF_ASSIGN_OR_RETURN(const scene::PlanResult spread_fast,
+                       scene->PlanNext(K, spread, fast_options));
+  NGF_ASSIGN_OR_RETURN(const scene::PlanResult spread_dense,
+                       scene->PlanNext(K, spread, dense_options));
+  std::vector<double> spread_gains[2];
+  for (const auto& c : spread_fast.candidates) spread_gains[0].push_back(c.gain);
+  for (const auto& c : spread_dense.candidates) spread_gains[1].push_back(c.gain);
+  NGF_ASSIGN_OR_RETURN(const double rho_spread,
+                       planning::SpearmanRho(spread_gains[0], spread_gains[1]));
+  out << absl::StrFormat(
+      "plan: %d views over the perception space: near-surface %.1f ms, dense %.1f ms (render "
+      "speed-up %.2fx), Spearman rho %.3f, choices %d / %d\n",
+      spread.size(), spread_fast.total_ms, spread_dense.total_ms,
+      spread_dense.render_ms / spread_fast.render_ms, rho_spread, spread_fast.choice,
+      spread_dense.choice);
   for (scene::PlanPolicy policy : scene::kAllPlanPolicies) {
     scene::PlanOptions o;
     o.policy = policy;
@@ -126,6 +153,8 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
                {"dense_render_ms", Fixed(Median(runs[2].render), 1)},
                {"dense_speedup", Fixed(Median(runs[2].total) / Median(runs[0].total), 2)},
                {"dense_spearman_rho", Fixed(rho_dense, 3)},
+               {"spread_views", std::to_string(spread.size())},
+               {"spread_dense_spearman_rho", Fixed(rho_spread, 3)},
                {"native_net_total_ms", Fixed(Median(runs[3].total), 1)},
                {"native_net_model_ms", Fixed(Median(runs[3].model), 1)},
                {"views_mapped", std::to_string(walk.size())}});

@@ -206,6 +206,8 @@ absl::StatusOr<double> Scene::RenderedViewGain(const CameraIntrinsics& Kd, const
     pseudo.intrinsics = Kd;
     pseudo.T_W_C = T_W_C;
     pseudo.depth_m = std::move(view.surface_depth_m);
+    // No surface in front of the camera (a crossing behind it) is no pseudo-depth.
+    for (float& d : pseudo.depth_m.vector()) d = d > 0 ? d : 0.0f;
     auto g = PredictUpsampled(*model_, pseudo, options.model_upsample);
     if (!g.ok()) return Annotate(g.status(), absl::StrCat("graspness model ", model_->name()));
     s->model_ms = t_model.ElapsedMs();
