@@ -25,7 +25,7 @@ ORDER = ["graspness_inconsistency", "random", "close_loop", "affordance", "activ
 LABELS = {"graspness_inconsistency": "Ours (graspness inconsistency)", "random": "Random",
           "close_loop": "Close-loop NBV", "affordance": "ACE-NBV (surrogate)",
           "activenerf": "ActiveNeRF (variant)", "weight_entropy": "Uncertainty policy",
-          "all_views": "All views"}
+          "all_views": "All views", "ours_net_at_160x90": "Ours, network at 160x90"}
 SPLITS = ["test_seen", "test_similar", "test_novel"]
 
 
