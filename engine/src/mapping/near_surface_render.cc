@@ -91,9 +91,8 @@ absl::StatusOr<RenderedView> Mapper::RenderNearSurface(const CameraIntrinsics& K
           float* t = tb.t + rays * n;
           render::EvenSamples(t0, std::max(t0, D - 1.5f * tau), absl::MakeSpan(t, front_samples));
           render::NearSurfaceSamples(D, tau, absl::MakeSpan(t + front_samples, band));
-          // A hit closer than 1.5τ to the box entry (a camera inside the box): no band sample
-          // behind the entry (or the camera).
-          for (int i = front_samples; i < n; ++i) t[i] = std::max(t[i], t0);
+          // A hit closer than 1.5τ to the camera (inside the box): no band sample behind it.
+          for (int i = front_samples; i < n; ++i) t[i] = std::max(t[i], 0.0f);
           for (int i = 0; i < n; ++i) tb.pts[rays * n + i] = ray.origin + t[i] * ray.direction;
           pixel[rays++] = p;
         }

@@ -50,8 +50,8 @@ struct PlannerRay {
 
 // The released code's mesh-free samples of a ray inside the box [t0, t1]: `uniform` even
 // samples give the TSDF, the one with the smallest |s| is the pseudo-surface S, then
-// `resampled` even samples on [t0, min(1.2·S, t1)] and `band` on S ± 1.5τ (clamped to [t0, t1]),
-// sorted, into r.t
+// `resampled` even samples on [t0, min(1.2·S, t1)] and `band` on S ± 1.5τ (none behind the
+// camera), sorted, into r.t
 // (r.n set). r.pts and r.sdf are scratch here.
 inline void DenseRaySamples(const field::FoldedBranch& geometry, const render::Ray& ray, float t0,
                             float t1, int uniform, int resampled, int band, float truncation_m,
@@ -67,9 +67,9 @@ inline void DenseRaySamples(const field::FoldedBranch& geometry, const render::R
   render::EvenSamples(t0, std::max(t0, std::min(1.2f * S, t1)), absl::MakeSpan(r.t, resampled));
   render::NearSurfaceSamples(S, truncation_m, absl::MakeSpan(r.t + resampled, band));
   r.n = resampled + band;
-  // A pseudo-surface closer than the band's half-width to the box entry (a camera inside the
-  // box, near a surface) would put band samples behind the entry, even behind the camera.
-  for (int i = resampled; i < r.n; ++i) r.t[i] = std::clamp(r.t[i], t0, t1);
+  // A pseudo-surface closer to the camera than the band's half-width (a camera inside the box,
+  // near a surface) would put band samples behind the camera.
+  for (int i = resampled; i < r.n; ++i) r.t[i] = std::max(r.t[i], 0.0f);
   std::sort(r.t, r.t + r.n);
 }
 
