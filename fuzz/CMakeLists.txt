@@ -28,6 +28,7 @@ ngf_fuzzer(png LIBS ngf_io)
 ngf_fuzzer(graspnet LIBS ngf_io)
 ngf_fuzzer(scene_state LIBS ngf_scene)
 ngf_fuzzer(label_cache LIBS ngf_grasp)
+ngf_fuzzer(episode_csv LIBS ngf_active)
 ngf_fuzzer(flags SOURCES ${CMAKE_SOURCE_DIR}/clients/cpp/src/args.cc LIBS ngf_core)
 target_include_directories(flags_fuzzer PRIVATE ${CMAKE_SOURCE_DIR}/clients/cpp/include)
 

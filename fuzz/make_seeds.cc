@@ -1,6 +1,7 @@
 // Writes the seed corpora of the fuzz targets, made by ngf's own writers:
 //   ngf_fuzz_seeds <out>   ->  <out>/<target>/seed_<k> for every target of fuzz/CMakeLists.txt
 // Seeds are small valid inputs (and a few edge cases) so the fuzzer starts inside each format.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "fuzz_util.h"
+#include "ngf/active/episode_io.h"
 #include "ngf/core/checksum.h"
 #include "ngf/geometry/mesh_ops.h"
 #include "ngf/geometry/sdf_from_mesh.h"
@@ -141,6 +143,26 @@ void ObjAndSdfSeeds(Seeds& s) {
   s.Add("sdf", "2 1 1\n0 0 0\n0.5\n-1e-05\n0.25\n");
 }
 
+void EpisodeCsvSeeds(Seeds& s) {
+  active::EpisodeResult r{
+      .scene_id = 130, .split = "test_similar", .policy = "close_loop", .steps = {}};
+  for (int k = 0; k < 3; ++k) {
+    active::EpisodeStep st;
+    st.step = k;
+    st.view = k == 2 ? -1 : 4 * k;
+    st.views = k + 1;
+    st.gain = k == 0 ? std::nan("") : 12.5 * k;
+    st.camera_W = Vec3d(0.1 * k, -0.2, 0.45);
+    st.score.graspnet.ap = 0.1 * k;
+    st.score.grasps = 10 * k;
+    st.stop_hint = k == 1;
+    st.observe_ms = 420.5;
+    r.steps.push_back(st);
+  }
+  s.Add("episode_csv", active::FormatEpisodeCsv(r));
+  s.Add("episode_csv", active::EpisodeCsvHeader() + "\n");
+}
+
 void XmlSeeds(Seeds& s) {
   s.Add("xml", io::FormatAnnotationXml(SomePoses()));
   s.Add("xml",
@@ -254,6 +276,7 @@ int main(int argc, char** argv) {
   JsonSeeds(s);
   XmlSeeds(s);
   ObjAndSdfSeeds(s);
+  EpisodeCsvSeeds(s);
   PngAndGraspNetSeeds(s);
   SceneStateSeeds(s);
   LabelCacheSeeds(s);

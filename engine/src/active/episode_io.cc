@@ -58,26 +58,33 @@ std::string Row(const EpisodeResult& r, const EpisodeStep& s) {
   return absl::StrJoin(fields, ",");
 }
 
+// Bounds of the columns: what an episode can produce, with room to spare.
+constexpr double kMaxGain = 1e12, kMaxCoordinate_m = 1e3, kMaxTime_ms = 1e9;
+
 // Parses one field of a row; the error names the file, line and column.
 class RowReader {
  public:
   RowReader(const std::vector<std::string>& fields, const std::string& name, int line)
       : fields_(fields), name_(name), line_(line) {}
-  absl::Status Int(int col, int* out) const {
+  // An integer in [lo, hi].
+  absl::Status Int(int col, int* out, int lo = 0, int hi = 1 << 30) const {
     if (!absl::SimpleAtoi(fields_[col], out)) return Bad(col);
+    if (*out < lo || *out > hi) return OutOfRange(col, lo, hi);
     return absl::OkStatus();
   }
-  absl::Status Double(int col, double* out) const {
-    if (fields_[col] == "nan") {
+  // A number in [lo, hi], or "nan" when `nan_ok`.
+  absl::Status Number(int col, double* out, double lo, double hi, bool nan_ok = false) const {
+    if (nan_ok && fields_[col] == "nan") {
       *out = std::nan("");
       return absl::OkStatus();
     }
     if (!absl::SimpleAtod(fields_[col], out)) return Bad(col);
+    if (!(*out >= lo && *out <= hi)) return OutOfRange(col, lo, hi);
     return absl::OkStatus();
   }
-  // A percentage column into a fraction.
+  // A percentage in [0, 100], as a fraction.
   absl::Status Percent(int col, double* out) const {
-    NGF_RETURN_IF_ERROR(Double(col, out));
+    NGF_RETURN_IF_ERROR(Number(col, out, 0, 100));
     *out /= 100;
     return absl::OkStatus();
   }
@@ -87,6 +94,10 @@ class RowReader {
     return InvalidArgument(name_, " line ", line_, ": column ", kColumns[col], " = '", fields_[col],
                            "' does not parse");
   }
+  absl::Status OutOfRange(int col, double lo, double hi) const {
+    return InvalidArgument(name_, " line ", line_, ": column ", kColumns[col], " = ", fields_[col],
+                           " is outside [", lo, ", ", hi, "]");
+  }
   const std::vector<std::string>& fields_;
   const std::string& name_;
   int line_;
@@ -94,11 +105,13 @@ class RowReader {
 
 absl::Status ParseRow(const RowReader& r, EpisodeStep* s) {
   NGF_RETURN_IF_ERROR(r.Int(3, &s->step));
-  NGF_RETURN_IF_ERROR(r.Int(4, &s->view));
+  NGF_RETURN_IF_ERROR(r.Int(4, &s->view, -1));
   NGF_RETURN_IF_ERROR(r.Int(5, &s->views));
   NGF_RETURN_IF_ERROR(r.Int(6, &s->candidates));
-  NGF_RETURN_IF_ERROR(r.Double(7, &s->gain));
-  for (int k = 0; k < 3; ++k) NGF_RETURN_IF_ERROR(r.Double(8 + k, &s->camera_W[k]));
+  NGF_RETURN_IF_ERROR(r.Number(7, &s->gain, -kMaxGain, kMaxGain, /*nan_ok=*/true));
+  for (int k = 0; k < 3; ++k) {
+    NGF_RETURN_IF_ERROR(r.Number(8 + k, &s->camera_W[k], -kMaxCoordinate_m, kMaxCoordinate_m));
+  }
   NGF_RETURN_IF_ERROR(r.Percent(11, &s->score.graspnet.ap));
   NGF_RETURN_IF_ERROR(r.Percent(12, &s->score.graspnet.ap_08));
   NGF_RETURN_IF_ERROR(r.Percent(13, &s->score.graspnet.ap_04));
@@ -108,12 +121,12 @@ absl::Status ParseRow(const RowReader& r, EpisodeStep* s) {
   NGF_RETURN_IF_ERROR(r.Int(17, &s->score.grasps));
   NGF_RETURN_IF_ERROR(r.Int(18, &s->good_grasps));
   int stop = 0;
-  NGF_RETURN_IF_ERROR(r.Int(19, &stop));
+  NGF_RETURN_IF_ERROR(r.Int(19, &stop, 0, 1));
   s->stop_hint = stop != 0;
-  NGF_RETURN_IF_ERROR(r.Double(20, &s->plan_ms));
-  NGF_RETURN_IF_ERROR(r.Double(21, &s->observe_ms));
-  NGF_RETURN_IF_ERROR(r.Double(22, &s->detect_ms));
-  return r.Double(23, &s->eval_ms);
+  NGF_RETURN_IF_ERROR(r.Number(20, &s->plan_ms, 0, kMaxTime_ms));
+  NGF_RETURN_IF_ERROR(r.Number(21, &s->observe_ms, 0, kMaxTime_ms));
+  NGF_RETURN_IF_ERROR(r.Number(22, &s->detect_ms, 0, kMaxTime_ms));
+  return r.Number(23, &s->eval_ms, 0, kMaxTime_ms);
 }
 
 }  // namespace
@@ -147,7 +160,7 @@ absl::StatusOr<std::vector<EpisodeResult>> ParseEpisodeCsv(const std::string& te
     }
     const RowReader reader(fields, name, line);
     int scene_id = 0;
-    NGF_RETURN_IF_ERROR(reader.Int(0, &scene_id));
+    NGF_RETURN_IF_ERROR(reader.Int(0, &scene_id, 0, 9999));
     const std::string& policy = fields[2];
     if (fields[1].empty() || policy.empty()) {
       return InvalidArgument(name, " line ", line, ": empty split or policy");

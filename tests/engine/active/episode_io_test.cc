@@ -71,6 +71,14 @@ TEST(EpisodeIoTest, BadCsvNamesTheLineAndColumn) {
   bad_value.replace(at, 9, "fifty");
   EXPECT_THAT(ParseEpisodeCsv(bad_value, "f.csv").status().message(),
               HasSubstr("line 2: column ap = 'fifty'"));
+  std::string over = good;
+  over.replace(over.find("50.000000"), 9, "150.0");
+  EXPECT_THAT(ParseEpisodeCsv(over, "f.csv").status().message(),
+              HasSubstr("line 2: column ap = 150.0 is outside [0, 100]"));
+  std::string nan_time = good;
+  nan_time.replace(nan_time.rfind("2.000000"), 8, "nan");
+  EXPECT_THAT(ParseEpisodeCsv(nan_time, "f.csv").status().message(),
+              HasSubstr("line 3: column eval_ms = nan is outside"));
   std::string short_row = good.substr(0, good.rfind(','));
   EXPECT_THAT(ParseEpisodeCsv(short_row, "f.csv").status().message(),
               HasSubstr("line 3: 23 columns, expected 24"));

@@ -30,7 +30,9 @@ std::string EpisodeCsvHeader();
 std::string FormatEpisodeCsv(const EpisodeResult& result);
 // Episodes from CSV text (header first; rows of several episodes are grouped by scene and
 // policy in order of appearance). InvalidArgument naming `name`, the line and the column for a
-// wrong header, a short row, or a value that does not parse.
+// wrong header, a short row, a value that does not parse, or one out of its range (percentages
+// in [0, 100], times in [0, 1e9] ms, counts ≥ 0, view ≥ −1, coordinates within ±1 km, scene in
+// [0, 9999], stop 0/1; "nan" only for the gain).
 absl::StatusOr<std::vector<EpisodeResult>> ParseEpisodeCsv(const std::string& text,
                                                            const std::string& name);
 
