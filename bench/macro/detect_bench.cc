@@ -115,8 +115,7 @@ absl::Status TimeDetection(std::ostream& out, const std::string& what, const Det
 // --graspness for the quality benchmark.
 absl::StatusOr<std::shared_ptr<const graspness::GraspnessModel>> QualityModel(const BenchOptions& o,
                                                                               const SimScene& s) {
-  auto it = o.extra.find("graspness");
-  const std::string kind = it == o.extra.end() ? "onnx" : it->second;
+  const std::string kind = StringFlag(o, "graspness", "onnx");
   if (kind == "gt") return std::make_shared<sim::GroundTruthGraspnessModel>(s.truth);
   if (kind == "geometric") {
     NGF_ASSIGN_OR_RETURN(std::shared_ptr<const graspness::GraspnessModel> m,
@@ -133,8 +132,7 @@ absl::StatusOr<std::shared_ptr<const graspness::GraspnessModel>> QualityModel(co
 }
 
 absl::StatusOr<std::vector<int>> ScenesFlag(const BenchOptions& o) {
-  auto it = o.extra.find("scenes");
-  return ParseTestScenes(it == o.extra.end() ? "100-104,130-134,160-164" : it->second, "scenes");
+  return ParseTestScenes(StringFlag(o, "scenes", "100-104,130-134,160-164"), "scenes");
 }
 
 // Sums of scores per (split, row name), averaged at the end.
@@ -144,15 +142,6 @@ struct ScoreTable {
     rows[{split, row}].push_back(s);
   }
 };
-
-// The contact model of the scores: --contacts mesh (default) | graspnet.
-absl::StatusOr<eval::ContactModel> ContactsFlag(const BenchOptions& o) {
-  auto it = o.extra.find("contacts");
-  if (it == o.extra.end()) return eval::ContactModel::kMesh;
-  auto c = eval::ParseContactModel(it->second);
-  if (!c.ok()) return Annotate(c.status(), "--contacts");
-  return *c;
-}
 
 absl::Status ScoreAndPrint(std::ostream& out, ScoreTable& table, const std::string& split,
                            int scene_id, const std::string& row, const eval::EvalScene& truth,
@@ -274,8 +263,7 @@ absl::Status RunDetectQualityBench(const BenchOptions& options, std::ostream& ou
   const std::vector<int> checkpoints =
       options.quick ? std::vector<int>{1, 3} : std::vector<int>{1, 11, 64};
   NGF_ASSIGN_OR_RETURN(auto library, sim::ObjectLibrary::Load(options.objects_dir));
-  auto it = options.extra.find("graspness");
-  const std::string model = it == options.extra.end() ? "onnx" : it->second;
+  const std::string model = StringFlag(options, "graspness", "onnx");
   ScoreTable table;
   for (int id : ids) {
     NGF_RETURN_IF_ERROR(QualityScene(out, options, library, id, checkpoints, table));

@@ -45,19 +45,15 @@
 namespace ngf::bench {
 namespace {
 
-std::string Flag(const BenchOptions& o, const std::string& key, const std::string& fallback) {
-  auto it = o.extra.find(key);
-  return it == o.extra.end() ? fallback : it->second;
-}
-
 absl::StatusOr<std::vector<int>> RunScenes(const BenchOptions& o) {
   if (o.quick) return std::vector<int>{100};
   std::vector<int> ids;
   if (o.extra.count("scenes")) {
-    NGF_ASSIGN_OR_RETURN(ids, ParseTestScenes(Flag(o, "scenes", ""), "scenes"));
+    NGF_ASSIGN_OR_RETURN(ids, ParseTestScenes(StringFlag(o, "scenes", ""), "scenes"));
   } else {
     NGF_ASSIGN_OR_RETURN(const int per_split, NumberFlag<int>(o, "per-split", 10, 1, 30));
-    for (absl::string_view split : absl::StrSplit(Flag(o, "splits", "seen,similar,novel"), ',')) {
+    for (absl::string_view split :
+         absl::StrSplit(StringFlag(o, "splits", "seen,similar,novel"), ',')) {
       int first = 0;
       if (split == "seen") {
         first = 100;
@@ -84,7 +80,7 @@ absl::StatusOr<std::vector<active::EpisodePolicy>> RunPolicies(const BenchOption
   }
   if (!o.extra.count("policies")) return active::AllEpisodePolicies();
   std::vector<active::EpisodePolicy> out;
-  for (absl::string_view name : absl::StrSplit(Flag(o, "policies", ""), ',')) {
+  for (absl::string_view name : absl::StrSplit(StringFlag(o, "policies", ""), ',')) {
     auto p = active::ParseEpisodePolicy(std::string(name));
     if (!p.ok()) return Annotate(p.status(), "--policies");
     out.push_back(*p);
@@ -104,7 +100,7 @@ absl::StatusOr<active::EpisodeConfig> RunConfig(const BenchOptions& o) {
   c.detection.seeds.threshold = static_cast<float>(threshold);
   c.plan.detection = c.detection;
   if (o.extra.count("gain")) {
-    auto form = planning::ParseGainForm(Flag(o, "gain", ""));
+    auto form = planning::ParseGainForm(StringFlag(o, "gain", ""));
     if (!form.ok()) return Annotate(form.status(), "--gain");
     c.plan.gain_form = *form;
   }
@@ -113,7 +109,7 @@ absl::StatusOr<active::EpisodeConfig> RunConfig(const BenchOptions& o) {
       NumberFlag<double>(o, "gain-threshold", c.plan.graspness_threshold, 0.0, 0.99));
   c.plan.graspness_threshold = static_cast<float>(gain_threshold);
   if (o.extra.count("plan-render")) {
-    auto render = scene::ParsePlanRender(Flag(o, "plan-render", ""));
+    auto render = scene::ParsePlanRender(StringFlag(o, "plan-render", ""));
     if (!render.ok()) return Annotate(render.status(), "--plan-render");
     c.plan.render = *render;
   }
@@ -121,11 +117,7 @@ absl::StatusOr<active::EpisodeConfig> RunConfig(const BenchOptions& o) {
                        NumberFlag<int>(o, "model-upsample", c.plan.model_upsample, 1, 8));
   NGF_ASSIGN_OR_RETURN(c.plan.downsample,
                        NumberFlag<int>(o, "plan-downsample", c.plan.downsample, 1, 32));
-  if (o.extra.count("contacts")) {
-    auto contacts = eval::ParseContactModel(Flag(o, "contacts", ""));
-    if (!contacts.ok()) return Annotate(contacts.status(), "--contacts");
-    c.contacts = *contacts;
-  }
+  NGF_ASSIGN_OR_RETURN(c.contacts, ContactsFlag(o));
   NGF_RETURN_IF_ERROR(c.Validate());
   return c;
 }
@@ -203,17 +195,17 @@ absl::Status RunScene(int id, const std::vector<active::EpisodePolicy>& policies
 }  // namespace
 
 absl::Status RunEpisodesBench(const BenchOptions& options, std::ostream& out) {
-  const std::string dir = Flag(options, "out", "episodes_out");
+  const std::string dir = StringFlag(options, "out", "episodes_out");
   if (options.extra.count("merge")) return Report(dir, out);
   NGF_ASSIGN_OR_RETURN(const std::vector<int> scenes, RunScenes(options));
   NGF_ASSIGN_OR_RETURN(const std::vector<active::EpisodePolicy> policies, RunPolicies(options));
   NGF_ASSIGN_OR_RETURN(const active::EpisodeConfig config, RunConfig(options));
   active::Shard shard;
   if (options.extra.count("shard")) {
-    NGF_ASSIGN_OR_RETURN(shard, active::ParseShard(Flag(options, "shard", "")));
+    NGF_ASSIGN_OR_RETURN(shard, active::ParseShard(StringFlag(options, "shard", "")));
   }
   NGF_ASSIGN_OR_RETURN(const int jobs, NumberFlag<int>(options, "jobs", 1, 1, 64));
-  NGF_RETURN_IF_ERROR(active::CheckOrWriteRunKey(dir, RunKey(config)));
+  NGF_RETURN_IF_ERROR(Annotate(active::CheckOrWriteRunKey(dir, RunKey(config)), "--out"));
   std::vector<int> mine;
   for (size_t j = 0; j < scenes.size(); ++j) {
     if (shard.Has(static_cast<int>(j))) mine.push_back(scenes[j]);

@@ -29,6 +29,18 @@ std::vector<Isa> IsasToCompare(const BenchOptions& options) {
   return isas;
 }
 
+std::string StringFlag(const BenchOptions& o, const std::string& key, const std::string& fallback) {
+  auto it = o.extra.find(key);
+  return it == o.extra.end() ? fallback : it->second;
+}
+
+absl::StatusOr<eval::ContactModel> ContactsFlag(const BenchOptions& o) {
+  auto c = eval::ParseContactModel(StringFlag(o, "contacts", "mesh"));
+  if (!c.ok())
+    return absl::InvalidArgumentError(absl::StrCat("--contacts: ", c.status().message()));
+  return *c;
+}
+
 absl::StatusOr<std::vector<int>> ParseTestScenes(const std::string& spec, const std::string& flag) {
   std::vector<int> ids;
   for (absl::string_view part : absl::StrSplit(spec, ',')) {

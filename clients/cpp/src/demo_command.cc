@@ -14,28 +14,12 @@
 #include "ngf/cli/map_setup.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
-#include "ngf/graspness/geometric_model.h"
-#include "ngf/graspness/onnx_model.h"
 #include "ngf/io/file.h"
 #include "ngf/io/image_io.h"
 #include "ngf/io/ply.h"
 
 namespace ngf::cli {
 namespace {
-
-absl::StatusOr<std::shared_ptr<const graspness::GraspnessModel>> DemoModel(const Args& args) {
-  const std::string kind = args.GetString("graspness", "onnx");
-  if (kind == "onnx") {
-    NGF_ASSIGN_OR_RETURN(
-        auto m, graspness::OnnxGraspnessModel::Load(graspness::DefaultGraspnessModelPath()));
-    return std::shared_ptr<const graspness::GraspnessModel>(std::move(m));
-  }
-  if (kind == "geometric") {
-    NGF_ASSIGN_OR_RETURN(auto m, graspness::GeometricGraspnessModel::Create());
-    return std::shared_ptr<const graspness::GraspnessModel>(std::move(m));
-  }
-  return InvalidArgument("--graspness must be onnx or geometric, got '", kind, "'");
-}
 
 void PrintStep(const active::EpisodeStep& s) {
   const std::string chosen = s.step == 0  ? absl::StrFormat("start view %3d", s.view)
@@ -55,9 +39,7 @@ void PrintStep(const active::EpisodeStep& s) {
 absl::Status WriteSensorFrames(const std::string& out, const active::EpisodeWorld& world,
                                const active::EpisodeConfig& config,
                                const active::EpisodeResult& episode) {
-  sim::SensorConfig sc = config.sensor;
-  sc.seed = config.seed;
-  const sim::RgbdSensor sensor(sc);
+  const sim::RgbdSensor sensor(active::EpisodeSensorConfig(config));
   for (const active::EpisodeStep& s : episode.steps) {
     if (s.view < 0) continue;
     NGF_ASSIGN_OR_RETURN(
@@ -80,7 +62,7 @@ absl::Status RunDemo(const Args& args) {
   NGF_ASSIGN_OR_RETURN(
       const active::EpisodePolicy policy,
       active::ParseEpisodePolicy(args.GetString("policy", "graspness_inconsistency")));
-  NGF_ASSIGN_OR_RETURN(const auto model, DemoModel(args));
+  NGF_ASSIGN_OR_RETURN(const auto model, GraspnessModelFromArgs(args));
   active::EpisodeConfig config;
   config.steps = static_cast<int>(steps);
   config.seed = static_cast<uint64_t>(seed);
@@ -145,6 +127,7 @@ int RunDemoCommand(int argc, char** argv) {
                                                    {"steps", IntFlag(0, 255)},
                                                    {"policy", StringFlag()},
                                                    {"graspness", StringFlag()},
+                                                   {"graspness-model", StringFlag()},
                                                    {"sensor-seed", IntFlag(0, 1 << 30)},
                                                    {"save", BoolFlag()}});
   absl::Status st = parsed.status();

@@ -54,6 +54,12 @@ absl::Status EpisodeConfig::Validate() const {
   return scene.Validate();
 }
 
+sim::SensorConfig EpisodeSensorConfig(const EpisodeConfig& config) {
+  sim::SensorConfig s = config.sensor;
+  s.seed = config.seed;
+  return s;
+}
+
 absl::StatusOr<EpisodeWorld> EpisodeWorld::Create(
     std::shared_ptr<sim::ObjectLibrary> library, int scene_id,
     std::shared_ptr<const graspness::GraspnessModel> model, eval::ContactModel contacts) {
@@ -81,7 +87,7 @@ namespace {
 class EpisodeRun {
  public:
   EpisodeRun(const EpisodeWorld& world, const EpisodeConfig& config)
-      : world_(world), config_(config), sensor_(SensorFor(config)) {}
+      : world_(world), config_(config), sensor_(EpisodeSensorConfig(config)) {}
 
   absl::Status Start() {
     NGF_ASSIGN_OR_RETURN(scene_, scene::Scene::Create(config_.scene, world_.model));
@@ -146,12 +152,6 @@ class EpisodeRun {
   std::unique_ptr<scene::Scene> TakeScene() { return std::move(scene_); }
 
  private:
-  static sim::SensorConfig SensorFor(const EpisodeConfig& config) {
-    sim::SensorConfig s = config.sensor;
-    s.seed = config.seed;
-    return s;
-  }
-
   const EpisodeWorld& world_;
   const EpisodeConfig& config_;
   const sim::RgbdSensor sensor_;

@@ -18,11 +18,13 @@ namespace {
 
 // Position of a policy in the tables: AllEpisodePolicies order, unknown names after.
 int PolicyRank(const std::string& name) {
-  const std::vector<EpisodePolicy> all = AllEpisodePolicies();
-  for (size_t i = 0; i < all.size(); ++i) {
-    if (all[i].name() == name) return static_cast<int>(i);
-  }
-  return static_cast<int>(all.size());
+  static const std::vector<std::string> kNames = [] {
+    std::vector<std::string> names;
+    for (const EpisodePolicy& p : AllEpisodePolicies()) names.push_back(p.name());
+    return names;
+  }();
+  const auto it = std::find(kNames.begin(), kNames.end(), name);
+  return static_cast<int>(it - kNames.begin());
 }
 
 bool PolicyLess(const std::string& a, const std::string& b) {

@@ -178,14 +178,14 @@ absl::StatusOr<double> Scene::RenderedViewGain(const CameraIntrinsics& Kd, const
                                                ScoredCandidate* s) const {
   Timer t_render;
   mapping::RenderedView view;
+  mapping::NearSurfaceOptions ns;
+  ns.band = options.band_samples;
+  ns.front_samples = options.front_samples;
   if (options.policy == PlanPolicy::kGraspnessInconsistency) {
     const bool has_mesh = mapper_->surface_guide() != nullptr;
     const PlanRender render = options.render == PlanRender::kNearSurface && !has_mesh
                                   ? PlanRender::kDense
                                   : options.render;
-    mapping::NearSurfaceOptions ns;
-    ns.band = options.band_samples;
-    ns.front_samples = options.front_samples;
     switch (render) {
       case PlanRender::kNearSurface: {
         NGF_ASSIGN_OR_RETURN(view, mapper_->RenderNearSurface(Kd, T_W_C, ns));
@@ -215,9 +215,6 @@ absl::StatusOr<double> Scene::RenderedViewGain(const CameraIntrinsics& Kd, const
                                             options.graspness_threshold);
   }
   // kActiveNerf, kWeightEntropy: statistics of the near-surface render's ray weights.
-  mapping::NearSurfaceOptions ns;
-  ns.band = options.band_samples;
-  ns.front_samples = options.front_samples;
   std::unique_ptr<mapping::ObservationCounter> observed;
   if (options.policy == PlanPolicy::kWeightEntropy) {
     ns.weight_entropy = true;
@@ -319,7 +316,8 @@ absl::StatusOr<PlanResult> Scene::PlanNext(const CameraIntrinsics& K,
 
 absl::Status Scene::ApplyStopRule(const PlanOptions& options, PlanResult* result) const {
   const StopRule& rule = options.stop;
-  if (rule.min_grasps > 0 && mesh() != nullptr && mesh()->num_faces() > 0) {
+  const std::shared_ptr<const TriangleMesh> current = mesh();
+  if (rule.min_grasps > 0 && current != nullptr && current->num_faces() > 0) {
     Timer t;
     NGF_ASSIGN_OR_RETURN(const grasp::GraspGroup grasps, Detect(options.detection));
     result->detect_ms = t.ElapsedMs();

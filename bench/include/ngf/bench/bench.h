@@ -17,6 +17,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "ngf/core/cpu.h"
+#include "ngf/eval/detection_score.h"
 
 namespace ngf::bench {
 
@@ -62,6 +63,11 @@ absl::StatusOr<T> NumberFlag(const BenchOptions& o, const std::string& key, T fa
   }
   return v;
 }
+
+// A string --key=value of the benchmark, or `fallback` when absent.
+std::string StringFlag(const BenchOptions& o, const std::string& key, const std::string& fallback);
+// --contacts mesh (default) | graspnet: the force-closure contact model of the scores.
+absl::StatusOr<eval::ContactModel> ContactsFlag(const BenchOptions& o);
 
 // Test scene ids from "100-104,130,…" (ids or ranges in [100, 189]); InvalidArgument naming
 // --<flag> and the spec otherwise.

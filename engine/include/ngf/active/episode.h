@@ -67,6 +67,9 @@ struct EpisodeConfig {
   absl::Status Validate() const;
 };
 
+// The sensor of an episode: config.sensor with config.seed; frame seed = the view index.
+sim::SensorConfig EpisodeSensorConfig(const EpisodeConfig& config);
+
 // What one observation of the episode gave.
 struct EpisodeStep {
   int step = 0;        // 0 = the start view; all_views: `steps`
