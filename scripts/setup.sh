@@ -13,6 +13,8 @@ PACKAGES=(
   libabsl-dev
   libprotobuf-dev protobuf-compiler
   libgrpc++-dev protobuf-compiler-grpc
+  openssl  # tests: the TLS test makes its own certificate
+  python3-grpcio python3-grpc-tools  # tests: a client generated from the .proto alone
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-dnn-dev
   nlohmann-json3-dev  # the JSON parser (objects.json, configs)
   libtinyxml2-dev     # the XML parser (GraspNet annotations)

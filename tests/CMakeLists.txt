@@ -32,6 +32,15 @@ foreach(dir ${NGF_TEST_DIRS})
   if(rel STREQUAL "clients")  # the CLI's commands, driven in-process
     target_link_libraries(${name}_test PRIVATE ngf_cli_lib)
   endif()
+  if(rel STREQUAL "server")  # ngf-server and its client over loopback
+    target_link_libraries(${name}_test PRIVATE ngf_server ngf_client)
+    target_compile_definitions(${name}_test PRIVATE
+                               NGF_SERVER_BINARY="$<TARGET_FILE:ngf-server>")
+    add_dependencies(${name}_test ngf-server)
+  endif()
+  if(rel STREQUAL "clients/bridges")  # cameras and robots, against loopback fakes
+    target_link_libraries(${name}_test PRIVATE ngf_bridges)
+  endif()
   if(name STREQUAL "engine_core")
     string(REPLACE ";" "," isas "${NGF_KERNEL_ISAS}")
     target_compile_definitions(${name}_test PRIVATE NGF_TEST_KERNEL_ISAS="${isas}")
@@ -73,3 +82,7 @@ foreach(m ${NGF_MODULES})
 endforeach()
 add_test(NAME Layering.EngineModulesIncludeOnlyLowerModules
          COMMAND ${CMAKE_COMMAND} ${layering_args} -P ${CMAKE_SOURCE_DIR}/cmake/check_layering.cmake)
+
+if(TARGET clients_bridges_test AND TARGET ngf_realsense_standin_bridge)
+  target_link_libraries(clients_bridges_test PRIVATE ngf_realsense_standin_bridge)
+endif()

@@ -1,3 +1,5 @@
+add_subdirectory(client)
+
 # The `ngf` command-line tool. Subcommand implementations live in a library so
 # tests can drive them.
 file(GLOB NGF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)

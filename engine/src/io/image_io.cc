@@ -80,7 +80,7 @@ absl::StatusOr<cv::Mat> DecodeUnchanged(std::string_view data, const std::string
 }
 
 // Encodes in memory, then writes atomically (a failed write leaves the old file).
-absl::Status WritePng(const std::string& path, const cv::Mat& m) {
+absl::StatusOr<std::string> EncodePng(const cv::Mat& m, const std::string& path) {
   std::vector<uchar> png;
   bool ok = false;
   try {
@@ -89,8 +89,12 @@ absl::Status WritePng(const std::string& path, const cv::Mat& m) {
     return Internal(path, ": cannot encode PNG: ", e.what());
   }
   if (!ok) return Internal(path, ": cannot encode PNG (OpenCV imencode failed)");
-  return WriteFileAtomic(path,
-                         absl::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+  return std::string(reinterpret_cast<const char*>(png.data()), png.size());
+}
+
+absl::Status WritePng(const std::string& path, const cv::Mat& m) {
+  NGF_ASSIGN_OR_RETURN(const std::string png, EncodePng(m, path));
+  return WriteFileAtomic(path, png);
 }
 
 template <typename T>
@@ -112,15 +116,24 @@ uint16_t DepthToMillimetres(float d) {
 
 }  // namespace
 
-absl::Status WriteDepthPng(const std::string& path, const DepthImage& depth_m) {
-  NGF_RETURN_IF_ERROR(CheckImage(depth_m, 1, path, "depth"));
+cv::Mat DepthMillimetres(const DepthImage& depth_m) {
   cv::Mat m(depth_m.height(), depth_m.width(), CV_16UC1);
   for (int v = 0; v < depth_m.height(); ++v) {
     const float* src = depth_m.row(v);
     uint16_t* dst = m.ptr<uint16_t>(v);
     for (int u = 0; u < depth_m.width(); ++u) dst[u] = DepthToMillimetres(src[u]);
   }
-  return WritePng(path, m);
+  return m;
+}
+
+absl::Status WriteDepthPng(const std::string& path, const DepthImage& depth_m) {
+  NGF_RETURN_IF_ERROR(CheckImage(depth_m, 1, path, "depth"));
+  return WritePng(path, DepthMillimetres(depth_m));
+}
+
+absl::StatusOr<std::string> EncodeDepthPng(const DepthImage& depth_m) {
+  NGF_RETURN_IF_ERROR(CheckImage(depth_m, 1, "depth", "depth"));
+  return EncodePng(DepthMillimetres(depth_m), "depth");
 }
 
 absl::StatusOr<DepthImage> ReadDepthPng(const std::string& path) {
@@ -145,12 +158,21 @@ absl::StatusOr<DepthImage> DecodeDepthPng(std::string_view png, const std::strin
   return depth;
 }
 
-absl::Status WriteColorPng(const std::string& path, const ColorImage& rgb) {
-  NGF_RETURN_IF_ERROR(CheckImage(rgb, 3, path, "colour"));
+cv::Mat Bgr(const ColorImage& rgb) {
   const cv::Mat src(rgb.height(), rgb.width(), CV_8UC3, const_cast<uint8_t*>(rgb.data()));
   cv::Mat bgr;
   cv::cvtColor(src, bgr, cv::COLOR_RGB2BGR);
-  return WritePng(path, bgr);
+  return bgr;
+}
+
+absl::Status WriteColorPng(const std::string& path, const ColorImage& rgb) {
+  NGF_RETURN_IF_ERROR(CheckImage(rgb, 3, path, "colour"));
+  return WritePng(path, Bgr(rgb));
+}
+
+absl::StatusOr<std::string> EncodeColorPng(const ColorImage& rgb) {
+  NGF_RETURN_IF_ERROR(CheckImage(rgb, 3, "colour", "colour"));
+  return EncodePng(Bgr(rgb), "colour");
 }
 
 absl::StatusOr<ColorImage> ReadColorPng(const std::string& path) {

@@ -852,6 +852,14 @@ absl::StatusOr<TriangleMesh> ReadPly(const std::string& path) {
 }
 
 absl::Status WritePly(const std::string& path, const TriangleMesh& mesh, PlyFormat format) {
+  auto bytes = EncodePly(mesh, format, path);
+  if (!bytes.ok()) return bytes.status();
+  return WriteFileAtomic(path, *bytes);
+}
+
+absl::StatusOr<std::string> EncodePly(const TriangleMesh& mesh, PlyFormat format,
+                                      const std::string& name) {
+  const std::string& path = name;
   NGF_RETURN_IF_ERROR(Annotate(mesh.Validate(), path));
   NGF_RETURN_IF_ERROR(CheckScalarNames(mesh, path));
   const size_t n = mesh.vertices.size();
@@ -915,7 +923,7 @@ absl::Status WritePly(const std::string& path, const TriangleMesh& mesh, PlyForm
       out += '\n';
     }
   }
-  return WriteFileAtomic(path, out);
+  return out;
 }
 
 }  // namespace ngf::io

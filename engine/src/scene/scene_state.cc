@@ -198,12 +198,8 @@ absl::StatusOr<std::unique_ptr<Scene>> ReadScene(
 
 }  // namespace
 
-absl::Status Scene::Save(const std::string& path) const {
-  // Straight into a temporary file next to `path`, renamed over it when complete: a crash or a
-  // full disk never leaves a torn file or a stale temporary.
-  NGF_ASSIGN_OR_RETURN(std::unique_ptr<io::AtomicFile> file, io::AtomicFile::Create(path));
-  std::ostream& buf = file->stream();
-  io::BinaryWriter w(buf);
+bool Scene::WriteState(std::ostream& out, absl::Status* field_status) const {
+  io::BinaryWriter w(out);
   w.Bytes(kMagic, sizeof(kMagic));
   w.Pod(kSceneStateVersion);
   VisitConfig(config_, [&w](const char*, const auto& v) { w.Pod(v); });
@@ -214,15 +210,32 @@ absl::Status Scene::Save(const std::string& path) const {
   w.Pod<uint8_t>(rs.has_cached_normal ? 1 : 0);
   w.Pod<uint32_t>(static_cast<uint32_t>(mapper_->keyframes().size()));
   for (const mapping::Keyframe& kf : mapper_->keyframes()) WriteKeyframe(kf, w);
-  absl::Status st = field::SaveFieldState(mapper_->field(), &mapper_->adam(), buf);
-  if (st.ok()) w.Bytes(kEnd, sizeof(kEnd));
-  if (!st.ok() || !w.ok()) {
+  *field_status = field::SaveFieldState(mapper_->field(), &mapper_->adam(), out);
+  if (field_status->ok()) w.Bytes(kEnd, sizeof(kEnd));
+  return field_status->ok() && w.ok();
+}
+
+absl::Status Scene::Save(const std::string& path) const {
+  // Straight into a temporary file next to `path`, renamed over it when complete: a crash or a
+  // full disk never leaves a torn file or a stale temporary.
+  NGF_ASSIGN_OR_RETURN(std::unique_ptr<io::AtomicFile> file, io::AtomicFile::Create(path));
+  absl::Status st;
+  if (!WriteState(file->stream(), &st)) {
     // A failed write (full disk, size limit) is reported with the OS reason; the temporary is
     // removed and the old file kept.
     NGF_RETURN_IF_ERROR(file->WriteStatus());
     return st.ok() ? DataLoss(path, ": writing the scene state failed") : st;
   }
   return file->Commit();
+}
+
+absl::StatusOr<std::string> Scene::Serialize() const {
+  std::ostringstream out(std::ios::binary);
+  absl::Status st;
+  if (!WriteState(out, &st)) {
+    return st.ok() ? DataLoss("serialising the scene state failed") : st;
+  }
+  return std::move(out).str();
 }
 
 absl::StatusOr<std::unique_ptr<Scene>> Scene::Load(

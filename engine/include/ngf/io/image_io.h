@@ -29,10 +29,13 @@ namespace ngf::io {
 absl::Status WriteDepthPng(const std::string& path, const DepthImage& depth_m);
 absl::StatusOr<DepthImage> ReadDepthPng(const std::string& path);
 absl::StatusOr<DepthImage> DecodeDepthPng(std::string_view png, const std::string& name);
+// The PNG bytes WriteDepthPng writes (compression level 1).
+absl::StatusOr<std::string> EncodeDepthPng(const DepthImage& depth_m);
 
 absl::Status WriteColorPng(const std::string& path, const ColorImage& rgb);
 absl::StatusOr<ColorImage> ReadColorPng(const std::string& path);
 absl::StatusOr<ColorImage> DecodeColorPng(std::string_view png, const std::string& name);
+absl::StatusOr<std::string> EncodeColorPng(const ColorImage& rgb);
 
 absl::Status WriteLabelPng(const std::string& path, const LabelImage& labels);
 absl::StatusOr<LabelImage> ReadLabelPng(const std::string& path);

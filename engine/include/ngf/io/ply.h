@@ -45,6 +45,10 @@ absl::StatusOr<TriangleMesh> ReadPly(const std::string& path);
 absl::StatusOr<TriangleMesh> ParsePly(std::string_view data, const std::string& name);
 absl::Status WritePly(const std::string& path, const TriangleMesh& mesh,
                       PlyFormat format = PlyFormat::kBinaryLittleEndian);
+// The bytes WritePly writes (e.g. for a client); `name` stands for the file in errors.
+absl::StatusOr<std::string> EncodePly(const TriangleMesh& mesh,
+                                      PlyFormat format = PlyFormat::kBinaryLittleEndian,
+                                      const std::string& name = "mesh");
 
 }  // namespace ngf::io
 

@@ -27,6 +27,7 @@
 #define NGF_SCENE_SCENE_H_
 
 #include <cstdint>
+#include <iosfwd>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -244,6 +245,9 @@ class Scene {
   // Writes the whole state to a versioned binary file (scene_state.h); the
   // mesh is not stored, Load re-extracts it (deterministic).
   absl::Status Save(const std::string& path) const;
+  // The bytes Save would write (what Parse reads back): a snapshot in memory, e.g. taken
+  // under a reader lock and written to disk after it is released.
+  absl::StatusOr<std::string> Serialize() const;
   // Reads a file written by Save. The model is not stored (only its name, which
   // must match model->name() when both exist). Errors name the file and what
   // was wrong; nothing is returned on error.
@@ -280,6 +284,9 @@ class Scene {
                                           const PlanOptions& options, ScoredCandidate* s) const;
   // PlanNext's stop hint (StopRule) on the scored result.
   absl::Status ApplyStopRule(const PlanOptions& options, PlanResult* result) const;
+  // Save's format onto `out`; false on a failed write (*field_status says why when the field
+  // state failed).
+  bool WriteState(std::ostream& out, absl::Status* field_status) const;
   // Mesh refresh from the current field, then the Embree build and the swap.
   absl::Status ExtractAndSwapMesh(mapping::FieldMeshStats* mesh_stats, double* embree_ms);
 
