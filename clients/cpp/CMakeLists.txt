@@ -1,4 +1,5 @@
 add_subdirectory(client)
+add_subdirectory(bridges)
 
 # The `ngf` command-line tool. Subcommand implementations live in a library so
 # tests can drive them.
