@@ -86,3 +86,16 @@ add_test(NAME Layering.EngineModulesIncludeOnlyLowerModules
 if(TARGET clients_bridges_test AND TARGET ngf_realsense_standin_bridge)
   target_link_libraries(clients_bridges_test PRIVATE ngf_realsense_standin_bridge)
 endif()
+
+# A client generated from proto/ngf/v1/ngf.proto alone, in Python (python3-grpcio; the script
+# generates its stubs at run time and re-runs itself under /usr/bin/python3 if the python3 found
+# here lacks grpcio; 77 = skipped: no grpcio / protobuf / code generator).
+if(TARGET ngf-server)
+  find_program(NGF_PYTHON3_EXECUTABLE NAMES python3)
+  if(NGF_PYTHON3_EXECUTABLE)
+    add_test(NAME PythonClient.CreateObservePlanDetect
+             COMMAND ${NGF_PYTHON3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/server/python_client_test.py
+                     --server $<TARGET_FILE:ngf-server> --proto-dir ${CMAKE_SOURCE_DIR}/proto)
+    set_tests_properties(PythonClient.CreateObservePlanDetect PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  endif()
+endif()
