@@ -38,6 +38,9 @@ foreach(dir ${NGF_TEST_DIRS})
                                NGF_SERVER_BINARY="$<TARGET_FILE:ngf-server>")
     add_dependencies(${name}_test ngf-server)
   endif()
+  if(rel STREQUAL "clients/active_grasp")  # the loop against a real server and fake devices
+    target_link_libraries(${name}_test PRIVATE ngf_active_grasp ngf_server)
+  endif()
   if(rel STREQUAL "clients/bridges")  # cameras and robots, against loopback fakes
     target_link_libraries(${name}_test PRIVATE ngf_bridges)
   endif()

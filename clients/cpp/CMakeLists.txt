@@ -1,5 +1,6 @@
 add_subdirectory(client)
 add_subdirectory(bridges)
+add_subdirectory(active_grasp)
 
 # The `ngf` command-line tool. Subcommand implementations live in a library so
 # tests can drive them.
@@ -7,7 +8,7 @@ file(GLOB NGF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc
 list(FILTER NGF_CLI_SOURCES EXCLUDE REGEX ".*/main\\.cc$")
 add_library(ngf_cli_lib STATIC ${NGF_CLI_SOURCES})
 target_include_directories(ngf_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ngf_cli_lib PUBLIC ngf_engine PRIVATE TBB::tbb)
+target_link_libraries(ngf_cli_lib PUBLIC ngf_engine ngf_server ngf_active_grasp PRIVATE TBB::tbb)
 if(TARGET ngf_bench_lib)
   target_link_libraries(ngf_cli_lib PUBLIC ngf_bench_lib)
 endif()

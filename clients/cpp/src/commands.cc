@@ -28,6 +28,10 @@ void PrintUsage() {
          "  detect            map views and detect 6-DoF grasps (.npy + gripper PLY)\n"
          "  eval              score a grasp .npy against a scene (GraspNet AP protocol)\n"
          "  plan              score candidate next views of a saved scene (next best view)\n"
+         "  serve             the gRPC server (ngf-server; --help lists its flags)\n"
+         "  scene <verb>      the server's calls: list, create, observe, plan, detect, export,\n"
+         "                    save, load, delete, stats, health (--server HOST:PORT)\n"
+         "  active-grasp      camera + robot + server: observe, plan, move, ..., grasp\n"
          "  bench <name>      macro benchmarks (ngf bench --help lists them)\n"
          "  --version         version, CPU and the kernel ISA in use\n\n"
          "Every command takes --help. NGF_ISA=generic|avx2|avx512 (environment) forces the\n"
@@ -86,6 +90,9 @@ int Dispatch(int argc, char** argv) {
   if (cmd == "detect") return RunDetectCommand(argc, argv);
   if (cmd == "eval") return RunEvalCommand(argc, argv);
   if (cmd == "plan") return RunPlanCommand(argc, argv);
+  if (cmd == "serve") return RunServeCommand(argc, argv);
+  if (cmd == "scene") return RunSceneCommand(argc, argv);
+  if (cmd == "active-grasp") return RunActiveGraspCommand(argc, argv);
   std::cerr << "ngf: unknown command '" << cmd << "'\n";
   PrintUsage();
   return 2;

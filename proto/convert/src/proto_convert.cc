@@ -1,5 +1,6 @@
 #include "ngf/api/proto_convert.h"
 
+#include <Eigen/SVD>
 #include <cmath>
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
@@ -295,6 +296,26 @@ void ToProto(const grasp::Grasp& g, v1::Grasp* out) {
   }
   for (int i = 0; i < 3; ++i) out->add_translation(static_cast<float>(g.t(i)));
   out->set_object_id(g.object_id);
+}
+
+absl::StatusOr<grasp::Grasp> FromProto(const v1::Grasp& g, absl::string_view field) {
+  if (g.rotation_size() != 9 || g.translation_size() != 3) {
+    return Bad(field, "needs 9 rotation and 3 translation values, got ", g.rotation_size(), " and ",
+               g.translation_size());
+  }
+  grasp::Grasp out;
+  for (int i = 0; i < 9; ++i) out.R(i / 3, i % 3) = g.rotation(i);
+  for (int i = 0; i < 3; ++i) out.t(i) = g.translation(i);
+  if (!out.R.allFinite() || !out.t.allFinite()) return Bad(field, "non-finite pose");
+  Eigen::JacobiSVD<Mat3d> svd(out.R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  out.R = svd.matrixU() * svd.matrixV().transpose();
+  if (out.R.determinant() < 0) return Bad(field, "reflected rotation");
+  out.score = g.score();
+  out.width = g.width();
+  out.height = g.height();
+  out.depth = g.depth();
+  out.object_id = g.object_id();
+  return out;
 }
 
 absl::Status ValidateSceneId(absl::string_view id, absl::string_view field) {

@@ -23,15 +23,18 @@ std::string ResolveObjectsDir(const Args& args);
 int FailCommand(std::string_view command, const absl::Status& st);
 
 // Subcommands (one file each under clients/cpp/src/).
-int RunSimCommand(int argc, char** argv);      // ngf sim scene|render|export-graspnet
-int RunBenchCommand(int argc, char** argv);    // ngf bench <name>
-int RunDemoCommand(int argc, char** argv);     // ngf demo
-int RunLabelsCommand(int argc, char** argv);   // ngf labels
-int RunDatasetCommand(int argc, char** argv);  // ngf dataset
-int RunDetectCommand(int argc, char** argv);   // ngf detect
-int RunMapCommand(int argc, char** argv);      // ngf map
-int RunEvalCommand(int argc, char** argv);     // ngf eval
-int RunPlanCommand(int argc, char** argv);     // ngf plan
+int RunSimCommand(int argc, char** argv);          // ngf sim scene|render|export-graspnet
+int RunBenchCommand(int argc, char** argv);        // ngf bench <name>
+int RunDemoCommand(int argc, char** argv);         // ngf demo
+int RunLabelsCommand(int argc, char** argv);       // ngf labels
+int RunDatasetCommand(int argc, char** argv);      // ngf dataset
+int RunDetectCommand(int argc, char** argv);       // ngf detect
+int RunMapCommand(int argc, char** argv);          // ngf map
+int RunEvalCommand(int argc, char** argv);         // ngf eval
+int RunPlanCommand(int argc, char** argv);         // ngf plan
+int RunServeCommand(int argc, char** argv);        // ngf serve (= ngf-server)
+int RunSceneCommand(int argc, char** argv);        // ngf scene <verb> --server ADDR
+int RunActiveGraspCommand(int argc, char** argv);  // ngf active-grasp
 
 }  // namespace ngf::cli
 

@@ -59,6 +59,9 @@ void ToProto(const ColorImage& rgb, v1::ColorImage* out);      // COLOR_RAW_RGB8
 void ToProto(const FloatImage& image, v1::FloatImage* out);
 
 void ToProto(const grasp::Grasp& g, v1::Grasp* out);
+// 9 rotation and 3 translation values, all finite; the rotation re-orthonormalised (float32 on
+// the wire) and refused when reflected.
+absl::StatusOr<grasp::Grasp> FromProto(const v1::Grasp& g, absl::string_view field);
 
 // OK for 1–64 characters of [A-Za-z0-9_.-] not starting with '.': ids become file names in
 // the state directory, so nothing else passes.
