@@ -3,7 +3,8 @@
 file(GLOB NGF_MACRO_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/macro/*.cc)
 add_library(ngf_bench_lib STATIC ${NGF_MACRO_BENCH_SOURCES})
 target_include_directories(ngf_bench_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ngf_bench_lib PUBLIC ngf_engine PRIVATE ngf_reference TBB::tbb)
+target_link_libraries(ngf_bench_lib PUBLIC ngf_engine PRIVATE ngf_reference ngf_server ngf_client
+                      TBB::tbb)
 
 if(NGF_BUILD_BENCH)
   file(GLOB NGF_MICRO_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/micro/*_benchmark.cc)

@@ -29,11 +29,12 @@ ngf_fuzzer(graspnet LIBS ngf_io)
 ngf_fuzzer(scene_state LIBS ngf_scene)
 ngf_fuzzer(label_cache LIBS ngf_grasp)
 ngf_fuzzer(episode_csv LIBS ngf_active)
+ngf_fuzzer(request LIBS ngf_proto_convert)
 ngf_fuzzer(flags SOURCES ${CMAKE_SOURCE_DIR}/clients/cpp/src/args.cc LIBS ngf_core)
 target_include_directories(flags_fuzzer PRIVATE ${CMAKE_SOURCE_DIR}/clients/cpp/include)
 
 add_executable(ngf_fuzz_seeds make_seeds.cc)
-target_link_libraries(ngf_fuzz_seeds PRIVATE ngf_fuzz_util ngf_engine)
+target_link_libraries(ngf_fuzz_seeds PRIVATE ngf_fuzz_util ngf_engine ngf_proto_convert)
 
 get_property(fuzzers GLOBAL PROPERTY NGF_FUZZERS)
 add_custom_target(ngf_fuzzers DEPENDS ngf_fuzz_seeds)

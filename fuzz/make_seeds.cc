@@ -12,6 +12,7 @@
 
 #include "fuzz_util.h"
 #include "ngf/active/episode_io.h"
+#include "ngf/api/proto_convert.h"
 #include "ngf/core/checksum.h"
 #include "ngf/geometry/mesh_ops.h"
 #include "ngf/geometry/sdf_from_mesh.h"
@@ -265,6 +266,56 @@ void FlagSeeds(Seeds& s) {
 
 }  // namespace
 
+// request_fuzzer: a byte choosing the message, then its encoding.
+void RequestSeeds(Seeds& s) {
+  RgbdFrame f;
+  f.intrinsics.width = 8;
+  f.intrinsics.height = 6;
+  f.intrinsics.fx = f.intrinsics.fy = 10;
+  f.intrinsics.cx = 4;
+  f.intrinsics.cy = 3;
+  f.T_W_C = SE3::Translation(Vec3d(0, 0, 0.4));
+  f.depth_m = DepthImage(8, 6, 1, 0.4f);
+  f.rgb = ColorImage(8, 6, 3, 100);
+  v1::ObserveRequest req;
+  req.set_scene_id("s");
+  api::ToProto(f.intrinsics, req.mutable_intrinsics());
+  api::ToProto(f.T_W_C, req.mutable_t_w_c());
+  v1::DepthImage* d = req.mutable_depth();
+  d->set_width(8);
+  d->set_height(6);
+  d->set_encoding(v1::DEPTH_RAW_Z16);
+  d->set_data(std::string(8 * 6 * 2, '\x90'));
+  api::ToProto(f.rgb, req.mutable_color());
+  s.Add("request", std::string(1, '\0') + req.SerializeAsString());
+  auto png = io::EncodeDepthPng(f.depth_m);
+  Check(png.status());
+  d->set_encoding(v1::DEPTH_PNG16);
+  d->set_data(*png);
+  s.Add("request", std::string(1, '\0') + req.SerializeAsString());
+  v1::CreateSceneRequest create;
+  create.set_scene_id("table-1");
+  create.mutable_bounds()->set_max_x(0.5);
+  create.mutable_bounds()->set_max_y(0.5);
+  create.mutable_bounds()->set_max_z(0.3);
+  api::ToProto(f.intrinsics, create.mutable_intrinsics());
+  s.Add("request", std::string(1, '\1') + create.SerializeAsString());
+  v1::Transform t;
+  api::ToProto(f.T_W_C, &t);
+  s.Add("request", std::string(1, '\2') + t.SerializeAsString());
+  grasp::Grasp g;
+  g.score = 0.5;
+  g.width = 0.05;
+  v1::Grasp pg;
+  api::ToProto(g, &pg);
+  s.Add("request", std::string(1, '\3') + pg.SerializeAsString());
+  // A minimal JPEG header (SOI, SOF0 32x24) for the frame-size scan.
+  const unsigned char jpeg[] = {0xFF, 0xD8, 0xFF, 0xC0, 0x00, 0x0B, 0x08, 0x00, 0x18,
+                                0x00, 0x20, 0x01, 0x01, 0x11, 0x00, 0xFF, 0xD9};
+  s.Add("request",
+        std::string(1, '\4') + std::string(reinterpret_cast<const char*>(jpeg), sizeof(jpeg)));
+}
+
 int main(int argc, char** argv) {
   if (argc != 2) {
     std::fprintf(stderr, "usage: ngf_fuzz_seeds <out folder>\n");
@@ -281,6 +332,7 @@ int main(int argc, char** argv) {
   SceneStateSeeds(s);
   LabelCacheSeeds(s);
   FlagSeeds(s);
+  RequestSeeds(s);
   fs::remove_all(fuzz::ScratchDir());
   return 0;
 }

@@ -4,7 +4,7 @@
 # an out-of-memory stops the script with the reproducer under build-fuzz/artifacts/<target>/.
 #
 # Usage: scripts/fuzz.sh [seconds per target, default 60] [target ...]
-#   targets: ply obj sdf npy json xml png graspnet scene_state label_cache episode_csv flags
+#   targets: ply obj sdf npy json xml png graspnet scene_state label_cache episode_csv request flags
 #            (default: all)
 #   NGF_FUZZ_JOBS=N runs N targets at once (default: the number of cores).
 # The corpus grows in build-fuzz/corpus/<target>/ and is kept between runs (seeds are rewritten
@@ -14,7 +14,7 @@ cd "$(dirname "$0")/.."
 
 seconds="${1:-60}"
 shift || true
-all_targets=(ply obj sdf npy json xml png graspnet scene_state label_cache episode_csv flags)
+all_targets=(ply obj sdf npy json xml png graspnet scene_state label_cache episode_csv request flags)
 targets=("$@")
 if [[ ${#targets[@]} -eq 0 ]]; then targets=("${all_targets[@]}"); fi
 for t in "${targets[@]}"; do

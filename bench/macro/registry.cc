@@ -136,6 +136,12 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        RunPlanBench,
        {"repeats", "candidates", "band", "front"},
        {}},
+      {"server",
+       "ngf-server on loopback: PlanNext / Observe over gRPC vs in-process, N scenes x M "
+       "clients (p50 / p99, calls/s), --soak S",
+       RunServerBench,
+       {"scenes", "clients", "rounds", "repeats", "candidates", "soak"},
+       {}},
       {"episodes",
        "active grasp episodes per split and policy (Table 1, Fig. 4, Table 3); resumable, "
        "--shard K/N, --merge",

@@ -111,6 +111,7 @@ absl::Status RunDetectBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunDetectQualityBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunEpisodesBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out);
+absl::Status RunServerBench(const BenchOptions& options, std::ostream& out);
 
 }  // namespace ngf::bench
 
