@@ -30,7 +30,7 @@ foreach(dir ${NGF_TEST_DIRS})
   add_executable(${name}_test ${srcs})
   target_link_libraries(${name}_test PRIVATE ngf_testing ngf_engine GTest::gtest_main TBB::tbb)
   if(rel STREQUAL "clients")  # the CLI's commands, driven in-process
-    target_link_libraries(${name}_test PRIVATE ngf_cli_lib)
+    target_link_libraries(${name}_test PRIVATE ngf_cli_lib GTest::gmock)
   endif()
   if(rel STREQUAL "server")  # ngf-server and its client over loopback
     target_link_libraries(${name}_test PRIVATE ngf_server ngf_client)

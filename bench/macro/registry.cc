@@ -140,7 +140,7 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        "ngf-server on loopback: PlanNext / Observe over gRPC vs in-process, N scenes x M "
        "clients (p50 / p99, calls/s), --soak S",
        RunServerBench,
-       {"scenes", "clients", "rounds", "repeats", "candidates", "soak"},
+       {"scenes", "clients", "rounds", "repeats", "candidates", "soak", "state-dir"},
        {}},
       {"episodes",
        "active grasp episodes per split and policy (Table 1, Fig. 4, Table 3); resumable, "

@@ -6,6 +6,8 @@
 //     1280x720 RGB-D frame (4.6 MB raw: over gRPC's default 4 MiB receive limit).
 //  2. Load: --scenes N scenes × --clients M concurrent clients, each looping Observe and
 //     PlanNext on its scene: p50 / p99 latency per call and calls per second.
+//  --state-dir DIR: the server snapshots every scene there after each Observe (off the RPC path)
+//     and the run reports the snapshots' count, time and size.
 //  3. --soak S (≤ 600 s): the load loop for S seconds, scenes recycled every 6 views so memory
 //     stays bounded; reports errors and the process's resident memory growth.
 #include <atomic>
@@ -51,6 +53,7 @@ absl::StatusOr<Fixture> SetUp(const BenchOptions& options, int views) {
   c.address = "127.0.0.1:0";
   c.log_requests = false;
   c.workers = 2;
+  c.state_dir = StringFlag(options, "state-dir", "");
   NGF_ASSIGN_OR_RETURN(f.server, server::NgfServer::Start(c));
   client::ClientOptions o;
   o.address = absl::StrCat("127.0.0.1:", f.server->port());
@@ -253,6 +256,20 @@ absl::Status RunServerBench(const BenchOptions& options, std::ostream& out) {
   if (soak == 0) NGF_RETURN_IF_ERROR(RpcOverhead(f, repeats, candidates, out));
   NGF_RETURN_IF_ERROR(Load(f, scenes, clients, rounds, soak, candidates, out));
   NGF_ASSIGN_OR_RETURN(const v1::ServerStats stats, f.client->GetServerStats());
+  if (stats.snapshots() > 0) {
+    out << absl::StrFormat(
+        "  snapshots: %llu written, mean %.1f ms, last %.1f MB (%.1f ms under the reader lock), "
+        "%llu errors\n",
+        static_cast<unsigned long long>(stats.snapshots()), stats.snapshot_mean_ms(),
+        stats.snapshot_last_bytes() / 1e6, stats.snapshot_last_serialize_ms(),
+        static_cast<unsigned long long>(stats.snapshot_errors()));
+    PrintResult(out, "server_snapshots",
+                {{"written", std::to_string(stats.snapshots())},
+                 {"mean_ms", Fixed(stats.snapshot_mean_ms(), 1)},
+                 {"last_mb", Fixed(stats.snapshot_last_bytes() / 1e6, 1)},
+                 {"last_locked_ms", Fixed(stats.snapshot_last_serialize_ms(), 1)},
+                 {"errors", std::to_string(stats.snapshot_errors())}});
+  }
   for (const v1::RpcStats& m : stats.rpcs()) {
     out << absl::StrFormat("  server: %-14s %5llu calls %3llu errors p50 %8.1f ms p99 %8.1f ms\n",
                            m.method(), static_cast<unsigned long long>(m.calls()),

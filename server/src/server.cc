@@ -101,7 +101,7 @@ absl::StatusOr<std::unique_ptr<NgfServer>> NgfServer::Start(const ServerConfig& 
   s.registry = std::make_unique<SceneRegistry>(config.max_scenes);
   NGF_RETURN_IF_ERROR(LoadModels(s));
   if (!config.state_dir.empty()) {
-    NGF_ASSIGN_OR_RETURN(s.store, StateStore::Open(config.state_dir));
+    NGF_ASSIGN_OR_RETURN(s.store, StateStore::Open(config.state_dir, config.log_requests));
     impl->restored = RestoreScenes(s);
   }
   s.pool = std::make_unique<WorkPool>(config.workers);

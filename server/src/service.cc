@@ -218,6 +218,7 @@ void NgfService::FillServerStats(v1::ServerStats* rep) const {
     rep->set_snapshot_mean_ms(st.written ? st.total_ms / st.written : 0);
     rep->set_snapshot_last_bytes(st.last_bytes);
     rep->set_snapshot_errors(st.errors);
+    rep->set_snapshot_last_serialize_ms(st.last_serialize_ms);
   }
   rep->set_uptime_s(MsSince(s_->started) / 1e3);
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <iostream>
 
 #include "absl/strings/str_cat.h"
 #include "ngf/api/proto_convert.h"
@@ -24,12 +25,12 @@ namespace fs = std::filesystem;
 constexpr char kStateSuffix[] = ".ngfscene";
 constexpr char kMetaSuffix[] = ".meta.json";
 
-absl::StatusOr<std::unique_ptr<StateStore>> StateStore::Open(const std::string& dir) {
+absl::StatusOr<std::unique_ptr<StateStore>> StateStore::Open(const std::string& dir, bool log) {
   NGF_RETURN_IF_ERROR(io::EnsureDirectory(dir));
-  return std::unique_ptr<StateStore>(new StateStore(dir));
+  return std::unique_ptr<StateStore>(new StateStore(dir, log));
 }
 
-StateStore::StateStore(std::string dir) : dir_(std::move(dir)) {
+StateStore::StateStore(std::string dir, bool log) : dir_(std::move(dir)), log_(log) {
   writer_ = std::thread([this] { WriterLoop(); });
 }
 
@@ -151,6 +152,12 @@ absl::Status StateStore::SaveNow(SceneEntry& entry) {
     return st;
   }
   entry.saved_views = views;
+  if (log_) {
+    std::cerr << absl::StrCat("{\"event\":\"snapshot\",\"scene\":\"", entry.id,
+                              "\",\"views\":", views, ",\"bytes\":", bytes.size(),
+                              ",\"serialize_ms\":", static_cast<int64_t>(serialize_ms),
+                              ",\"total_ms\":", static_cast<int64_t>(ms), "}\n");
+  }
   ++stats_.written;
   stats_.total_ms += ms;
   stats_.last_ms = ms;

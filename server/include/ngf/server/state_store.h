@@ -49,8 +49,9 @@ struct SceneMeta {
 
 class StateStore {
  public:
-  // Creates `dir` when missing. Errors name the folder.
-  static absl::StatusOr<std::unique_ptr<StateStore>> Open(const std::string& dir);
+  // Creates `dir` when missing. Errors name the folder. `log`: one JSON line per snapshot on
+  // stderr (scene, views, bytes, serialise and total ms).
+  static absl::StatusOr<std::unique_ptr<StateStore>> Open(const std::string& dir, bool log = false);
   ~StateStore();  // flushes, then stops the writer thread
 
   const std::string& dir() const { return dir_; }
@@ -73,10 +74,11 @@ class StateStore {
   SnapshotStats stats() const;
 
  private:
-  explicit StateStore(std::string dir);
+  StateStore(std::string dir, bool log);
   void WriterLoop();
 
   const std::string dir_;
+  const bool log_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::deque<std::shared_ptr<SceneEntry>> pending_;
