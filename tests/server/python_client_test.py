@@ -354,6 +354,16 @@ def run(args, pb, pb_grpc, server):
         unknown_observe.scene_id = "no-such-scene"
         expect_error(lambda: stub.Observe(unknown_observe, timeout=RPC_TIMEOUT_S),
                      grpc.StatusCode.NOT_FOUND, None, "Observe of an unknown scene")
+
+        # Server reflection lists the service (a generic call: the reflection protos are not
+        # shipped; ServerReflectionRequest{list_services: ""} is field 7, an empty string).
+        reflect = channel.stream_stream(
+            "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
+            request_serializer=lambda b: b, response_deserializer=lambda b: b)
+        replies = list(reflect(iter([b"\x3a\x00"]), timeout=RPC_TIMEOUT_S))
+        check(len(replies) == 1 and b"ngf.v1.Ngf" in replies[0],
+              f"reflection did not list ngf.v1.Ngf: {replies!r}")
+        print("reflection lists ngf.v1.Ngf")
         server.check_alive()
     finally:
         channel.close()
