@@ -166,11 +166,31 @@ absl::Status NgfService::DoPlanNext(grpc::CallbackServerContext* ctx,
   std::shared_lock<std::shared_timed_mutex> lock(entry->mu, std::defer_lock);
   NGF_RETURN_IF_ERROR(LockForCall(ctx, lock, entry->id));
   rep->set_queue_ms(MsSince(start));
-  if (req.options().budget_ms() > 0 && MsSince(start) > req.options().budget_ms()) {
-    return absl::DeadlineExceededError(absl::StrCat(
-        "plan_next.options.budget_ms: ", req.options().budget_ms(), " ms passed waiting"));
-  }
-  NGF_ASSIGN_OR_RETURN(const scene::PlanResult r, entry->scene->PlanNext(K, candidates, options));
+  // The budget and the deadline: stop before a candidate that would end past either (judged by
+  // the slowest candidate so far); cancellation stops at once.
+  using SteadyClock = std::chrono::steady_clock;
+  const auto budget_end =
+      req.options().budget_ms() > 0
+          ? start + std::chrono::microseconds(static_cast<int64_t>(req.options().budget_ms() * 1e3))
+          : SteadyClock::time_point::max();
+  const auto deadline = ctx->deadline();
+  auto last = SteadyClock::now();
+  SteadyClock::duration slowest{0};
+  bool cancelled = false;
+  scene::PlanOptions timed = options;
+  timed.interrupt = [&](int scored) {
+    if (ctx->IsCancelled()) return cancelled = true;
+    const auto now = SteadyClock::now();
+    if (scored > 0) slowest = std::max(slowest, now - last);
+    last = now;
+    if (scored == 0) return false;
+    const auto slowest_us = std::chrono::duration_cast<std::chrono::microseconds>(slowest);
+    return (budget_end - now) < slowest || std::chrono::system_clock::now() + slowest_us > deadline;
+  };
+  NGF_ASSIGN_OR_RETURN(const scene::PlanResult r, entry->scene->PlanNext(K, candidates, timed));
+  if (cancelled) return absl::CancelledError("plan_next: cancelled by the client");
+  rep->set_interrupted(r.interrupted);
+  rep->set_scored(static_cast<uint32_t>(r.scored));
   for (const scene::ScoredCandidate& c : r.candidates) {
     v1::ScoredCandidate* out = rep->add_candidates();
     ToProto(c.view.T_W_C, out->mutable_t_w_c());

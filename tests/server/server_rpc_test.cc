@@ -236,7 +236,7 @@ TEST_F(ServerTest, ManyClientsAndScenesAtOnceWithObserveRacingPlanNext) {
 
 TEST_F(ServerTest, DeadlineWhileTheSceneIsBusyChangesNothing) {
   v1::CreateSceneRequest req = SmallScene("busy");
-  req.mutable_options()->set_iterations(3000);  // the second Observe holds the lock for a while
+  req.mutable_options()->set_iterations(1500);  // the second Observe holds the lock for a while
   ASSERT_TRUE(client_->CreateScene(req).ok());
   ASSERT_TRUE(client_->ObserveFrame("busy", Frame(0)).ok());
   std::thread writer([&] { EXPECT_TRUE(client_->ObserveFrame("busy", Frame(1)).ok()); });
@@ -255,6 +255,30 @@ TEST_F(ServerTest, DeadlineWhileTheSceneIsBusyChangesNothing) {
   auto info = client_->GetScene("busy");
   ASSERT_TRUE(info.ok());
   EXPECT_EQ(info->num_views(), 2u);
+}
+
+TEST_F(ServerTest, BudgetEndsPlanNextEarlyWithTheBestSoFar) {
+  v1::CreateSceneRequest req = SmallScene("budget");
+  ToProto(Frame(0).intrinsics, req.mutable_intrinsics());
+  ASSERT_TRUE(client_->CreateScene(req).ok());
+  ASSERT_TRUE(client_->ObserveFrame("budget", Frame(0)).ok());
+  v1::PlanNextRequest plan;
+  plan.set_scene_id("budget");
+  for (int k = 1; k < 9; ++k) ToProto(SphereView(k), plan.mutable_list()->add_t_w_c());
+  auto full = client_->PlanNext(plan);
+  ASSERT_TRUE(full.ok()) << full.status();
+  EXPECT_FALSE(full->interrupted());
+  EXPECT_EQ(full->scored(), 8u);
+  plan.mutable_options()->set_budget_ms(0.001);  // passes during the first candidate
+  auto part = client_->PlanNext(plan);
+  ASSERT_TRUE(part.ok()) << part.status();
+  EXPECT_TRUE(part->interrupted());
+  EXPECT_EQ(part->scored(), 1u);
+  ASSERT_EQ(part->candidates_size(), 8);
+  EXPECT_TRUE(part->candidates(0).has_gain());
+  EXPECT_EQ(part->candidates(0).gain(), full->candidates(0).gain());
+  for (int i = 1; i < 8; ++i) EXPECT_FALSE(part->candidates(i).has_gain());
+  EXPECT_EQ(part->choice(), 0);
 }
 
 TEST_F(ServerTest, ShutdownRefusesNewCallsAndTheClientRetriesUntilARestart) {

@@ -283,6 +283,15 @@ absl::StatusOr<PlanResult> Scene::PlanNext(const CameraIntrinsics& K,
   for (const planning::CandidateView& c : candidates) {
     ScoredCandidate s;
     s.view = c;
+    if (!result.interrupted && options.interrupt && options.interrupt(result.scored)) {
+      result.interrupted = true;
+    }
+    if (result.interrupted) {
+      s.gain = std::numeric_limits<double>::quiet_NaN();
+      result.candidates.push_back(std::move(s));
+      continue;
+    }
+    ++result.scored;
     Timer t_score;
     switch (options.policy) {
       case PlanPolicy::kRandom:
@@ -309,7 +318,10 @@ absl::StatusOr<PlanResult> Scene::PlanNext(const CameraIntrinsics& K,
     result.candidates.push_back(std::move(s));
   }
   result.choice = Choose(result.candidates);
-  NGF_RETURN_IF_ERROR(ApplyStopRule(options, &result));
+  if (!result.interrupted && options.interrupt && options.interrupt(result.scored)) {
+    result.interrupted = true;
+  }
+  if (!result.interrupted) NGF_RETURN_IF_ERROR(ApplyStopRule(options, &result));
   result.total_ms = total.ElapsedMs();
   return result;
 }

@@ -175,6 +175,40 @@ TEST_F(PlanNextTest, ZeroOneAndManyCandidatesAndRandomIsSeeded) {
   EXPECT_EQ(d->choice, e->choice);
 }
 
+// PlanOptions::interrupt ends the plan early: the scored prefix equals the full plan's, the rest
+// has no gain, the choice is the best of the prefix, and the stop rule is skipped.
+TEST_F(PlanNextTest, InterruptKeepsTheScoredPrefix) {
+  std::vector<planning::CandidateView> many;
+  for (int k = 0; k < 6; ++k) many.push_back({ViewAt(k), k});
+  PlanOptions o;
+  o.stop.min_grasps = 1;
+  auto full = scene_->PlanNext(K(), many, o);
+  ASSERT_TRUE(full.ok()) << full.status();
+  EXPECT_FALSE(full->interrupted);
+  EXPECT_EQ(full->scored, 6);
+  EXPECT_GE(full->good_grasps, 0);
+  std::vector<int> asked;
+  o.interrupt = [&](int scored) {
+    asked.push_back(scored);
+    return scored >= 2;
+  };
+  auto part = scene_->PlanNext(K(), many, o);
+  ASSERT_TRUE(part.ok()) << part.status();
+  EXPECT_TRUE(part->interrupted);
+  EXPECT_EQ(part->scored, 2);
+  EXPECT_EQ(asked, (std::vector<int>{0, 1, 2}));
+  ASSERT_EQ(part->candidates.size(), 6u);
+  for (int i = 0; i < 6; ++i) {
+    if (i < 2) {
+      EXPECT_EQ(part->candidates[i].gain, full->candidates[i].gain);
+    } else {
+      EXPECT_TRUE(std::isnan(part->candidates[i].gain));
+    }
+  }
+  EXPECT_EQ(part->choice, full->candidates[0].gain >= full->candidates[1].gain ? 0 : 1);
+  EXPECT_EQ(part->good_grasps, -1);  // no detection ran
+}
+
 // The released code's mesh-free dense render ranks like the fast one and picks the same view;
 // it is slower. With the mesh unculled, so that it covers every surface of the field the dense
 // render sees (a culled mesh leaves out what no keyframe saw, where the dense render still

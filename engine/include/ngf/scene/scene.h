@@ -27,6 +27,7 @@
 #define NGF_SCENE_SCENE_H_
 
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <memory>
 #include <mutex>
@@ -166,6 +167,11 @@ struct PlanOptions {
   int affordance_points = 200;         // kAffordance (ACE-NBV: 200 target points)
   grasp::DetectionConfig detection;    // kAffordance's seeds and the stop rule's Detect
   StopRule stop;
+  // Asked before each candidate with the number scored so far (and once before the stop rule's
+  // detection): true ends the plan early. The candidates not scored keep a NaN gain, the
+  // choice is the best of those scored, the stop rule does not run and PlanResult::interrupted
+  // is set. Null = never. A server passes its call's deadline, budget and cancellation here.
+  std::function<bool(int scored)> interrupt;
   absl::Status Validate() const;
 };
 
@@ -186,6 +192,8 @@ struct PlanResult {
   bool stop = false;
   int good_grasps = -1;
   std::string stop_reason;  // "" when stop is false
+  bool interrupted = false;  // PlanOptions::interrupt ended the plan early
+  int scored = 0;            // candidates scored (all of them unless interrupted)
   // Per stage: the policy's once-per-plan state (close_loop's grid, affordance's detector),
   // the candidates' renders and models, the stop rule's detection, and the whole call.
   double prepare_ms = 0, render_ms = 0, model_ms = 0, detect_ms = 0, total_ms = 0;
