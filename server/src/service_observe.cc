@@ -6,11 +6,6 @@
 
 namespace ngf::server {
 
-using api::DecodeObserve;
-using api::FrameLimits;
-using api::FromProto;
-using api::ToProto;
-using api::ValidateSceneId;
 namespace {
 
 // Bytes a keyframe of `frame` adds to a scene (depth, colour, graspness target, bookkeeping):

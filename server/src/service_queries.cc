@@ -12,11 +12,6 @@
 
 namespace ngf::server {
 
-using api::DecodeObserve;
-using api::FrameLimits;
-using api::FromProto;
-using api::ToProto;
-using api::ValidateSceneId;
 namespace {
 
 constexpr int kMaxCandidates = 4096;

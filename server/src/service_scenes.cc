@@ -9,11 +9,6 @@
 
 namespace ngf::server {
 
-using api::DecodeObserve;
-using api::FrameLimits;
-using api::FromProto;
-using api::ToProto;
-using api::ValidateSceneId;
 namespace {
 
 absl::StatusOr<scene::SceneConfig> SceneConfigFrom(const v1::CreateSceneRequest& req) {

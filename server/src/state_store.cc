@@ -14,10 +14,7 @@
 
 namespace ngf::server {
 
-using api::DecodeObserve;
-using api::FrameLimits;
 using api::FromProto;
-using api::ToProto;
 using api::ValidateSceneId;
 
 namespace fs = std::filesystem;
