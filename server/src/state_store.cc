@@ -129,13 +129,14 @@ absl::Status StateStore::SaveNow(SceneEntry& entry) {
   int64_t views = 0;
   double serialize_ms = 0;
   {
-    std::shared_lock<std::shared_timed_mutex> lock(entry.mu);
+    std::shared_lock<std::shared_timed_mutex> lock(entry.mu);  // waits for a running Observe
     if (entry.deleted) return absl::OkStatus();
+    Timer locked;
     auto s = entry.scene->Serialize();
     if (!s.ok()) return s.status();
     bytes = *std::move(s);
     views = entry.scene->num_views();
-    serialize_ms = timer.ElapsedMs();
+    serialize_ms = locked.ElapsedMs();
   }
   absl::Status st = io::WriteFileAtomic(StatePath(entry.id), bytes);
   // DeleteScene marks the entry, then removes the files: checked after the write, a scene

@@ -229,13 +229,40 @@ absl::Status Scene::Save(const std::string& path) const {
   return file->Commit();
 }
 
+namespace {
+
+// An output stream buffer appending to a std::string reserved up front (an ostringstream
+// would regrow and copy a 100 MB state several times).
+class StringSink : public std::streambuf {
+ public:
+  explicit StringSink(std::string* out) : out_(out) {}
+
+ protected:
+  std::streamsize xsputn(const char* s, std::streamsize n) override {
+    out_->append(s, static_cast<size_t>(n));
+    return n;
+  }
+  int_type overflow(int_type c) override {
+    if (c != traits_type::eof()) out_->push_back(static_cast<char>(c));
+    return traits_type::not_eof(c);
+  }
+
+ private:
+  std::string* out_;
+};
+
+}  // namespace
+
 absl::StatusOr<std::string> Scene::Serialize() const {
-  std::ostringstream out(std::ios::binary);
+  std::string bytes;
+  bytes.reserve(static_cast<size_t>(memory().total()) + (1 << 20));
+  StringSink sink(&bytes);
+  std::ostream out(&sink);
   absl::Status st;
   if (!WriteState(out, &st)) {
     return st.ok() ? DataLoss("serialising the scene state failed") : st;
   }
-  return std::move(out).str();
+  return bytes;
 }
 
 absl::StatusOr<std::unique_ptr<Scene>> Scene::Load(

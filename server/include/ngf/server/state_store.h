@@ -36,7 +36,7 @@ namespace ngf::server {
 
 struct SnapshotStats {
   uint64_t written = 0, errors = 0;
-  double total_ms = 0, last_ms = 0;  // serialise + write
+  double total_ms = 0, last_ms = 0;  // waiting for the scene, serialising, writing
   double last_serialize_ms = 0;      // under the scene's reader lock
   uint64_t last_bytes = 0;
   std::string last_error;
