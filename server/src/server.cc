@@ -65,6 +65,8 @@ int RestoreScenes(ServiceState& s) {
       NGF_ASSIGN_OR_RETURN(auto entry, s.registry->Add(id, std::move(sc), meta.intrinsics));
       entry->saved_views = views;
       entry->memory_bytes = bytes;
+      std::shared_lock<std::shared_timed_mutex> lock(entry->mu);
+      RefreshInfo(*entry);
       return absl::OkStatus();
     }();
     if (st.ok()) {

@@ -152,16 +152,14 @@ grpc::ServerUnaryReactor* NgfService::RenderView(grpc::CallbackServerContext* ct
 grpc::ServerUnaryReactor* NgfService::GetScene(grpc::CallbackServerContext* ctx,
                                                const v1::GetSceneRequest* req, v1::SceneInfo* rep) {
   return Run(ctx, "GetScene", req, rep, false,
-             [this](auto* c, const auto& r, auto* o) { return DoGetScene(c, r.scene_id(), o); });
+             [this](auto*, const auto& r, auto* o) { return DoGetScene(r.scene_id(), o); });
 }
 
 grpc::ServerUnaryReactor* NgfService::ListScenes(grpc::CallbackServerContext* ctx,
                                                  const v1::ListScenesRequest* req,
                                                  v1::ListScenesReply* rep) {
-  return Run(ctx, "ListScenes", req, rep, false, [this](auto* c, const auto&, auto* o) {
-    for (const auto& e : s_->registry->List()) {
-      NGF_RETURN_IF_ERROR(DoGetScene(c, e->id, o->add_scenes()));
-    }
+  return Run(ctx, "ListScenes", req, rep, false, [this](auto*, const auto&, auto* o) {
+    for (const auto& e : s_->registry->List()) *o->add_scenes() = CachedInfo(*e);
     return absl::OkStatus();
   });
 }

@@ -113,8 +113,7 @@ class NgfService final : public v1::Ngf::CallbackService {
                             v1::ExportMeshReply* rep);
   absl::Status DoRenderView(grpc::CallbackServerContext* ctx, const v1::RenderViewRequest& req,
                             v1::RenderViewReply* rep);
-  absl::Status DoGetScene(grpc::CallbackServerContext* ctx, const std::string& id,
-                          v1::SceneInfo* rep);
+  absl::Status DoGetScene(const std::string& id, v1::SceneInfo* rep);
   absl::Status DoDeleteScene(const v1::DeleteSceneRequest& req);
   absl::Status DoSaveScene(grpc::CallbackServerContext* ctx, const v1::SaveSceneRequest& req,
                            v1::SaveSceneReply* rep);
@@ -126,6 +125,11 @@ class NgfService final : public v1::Ngf::CallbackService {
 
 // SceneInfo of an entry; the caller holds the entry's lock (shared or exclusive).
 void FillSceneInfo(const SceneEntry& e, v1::SceneInfo* info);
+// Recomputes the entry's cached info (SceneEntry::info) and returns it; the caller holds the
+// entry's lock (shared or exclusive), after every change of the scene.
+v1::SceneInfo RefreshInfo(SceneEntry& e);
+// The cached info with the current saved_views (no scene lock needed).
+v1::SceneInfo CachedInfo(SceneEntry& e);
 // The model of a graspness source (null for NONE); FAILED_PRECONDITION when the ONNX model
 // could not be loaded.
 absl::StatusOr<std::shared_ptr<const graspness::GraspnessModel>> ModelFor(

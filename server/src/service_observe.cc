@@ -36,7 +36,7 @@ absl::Status NgfService::DoObserve(grpc::CallbackServerContext* ctx, const v1::O
   }
   NGF_ASSIGN_OR_RETURN(const scene::SceneObserveStats st, entry->scene->Observe(frame));
   entry->memory_bytes = entry->scene->memory().total();
-  FillSceneInfo(*entry, rep->mutable_scene());
+  *rep->mutable_scene() = RefreshInfo(*entry);
   lock.unlock();
   v1::ObserveTimings* t = rep->mutable_timings();
   t->set_graspness_ms(st.graspness_ms);

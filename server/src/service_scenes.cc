@@ -95,6 +95,24 @@ void FillSceneInfo(const SceneEntry& e, v1::SceneInfo* info) {
   info->set_saved_views(e.saved_views.load());
 }
 
+v1::SceneInfo RefreshInfo(SceneEntry& e) {
+  v1::SceneInfo info;
+  FillSceneInfo(e, &info);
+  std::lock_guard<std::mutex> lock(e.info_mu);
+  e.info = info;
+  return info;
+}
+
+v1::SceneInfo CachedInfo(SceneEntry& e) {
+  v1::SceneInfo info;
+  {
+    std::lock_guard<std::mutex> lock(e.info_mu);
+    info = e.info;
+  }
+  info.set_saved_views(e.saved_views.load());
+  return info;
+}
+
 absl::Status NgfService::DoCreateScene(const v1::CreateSceneRequest& req, v1::SceneInfo* rep) {
   if (!req.scene_id().empty()) {
     NGF_RETURN_IF_ERROR(ValidateSceneId(req.scene_id(), "create_scene.scene_id"));
@@ -122,16 +140,13 @@ absl::Status NgfService::DoCreateScene(const v1::CreateSceneRequest& req, v1::Sc
     s_->store->Request(entry);
   }
   std::shared_lock<std::shared_timed_mutex> lock(entry->mu);
-  FillSceneInfo(*entry, rep);
+  *rep = RefreshInfo(*entry);
   return absl::OkStatus();
 }
 
-absl::Status NgfService::DoGetScene(grpc::CallbackServerContext* ctx, const std::string& id,
-                                    v1::SceneInfo* rep) {
+absl::Status NgfService::DoGetScene(const std::string& id, v1::SceneInfo* rep) {
   NGF_ASSIGN_OR_RETURN(auto entry, s_->registry->Get(id));
-  std::shared_lock<std::shared_timed_mutex> lock(entry->mu, std::defer_lock);
-  NGF_RETURN_IF_ERROR(LockForCall(ctx, lock, id));
-  FillSceneInfo(*entry, rep);
+  *rep = CachedInfo(*entry);
   return absl::OkStatus();
 }
 
@@ -151,8 +166,8 @@ absl::Status NgfService::DoSaveScene(grpc::CallbackServerContext* ctx,
           "save_scene: the server has no --state-dir; ask for return_data instead");
     }
     NGF_RETURN_IF_ERROR(CallAlive(ctx, "before saving"));
-    NGF_RETURN_IF_ERROR(s_->store->SaveNow(*entry));
-    rep->set_bytes(s_->store->stats().last_bytes);
+    NGF_ASSIGN_OR_RETURN(const uint64_t bytes, s_->store->SaveNow(*entry));
+    rep->set_bytes(bytes);
   } else {
     std::shared_lock<std::shared_timed_mutex> lock(entry->mu, std::defer_lock);
     NGF_RETURN_IF_ERROR(LockForCall(ctx, lock, entry->id));
@@ -217,7 +232,7 @@ absl::Status NgfService::DoLoadScene(const v1::LoadSceneRequest& req, v1::SceneI
     s_->store->Request(entry);
   }
   std::shared_lock<std::shared_timed_mutex> lock(entry->mu);
-  FillSceneInfo(*entry, rep);
+  *rep = RefreshInfo(*entry);
   return absl::OkStatus();
 }
 

@@ -123,14 +123,15 @@ void StateStore::Request(std::shared_ptr<SceneEntry> entry) {
   cv_.notify_all();
 }
 
-absl::Status StateStore::SaveNow(SceneEntry& entry) {
+absl::StatusOr<uint64_t> StateStore::SaveNow(SceneEntry& entry) {
+  std::lock_guard<std::mutex> save(entry.save_mu);
   Timer timer;
   std::string bytes;
   int64_t views = 0;
   double serialize_ms = 0;
   {
     std::shared_lock<std::shared_timed_mutex> lock(entry.mu);  // waits for a running Observe
-    if (entry.deleted) return absl::OkStatus();
+    if (entry.deleted) return uint64_t{0};
     Timer locked;
     auto s = entry.scene->Serialize();
     if (!s.ok()) return s.status();
@@ -161,7 +162,7 @@ absl::Status StateStore::SaveNow(SceneEntry& entry) {
   stats_.last_ms = ms;
   stats_.last_serialize_ms = serialize_ms;
   stats_.last_bytes = bytes.size();
-  return absl::OkStatus();
+  return static_cast<uint64_t>(bytes.size());
 }
 
 void StateStore::WriterLoop() {
@@ -173,7 +174,7 @@ void StateStore::WriterLoop() {
     pending_.pop_front();
     ++busy_;
     lock.unlock();
-    (void)SaveNow(*entry);  // errors are counted in stats_
+    (void)SaveNow(*entry).status();  // errors are counted in stats_
     lock.lock();
     --busy_;
     cv_.notify_all();

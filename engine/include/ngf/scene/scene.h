@@ -191,7 +191,7 @@ struct PlanResult {
   // detection ran).
   bool stop = false;
   int good_grasps = -1;
-  std::string stop_reason;  // "" when stop is false
+  std::string stop_reason;   // "" when stop is false
   bool interrupted = false;  // PlanOptions::interrupt ended the plan early
   int scored = 0;            // candidates scored (all of them unless interrupted)
   // Per stage: the policy's once-per-plan state (close_loop's grid, affordance's detector),

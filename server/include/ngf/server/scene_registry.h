@@ -2,11 +2,11 @@
 //
 // Locking (the consistency a reader gets): every scene has a reader/writer lock. Observe and
 // LoadScene's replacement hold it exclusively; PlanNext, Detect, RenderView, ExportMesh,
-// GetScene and the state snapshot hold it shared. A reader therefore sees the field, the
-// keyframes and the mesh of one and the same Observe — never a field trained past the mesh it
-// casts rays on — and concurrent readers of one scene run in parallel. Calls on different
-// scenes never wait for each other. The registry's own mutex guards only the id → entry map;
-// an entry stays alive while a call holds it, even if the scene is deleted meanwhile.
+// the state snapshot hold it shared; GetScene and ListScenes read the entry's cached info. A reader
+// therefore sees the field, the keyframes and the mesh of one and the same Observe — never a field
+// trained past the mesh it casts rays on — and concurrent readers of one scene run in parallel.
+// Calls on different scenes never wait for each other. The registry's own mutex guards only the id
+// → entry map; an entry stays alive while a call holds it, even if the scene is deleted meanwhile.
 //
 // Thread safety: all methods may be called from any thread.
 #ifndef NGF_SERVER_SCENE_REGISTRY_H_
@@ -25,6 +25,7 @@
 #include "absl/status/statusor.h"
 #include "ngf/core/intrinsics.h"
 #include "ngf/scene/scene.h"
+#include "ngf/v1/ngf.pb.h"
 
 namespace ngf::server {
 
@@ -36,6 +37,11 @@ struct SceneEntry {
   std::atomic<bool> deleted{false};
   std::atomic<int64_t> saved_views{-1};  // num_views of the last snapshot on disk (−1: none)
   std::atomic<int64_t> memory_bytes{0};  // scene->memory().total() after the last change
+  // The scene's info as of its last change, so GetScene and ListScenes answer without waiting
+  // for a running Observe (saved_views is filled in when read).
+  std::mutex info_mu;
+  std::mutex save_mu;  // held by a snapshot or SaveScene from serialising to the rename
+  v1::SceneInfo info;  // guarded by info_mu
 };
 
 class SceneRegistry {

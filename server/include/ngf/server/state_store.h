@@ -69,7 +69,9 @@ class StateStore {
   // Snapshots `entry` soon (see above).
   void Request(std::shared_ptr<SceneEntry> entry);
   // Serialises `entry` now under its reader lock and writes it; the caller must not hold it.
-  absl::Status SaveNow(SceneEntry& entry);
+  // Saves of one scene run one at a time (SceneEntry::save_mu), so the file and saved_views
+  // only move forward. Returns the bytes written (0 for a deleted scene).
+  absl::StatusOr<uint64_t> SaveNow(SceneEntry& entry);
   void Flush();
   SnapshotStats stats() const;
 
