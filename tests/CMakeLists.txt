@@ -93,7 +93,7 @@ endif()
 # A client generated from proto/ngf/v1/ngf.proto alone, in Python (python3-grpcio; the script
 # generates its stubs at run time and re-runs itself under /usr/bin/python3 if the python3 found
 # here lacks grpcio; 77 = skipped: no grpcio / protobuf / code generator).
-if(TARGET ngf-server)
+if(TARGET ngf-server AND (NOT NGF_TEST_FOLDERS OR "server" IN_LIST NGF_TEST_FOLDERS))
   find_program(NGF_PYTHON3_EXECUTABLE NAMES python3)
   if(NGF_PYTHON3_EXECUTABLE)
     add_test(NAME PythonClient.CreateObservePlanDetect
