@@ -63,14 +63,6 @@ FlagSpecs ActiveGraspFlags() {
                       {"graspness", StringFlag()}}});
 }
 
-// The simulated rig: the base 0.55 m in front of the table centre, the camera 5 cm off the TCP.
-bridges::RigConfig SimRig() {
-  bridges::RigConfig rig;
-  rig.T_W_B = SE3::Translation(Vec3d(0, -0.55, 0));
-  rig.T_E_C = SE3::Translation(Vec3d(0, 0.05, 0));
-  return rig;
-}
-
 absl::StatusOr<SE3> PoseFromJson(const nlohmann::json& j, const std::string& key,
                                  const std::string& path) {
   if (!j.contains(key) || !j[key].is_array() || j[key].size() != 16) {
@@ -86,7 +78,7 @@ absl::StatusOr<SE3> PoseFromJson(const nlohmann::json& j, const std::string& key
 }
 
 absl::StatusOr<bridges::RigConfig> RigFromArgs(const Args& args) {
-  if (!args.Has("rig")) return SimRig();
+  if (!args.Has("rig")) return bridges::SimulatedRig();
   const std::string path = args.GetString("rig", "");
   NGF_ASSIGN_OR_RETURN(const std::string text, io::ReadFile(path, 1 << 20));
   const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);

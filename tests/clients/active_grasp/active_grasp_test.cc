@@ -29,12 +29,7 @@ std::shared_ptr<const sim::SimWorld> World() {
   return world;
 }
 
-bridges::RigConfig Rig() {
-  bridges::RigConfig rig;
-  rig.T_W_B = SE3::Translation(Vec3d(0, -0.55, 0));
-  rig.T_E_C = SE3::Translation(Vec3d(0, 0.05, 0));
-  return rig;
-}
+bridges::RigConfig Rig() { return bridges::SimulatedRig(); }
 
 ActiveGraspConfig FastConfig(int steps) {
   ActiveGraspConfig c;

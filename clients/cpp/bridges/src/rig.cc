@@ -29,6 +29,13 @@ absl::Status RigConfig::Validate() const {
   return CheckRigid(T_G_E, "rig.T_G_E");
 }
 
+RigConfig SimulatedRig() {
+  RigConfig rig;
+  rig.T_W_B = SE3::Translation(Vec3d(0, -0.55, 0));
+  rig.T_E_C = SE3::Translation(Vec3d(0, 0.05, 0));
+  return rig;
+}
+
 SE3 CameraPose(const RigConfig& rig, const SE3& T_B_E) { return rig.T_W_B * T_B_E * rig.T_E_C; }
 
 SE3 TcpPoseForCamera(const RigConfig& rig, const SE3& T_W_C) {

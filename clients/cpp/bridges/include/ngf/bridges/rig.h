@@ -23,6 +23,10 @@ struct RigConfig {
   absl::Status Validate() const;
 };
 
+// The simulated rig of `ngf active-grasp` and its tests: the base 0.55 m in front of the table
+// centre (−y), the camera 5 cm off the TCP along its y axis, looking along the tool's z.
+RigConfig SimulatedRig();
+
 // Where the camera is when the TCP is at T_B_E: T_W_B · T_B_E · T_E_C.
 SE3 CameraPose(const RigConfig& rig, const SE3& T_B_E);
 // The TCP pose that puts the camera at T_W_C: T_W_B⁻¹ · T_W_C · T_E_C⁻¹.
