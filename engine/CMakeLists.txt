@@ -67,6 +67,7 @@ ngf_module(geometry
   PRIVATE_LIBS embree Threads::Threads)
 ngf_module(field
   SOURCES feature_planes.cc field.cc field_config.cc field_io.cc folded_branch.cc mlp.cc
+          seeded_planes.cc
           sparse_adam.cc kernels/dispatch.cc
   KERNELS kernels/tile_kernels.cc kernels/gradient_kernels.cc kernels/folded_kernels.cc
           kernels/adam_kernels.cc
@@ -97,7 +98,8 @@ ngf_module(eval
   PUBLIC_LIBS TBB::tbb)
 ngf_module(scene
   SOURCES geometry_graspness.cc plan_baselines.cc plan_next.cc scene.cc scene_state.cc sim_mapping.cc
-  PUBLIC_LIBS TBB::tbb)
+  PUBLIC_LIBS TBB::tbb
+  PRIVATE_LIBS absl::hash)
 
 ngf_module(active SOURCES episode.cc episode_io.cc episode_report.cc trajectory_svg.cc)
 

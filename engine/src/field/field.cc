@@ -15,6 +15,7 @@
 #include "ngf/core/cpu.h"
 #include "ngf/core/random.h"
 #include "ngf/core/status.h"
+#include "ngf/field/seeded_planes.h"
 
 namespace ngf::field {
 
@@ -322,12 +323,8 @@ absl::StatusOr<NeuralGraspnessField> NeuralGraspnessField::Create(const FieldCon
   f.config_ = config;
   f.bounds_W_ = config.EnlargedBounds();
   for (int b = 0; b < kNumBranches; ++b) {
-    const bool color = b == kAppearanceBranch;
-    const float coarse = color ? config.color_coarse_res_m : config.coarse_res_m;
-    const float fine = color ? config.color_fine_res_m : config.fine_res_m;
-    f.planes_[b] = FeaturePlanes(f.bounds_W_, config.GridShape(coarse), config.GridShape(fine));
-    Rng plane_rng(DeriveSeed(config.seed, static_cast<uint64_t>(b)));
-    f.planes_[b].InitNormal(config.init_std, plane_rng);
+    f.seeded_[b] = SeededPlanes(config, b);
+    f.planes_[b] = *f.seeded_[b];
     f.decoders_[b] = Mlp(HeadDim(b));
     Rng mlp_rng(DeriveSeed(config.seed, 100 + static_cast<uint64_t>(b)));
     f.decoders_[b].InitPyTorchDefault(mlp_rng);

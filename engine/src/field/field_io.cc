@@ -1,11 +1,13 @@
 #include "ngf/field/field_io.h"
 
+#include <cmath>
 #include <cstring>
 #include <string>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "ngf/core/status.h"
+#include "ngf/field/seeded_planes.h"
 #include "ngf/io/binary_stream.h"
 
 namespace ngf::field {
@@ -43,6 +45,89 @@ std::string PlaneName(int b, int p) {
                       kAxesName[p % kPlanesPerLevel], " plane");
 }
 
+// A range of texels [first, first + count) stored explicitly.
+struct Run {
+  uint32_t first;
+  uint32_t count;
+};
+using Runs = std::vector<Run>;
+
+bool AllZero(const float* v) {
+  uint32_t any = 0;
+  for (int k = 0; k < kChannels; ++k) {
+    uint32_t u;
+    std::memcpy(&u, &v[k], sizeof(u));
+    any |= u;
+  }
+  return any == 0;  // bit for bit: -0.0 is stored
+}
+
+// The texels of branch b that differ from the seeded planes or have non-zero moments, as runs.
+Runs ChangedRuns(const FeaturePlanes& planes, const FeaturePlanes& seeded, const AdamState* adam,
+                 int b) {
+  Runs runs;
+  const float* p = planes.data().data();
+  const float* p0 = seeded.data().data();
+  const float* m = adam != nullptr ? adam->plane_m(b).data() : nullptr;
+  const float* v = adam != nullptr ? adam->plane_v(b).data() : nullptr;
+  for (uint32_t t = 0; t < planes.num_texels(); ++t) {
+    const size_t o = size_t{t} * kChannels;
+    const bool changed = std::memcmp(p + o, p0 + o, kChannels * sizeof(float)) != 0 ||
+                         (m != nullptr && (!AllZero(m + o) || !AllZero(v + o)));
+    if (!changed) continue;
+    if (!runs.empty() && runs.back().first + runs.back().count == t) {
+      ++runs.back().count;
+    } else {
+      runs.push_back({t, 1});
+    }
+  }
+  return runs;
+}
+
+// The values of the runs' texels, run after run.
+void WriteRunValues(const Runs& runs, absl::Span<const float> values, Writer& w) {
+  for (const Run& r : runs) {
+    w.Floats(values.subspan(size_t{r.first} * kChannels, size_t{r.count} * kChannels));
+  }
+}
+
+size_t RunValues(const Runs& runs) {
+  size_t n = 0;
+  for (const Run& r : runs) n += r.count;
+  return n * kChannels;
+}
+
+// Reads a run table and checks it: ascending, non-overlapping, inside [0, num_texels).
+absl::Status ReadRuns(io::BinaryReader& r, uint32_t num_texels, const std::string& name,
+                      Runs* runs) {
+  uint32_t n = 0;
+  NGF_RETURN_IF_ERROR(r.Pod(&n, name + " run count"));
+  if (n > num_texels) {
+    return DataLoss("field state: ", name, " has ", n, " runs, more than its ", num_texels,
+                    " texels");
+  }
+  NGF_RETURN_IF_ERROR(r.Array(runs, n, name + " runs"));
+  uint64_t end = 0;
+  for (const Run& run : *runs) {
+    if (run.count == 0 || run.first < end || uint64_t{run.first} + run.count > num_texels) {
+      return DataLoss("field state: ", name, " run [", run.first, ", +", run.count,
+                      ") is empty, out of order or outside its ", num_texels, " texels");
+    }
+    end = uint64_t{run.first} + run.count;
+  }
+  return absl::OkStatus();
+}
+
+// Writes `values` (the runs' texels, run after run) into `out` at the runs.
+void ScatterRuns(const Runs& runs, const std::vector<float>& values, absl::Span<float> out) {
+  size_t at = 0;
+  for (const Run& r : runs) {
+    const size_t n = size_t{r.count} * kChannels;
+    std::memcpy(out.data() + size_t{r.first} * kChannels, values.data() + at, n * sizeof(float));
+    at += n;
+  }
+}
+
 }  // namespace
 
 absl::Status SaveFieldState(const NeuralGraspnessField& field, const SparseAdam* adam,
@@ -56,13 +141,18 @@ absl::Status SaveFieldState(const NeuralGraspnessField& field, const SparseAdam*
   w.Pod(c.init_std);
   w.Pod(c.beta_init);
   w.Pod(c.seed);
+  const AdamState* moments = adam != nullptr ? &adam->state() : nullptr;
+  std::array<Runs, kNumBranches> runs;
   for (int b = 0; b < kNumBranches; ++b) {
     const FeaturePlanes& planes = field.planes(b);
     for (int p = 0; p < kPlanesPerSet; ++p) {
       w.Pod(static_cast<int32_t>(planes.shape(p).width));
       w.Pod(static_cast<int32_t>(planes.shape(p).height));
     }
-    w.Floats(planes.data());
+    runs[b] = ChangedRuns(planes, *SeededPlanes(c, b), moments, b);
+    w.Pod(static_cast<uint32_t>(runs[b].size()));
+    w.Array<Run>(runs[b]);
+    WriteRunValues(runs[b], planes.data(), w);
   }
   for (int b = 0; b < kNumBranches; ++b) {
     w.Pod(static_cast<int32_t>(field.decoder(b).out_dim()));
@@ -79,8 +169,8 @@ absl::Status SaveFieldState(const NeuralGraspnessField& field, const SparseAdam*
     const AdamState& s = adam->state();
     for (int g = 0; g < kNumParamGroups; ++g) w.Pod(s.step(g));
     for (int b = 0; b < kNumBranches; ++b) {
-      w.Floats(s.plane_m(b));
-      w.Floats(s.plane_v(b));
+      WriteRunValues(runs[b], s.plane_m(b), w);
+      WriteRunValues(runs[b], s.plane_v(b), w);
       w.Floats(s.decoder_m(b));
       w.Floats(s.decoder_v(b));
     }
@@ -102,8 +192,8 @@ absl::Status LoadFieldState(std::istream& in, NeuralGraspnessField* field, Spars
   }
   uint32_t version = 0;
   NGF_RETURN_IF_ERROR(r.Pod(&version, "the version"));
-  if (version != kFieldStateVersion) {
-    return DataLoss("field state: version ", version, " is not supported (this build reads ",
+  if (version != kFieldStateVersion && version != 1) {
+    return DataLoss("field state: version ", version, " is not supported (this build reads 1 and ",
                     kFieldStateVersion, ")");
   }
   const FieldConfig& c = field->config();
@@ -124,7 +214,13 @@ absl::Status LoadFieldState(std::istream& in, NeuralGraspnessField* field, Spars
   NGF_RETURN_IF_ERROR(r.Pod(&init_std, "config init_std"));
   NGF_RETURN_IF_ERROR(r.Pod(&beta_init, "config beta_init"));
   NGF_RETURN_IF_ERROR(r.Pod(&seed, "config seed"));
+  if (!(std::isfinite(init_std) && init_std >= 0)) {  // it seeds the texels not stored
+    return DataLoss("field state: init_std ", init_std, " is not finite and >= 0");
+  }
 
+  // Version 1 stores every texel (one run over all of them); version 2 the runs of texels that
+  // differ from the planes seeded by the stored init_std and seed.
+  std::array<Runs, kNumBranches> runs;
   std::array<std::vector<float>, kNumBranches> planes, decoders;
   for (int b = 0; b < kNumBranches; ++b) {
     const FeaturePlanes& fp = field->planes(b);
@@ -136,8 +232,13 @@ absl::Status LoadFieldState(std::istream& in, NeuralGraspnessField* field, Spars
                                ", field has ", fp.shape(p).width, "x", fp.shape(p).height);
       }
     }
-    NGF_RETURN_IF_ERROR(
-        r.Floats(&planes[b], fp.num_values(), absl::StrCat(BranchName(b), " planes")));
+    const std::string name = absl::StrCat(BranchName(b), " planes");
+    if (version == 1) {
+      runs[b] = {Run{0, fp.num_texels()}};
+    } else {
+      NGF_RETURN_IF_ERROR(ReadRuns(r, fp.num_texels(), name, &runs[b]));
+    }
+    NGF_RETURN_IF_ERROR(r.Floats(&planes[b], RunValues(runs[b]), name));
   }
   for (int b = 0; b < kNumBranches; ++b) {
     int32_t out_dim;
@@ -167,7 +268,7 @@ absl::Status LoadFieldState(std::istream& in, NeuralGraspnessField* field, Spars
     NGF_RETURN_IF_ERROR(options.Validate());
     for (int64_t& s : steps) NGF_RETURN_IF_ERROR(r.Pod(&s, "optimiser steps"));
     for (int b = 0; b < kNumBranches; ++b) {
-      const size_t np = field->planes(b).num_values();
+      const size_t np = RunValues(runs[b]);
       const size_t nd = field->decoder(b).num_params();
       const std::string name = absl::StrCat(BranchName(b), " optimiser moments");
       NGF_RETURN_IF_ERROR(r.Floats(&pm[b], np, name));
@@ -189,7 +290,12 @@ absl::Status LoadFieldState(std::istream& in, NeuralGraspnessField* field, Spars
     std::memcpy(dst.data(), src.data(), src.size() * sizeof(float));
   };
   for (int b = 0; b < kNumBranches; ++b) {
-    copy(planes[b], field->planes(b).data());
+    if (version != 1) {
+      const std::shared_ptr<const FeaturePlanes> seeded = SeededPlanes(c, b, init_std, seed);
+      std::memcpy(field->planes(b).data().data(), seeded->data().data(),
+                  seeded->num_values() * sizeof(float));
+    }
+    ScatterRuns(runs[b], planes[b], field->planes(b).data());
     copy(decoders[b], field->decoder(b).params());
   }
   field->beta() = beta;
@@ -198,11 +304,12 @@ absl::Status LoadFieldState(std::istream& in, NeuralGraspnessField* field, Spars
       adam->Reset();
     } else {
       NGF_RETURN_IF_ERROR(adam->set_options(options));
+      adam->Reset();  // fresh zero pages: the texels outside the runs cost no memory
       AdamState& s = adam->state();
       for (int g = 0; g < kNumParamGroups; ++g) s.step(g) = steps[g];
       for (int b = 0; b < kNumBranches; ++b) {
-        copy(pm[b], s.plane_m(b));
-        copy(pv[b], s.plane_v(b));
+        ScatterRuns(runs[b], pm[b], s.plane_m(b));
+        ScatterRuns(runs[b], pv[b], s.plane_v(b));
         copy(dm[b], s.decoder_m(b));
         copy(dv[b], s.decoder_v(b));
       }

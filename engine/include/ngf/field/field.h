@@ -239,6 +239,9 @@ class NeuralGraspnessField {
   FieldConfig config_;
   Bounds3f bounds_W_;
   std::array<FeaturePlanes, kNumBranches> planes_;
+  // The planes' initial values (seeded_planes.h), kept alive so that saving the state (which
+  // leaves them out) and creating another field of this config need not draw them again.
+  std::array<std::shared_ptr<const FeaturePlanes>, kNumBranches> seeded_;
   std::array<Mlp, kNumBranches> decoders_{Mlp(1), Mlp(3), Mlp(1)};
   float beta_ = 10.0f;
 };
