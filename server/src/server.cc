@@ -59,7 +59,8 @@ int RestoreScenes(ServiceState& s) {
     const absl::Status st = [&]() -> absl::Status {
       NGF_ASSIGN_OR_RETURN(const SceneMeta meta, s.store->ReadMeta(id));
       NGF_ASSIGN_OR_RETURN(auto model, ModelNamed(s, meta.graspness_model));
-      NGF_ASSIGN_OR_RETURN(auto sc, scene::Scene::Load(s.store->StatePath(id), model));
+      NGF_ASSIGN_OR_RETURN(
+          auto sc, scene::Scene::Load(s.store->StatePath(id), model, s.config.max_plane_bytes()));
       const int views = sc->num_views();
       const int64_t bytes = sc->memory().total();
       NGF_ASSIGN_OR_RETURN(auto entry, s.registry->Add(id, std::move(sc), meta.intrinsics));

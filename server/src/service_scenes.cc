@@ -122,6 +122,12 @@ absl::Status NgfService::DoCreateScene(const v1::CreateSceneRequest& req, v1::Sc
     NGF_ASSIGN_OR_RETURN(K, FromProto(req.intrinsics(), "create_scene.intrinsics", s_->limits()));
   }
   NGF_ASSIGN_OR_RETURN(const scene::SceneConfig config, SceneConfigFrom(req));
+  if (const uint64_t planes = config.mapper.field.NumPlaneValues() * sizeof(float);
+      planes > s_->config.max_plane_bytes()) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "create_scene: the field's planes would take ", planes, " bytes, over the limit of ",
+        s_->config.max_plane_bytes(), " (a third of --max-scene-bytes)"));
+  }
   NGF_ASSIGN_OR_RETURN(auto model, ModelFor(*s_, req.options().graspness()));
   NGF_ASSIGN_OR_RETURN(std::unique_ptr<scene::Scene> sc, scene::Scene::Create(config, model));
   const int64_t bytes = sc->memory().total();
@@ -202,10 +208,11 @@ absl::Status NgfService::DoLoadScene(const v1::LoadSceneRequest& req, v1::SceneI
       if (req.graspness() == v1::GRASPNESS_SOURCE_UNSPECIFIED) {
         NGF_ASSIGN_OR_RETURN(model, ModelNamed(*s_, meta.graspness_model));
       }
-      NGF_ASSIGN_OR_RETURN(sc, scene::Scene::Load(path, model));
+      NGF_ASSIGN_OR_RETURN(sc, scene::Scene::Load(path, model, s_->config.max_plane_bytes()));
       K = meta.intrinsics;
     } else if (req.source_case() == v1::LoadSceneRequest::kData) {
-      auto parsed = scene::Scene::Parse(req.data(), "load_scene.data", model);
+      auto parsed =
+          scene::Scene::Parse(req.data(), "load_scene.data", model, s_->config.max_plane_bytes());
       if (!parsed.ok()) return absl::InvalidArgumentError(parsed.status().message());
       sc = *std::move(parsed);
     } else {

@@ -259,6 +259,21 @@ TEST(ServerLimitsTest, SceneLimitAndPerSceneBytes) {
   auto big = tc->CreateScene(SmallScene("a"));
   EXPECT_EQ(big.status().code(), absl::StatusCode::kResourceExhausted);
   EXPECT_THAT(std::string(big.status().message()), HasSubstr("max-scene-bytes"));
+  // A saved state of that scene (small: its planes are still their seed) is refused by the tight
+  // server before the field is allocated.
+  v1::SaveSceneRequest save;
+  save.set_scene_id("a");
+  save.set_return_data(true);
+  auto saved = client->SaveScene(save);
+  ASSERT_TRUE(saved.ok()) << saved.status();
+  EXPECT_LT(saved->data().size(), size_t{1} << 20);
+  v1::LoadSceneRequest load;
+  load.set_scene_id("a");
+  load.set_data(saved->data());
+  load.set_graspness(v1::GRASPNESS_GEOMETRIC);  // SmallScene's
+  auto loaded = tc->LoadScene(load);
+  EXPECT_EQ(loaded.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(loaded.status().message()), HasSubstr("over the limit of"));
 }
 
 TEST(ServerConfigTest, FlagsAreCheckedAndNamed) {

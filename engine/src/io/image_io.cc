@@ -158,6 +158,24 @@ absl::StatusOr<DepthImage> DecodeDepthPng(std::string_view png, const std::strin
   return depth;
 }
 
+absl::StatusOr<std::string> EncodeU16Png(const Image<uint16_t>& image) {
+  NGF_RETURN_IF_ERROR(CheckImage(image, 1, "16-bit", "16-bit"));
+  const cv::Mat m(image.height(), image.width(), CV_16UC1, const_cast<uint16_t*>(image.data()));
+  return EncodePng(m, "16-bit image");
+}
+
+absl::StatusOr<Image<uint16_t>> DecodeU16Png(std::string_view png, const std::string& name) {
+  NGF_ASSIGN_OR_RETURN(const cv::Mat m, DecodeUnchanged(png, name));
+  if (m.depth() != CV_16U || m.channels() != 1) {
+    return InvalidArgument(name, ": expected a 16-bit single-channel PNG, found ", DescribeMat(m));
+  }
+  Image<uint16_t> image(m.cols, m.rows, 1);
+  for (int v = 0; v < m.rows; ++v) {
+    std::memcpy(image.row(v), m.ptr<uint16_t>(v), m.cols * sizeof(uint16_t));
+  }
+  return image;
+}
+
 cv::Mat Bgr(const ColorImage& rgb) {
   const cv::Mat src(rgb.height(), rgb.width(), CV_8UC3, const_cast<uint8_t*>(rgb.data()));
   cv::Mat bgr;

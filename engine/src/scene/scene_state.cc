@@ -6,12 +6,16 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <tuple>
+#include <type_traits>
 
+#include "absl/hash/hash.h"
 #include "absl/strings/str_cat.h"
 #include "ngf/core/status.h"
 #include "ngf/field/field_io.h"
 #include "ngf/io/binary_stream.h"
 #include "ngf/io/file.h"
+#include "ngf/io/image_io.h"
 #include "ngf/scene/scene.h"
 
 namespace ngf::scene {
@@ -73,7 +77,42 @@ void VisitConfig(C& c, F&& f) {
   f("surface_guided", c.surface_guided);
 }
 
-void WriteKeyframe(const mapping::Keyframe& kf, io::BinaryWriter& w) {
+// The keyframe's images as the file stores them (version 4): per present image (depth, then
+// colour and graspness as the flags say) a u64 length and a lossless PNG (compression level 1:
+// a third of the raw bytes for a tabletop RealSense frame).
+absl::StatusOr<std::string> EncodeKeyframeImages(const mapping::Keyframe& kf) {
+  std::stringstream out;
+  io::BinaryWriter w(out);
+  NGF_ASSIGN_OR_RETURN(const std::string depth, io::EncodeU16Png(kf.depth_q));
+  w.String(depth);
+  if (!kf.rgb.empty()) {
+    NGF_ASSIGN_OR_RETURN(const std::string rgb, io::EncodeColorPng(kf.rgb));
+    w.String(rgb);
+  }
+  if (kf.has_graspness()) {
+    NGF_ASSIGN_OR_RETURN(const std::string grasp, io::EncodeU16Png(kf.graspness_q));
+    w.String(grasp);
+  }
+  return out.str();
+}
+
+// A hash of the images EncodeKeyframeImages encodes, to know a cached encoding is current.
+uint64_t ImagesHash(const mapping::Keyframe& kf) {
+  auto bytes = [](const auto& image) {
+    return absl::string_view(reinterpret_cast<const char*>(image.data()),
+                             image.vector().size() * sizeof(*image.data()));
+  };
+  return absl::Hash<
+      std::tuple<int, int, absl::string_view, absl::string_view, absl::string_view>>{}(
+      {kf.depth_q.width(), kf.depth_q.height(), bytes(kf.depth_q), bytes(kf.rgb),
+       bytes(kf.graspness_q)});
+}
+
+uint8_t KeyframeFlags(const mapping::Keyframe& kf) {
+  return (kf.rgb.empty() ? 0 : kHasRgb) | (kf.has_graspness() ? kHasGraspness : 0);
+}
+
+void WriteKeyframe(const mapping::Keyframe& kf, const std::string& images, io::BinaryWriter& w) {
   const CameraIntrinsics& K = kf.intrinsics;
   w.Pod<int32_t>(K.width);
   w.Pod<int32_t>(K.height);
@@ -82,11 +121,39 @@ void WriteKeyframe(const mapping::Keyframe& kf, io::BinaryWriter& w) {
     for (int c = 0; c < 3; ++c) w.Pod(kf.T_W_C.R()(r, c));
   }
   for (int r = 0; r < 3; ++r) w.Pod(kf.T_W_C.t()(r));
-  w.Array<uint16_t>(kf.depth_q.vector());
-  const uint8_t flags = (kf.rgb.empty() ? 0 : kHasRgb) | (kf.has_graspness() ? kHasGraspness : 0);
-  w.Pod(flags);
-  if (flags & kHasRgb) w.Array<uint8_t>(kf.rgb.vector());
-  if (flags & kHasGraspness) w.Array<uint16_t>(kf.graspness_q.vector());
+  w.Pod(KeyframeFlags(kf));
+  w.Bytes(images.data(), images.size());
+}
+
+// One PNG of a version-4 keyframe: a w×h image of the expected kind.
+template <typename T>
+absl::Status ReadPng(io::BinaryReader& r, int w, int h, const std::string& what, Image<T>* out) {
+  std::string png;
+  NGF_RETURN_IF_ERROR(r.String(&png, what + " PNG", uint64_t{1} << 30));
+  absl::StatusOr<Image<T>> image;
+  if constexpr (std::is_same_v<T, uint16_t>) {
+    image = io::DecodeU16Png(png, absl::StrCat(r.context(), " ", what));
+  } else {
+    image = io::DecodeColorPng(png, absl::StrCat(r.context(), " ", what));
+  }
+  if (!image.ok()) return DataLoss(image.status().message());
+  if (image->width() != w || image->height() != h) {
+    return DataLoss(r.context(), ": ", what, " is ", image->width(), "x", image->height(),
+                    ", the keyframe ", w, "x", h);
+  }
+  *out = *std::move(image);
+  return absl::OkStatus();
+}
+
+// The images of a keyframe, after its flags.
+absl::Status ReadKeyframeImages(io::BinaryReader& r, uint8_t flags, int w, int h,
+                                const std::string& what, mapping::Keyframe* kf) {
+  NGF_RETURN_IF_ERROR(ReadPng(r, w, h, what + " depth", &kf->depth_q));
+  if (flags & kHasRgb) NGF_RETURN_IF_ERROR(ReadPng(r, w, h, what + " colour", &kf->rgb));
+  if (flags & kHasGraspness) {
+    NGF_RETURN_IF_ERROR(ReadPng(r, w, h, what + " graspness", &kf->graspness_q));
+  }
+  return absl::OkStatus();
 }
 
 absl::Status ReadKeyframe(io::BinaryReader& r, int index, mapping::Keyframe* kf) {
@@ -110,32 +177,17 @@ absl::Status ReadKeyframe(io::BinaryReader& r, int index, mapping::Keyframe* kf)
   }
   for (int i = 0; i < 3; ++i) NGF_RETURN_IF_ERROR(r.Pod(&t(i), what + " pose"));
   kf->T_W_C = SE3(R, t);
-  const size_t n = static_cast<size_t>(w) * h;
-  // The depth and the flags at least must be in the file before the images are allocated.
-  NGF_RETURN_IF_ERROR(r.Need(n * sizeof(uint16_t) + 1, what + " depth"));
-  kf->depth_q = Image<uint16_t>(w, h, 1, 0);
-  NGF_RETURN_IF_ERROR(r.Bytes(kf->depth_q.data(), n * sizeof(uint16_t), what + " depth"));
   uint8_t flags = 0;
   NGF_RETURN_IF_ERROR(r.Pod(&flags, what + " flags"));
   if (flags & ~(kHasRgb | kHasGraspness)) {
     return DataLoss(r.context(), ": ", what, " flags ", int{flags}, " invalid");
   }
-  NGF_RETURN_IF_ERROR(
-      r.Need(((flags & kHasRgb) ? 3 * n : 0) + ((flags & kHasGraspness) ? n * sizeof(uint16_t) : 0),
-             what + " images"));
-  if (flags & kHasRgb) {
-    kf->rgb = ColorImage(w, h, 3, 0);
-    NGF_RETURN_IF_ERROR(r.Bytes(kf->rgb.data(), 3 * n, what + " colour"));
-  }
-  if (flags & kHasGraspness) {
-    kf->graspness_q = Image<uint16_t>(w, h, 1, 0);
-    NGF_RETURN_IF_ERROR(r.Bytes(kf->graspness_q.data(), n * sizeof(uint16_t), what + " graspness"));
-  }
-  return absl::OkStatus();
+  return ReadKeyframeImages(r, flags, w, h, what, kf);
 }
 
 absl::StatusOr<std::unique_ptr<Scene>> ReadScene(
-    std::istream& in, uint64_t size, std::shared_ptr<const graspness::GraspnessModel> model) {
+    std::istream& in, uint64_t size, std::shared_ptr<const graspness::GraspnessModel> model,
+    uint64_t max_plane_bytes) {
   io::BinaryReader r(in, "scene state", size);
   char magic[8];
   NGF_RETURN_IF_ERROR(r.Bytes(magic, sizeof(magic), "magic"));
@@ -178,8 +230,12 @@ absl::StatusOr<std::unique_ptr<Scene>> ReadScene(
   for (uint32_t k = 0; k < num_keyframes; ++k) {
     NGF_RETURN_IF_ERROR(ReadKeyframe(r, static_cast<int>(k), &keyframes[k]));
   }
-  // The field's planes must be in the file before a field of the stored config is allocated.
-  NGF_RETURN_IF_ERROR(r.Need(config.mapper.field.NumPlaneValues() * sizeof(float), "field state"));
+  const uint64_t plane_bytes = config.mapper.field.NumPlaneValues() * sizeof(float);
+  if (plane_bytes > max_plane_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat("scene state: the stored field's planes take ",
+                                                     plane_bytes, " bytes, over the limit of ",
+                                                     max_plane_bytes));
+  }
   NGF_ASSIGN_OR_RETURN(std::unique_ptr<Scene> scene, Scene::Create(config, std::move(model)));
   mapping::Mapper& mapper = scene->mutable_mapper();
   NGF_RETURN_IF_ERROR(field::LoadFieldState(in, &mapper.mutable_field(), &mapper.mutable_adam()));
@@ -198,7 +254,28 @@ absl::StatusOr<std::unique_ptr<Scene>> ReadScene(
 
 }  // namespace
 
-bool Scene::WriteState(std::ostream& out, absl::Status* field_status) const {
+absl::StatusOr<std::vector<std::shared_ptr<const std::string>>> Scene::EncodedKeyframes() const {
+  const std::vector<mapping::Keyframe>& keyframes = mapper_->keyframes();
+  std::lock_guard<std::mutex> lock(encoded_mu_);
+  encoded_.resize(keyframes.size());
+  std::vector<std::shared_ptr<const std::string>> images(keyframes.size());
+  for (size_t k = 0; k < keyframes.size(); ++k) {
+    const uint64_t hash = ImagesHash(keyframes[k]);
+    if (encoded_[k].second == nullptr || encoded_[k].first != hash) {
+      NGF_ASSIGN_OR_RETURN(std::string bytes, EncodeKeyframeImages(keyframes[k]));
+      encoded_[k] = {hash, std::make_shared<const std::string>(std::move(bytes))};
+    }
+    images[k] = encoded_[k].second;
+  }
+  return images;
+}
+
+bool Scene::WriteState(std::ostream& out, absl::Status* status) const {
+  auto images = EncodedKeyframes();
+  if (!images.ok()) {
+    *status = images.status();
+    return false;
+  }
   io::BinaryWriter w(out);
   w.Bytes(kMagic, sizeof(kMagic));
   w.Pod(kSceneStateVersion);
@@ -209,10 +286,12 @@ bool Scene::WriteState(std::ostream& out, absl::Status* field_status) const {
   w.Pod(rs.cached_normal);
   w.Pod<uint8_t>(rs.has_cached_normal ? 1 : 0);
   w.Pod<uint32_t>(static_cast<uint32_t>(mapper_->keyframes().size()));
-  for (const mapping::Keyframe& kf : mapper_->keyframes()) WriteKeyframe(kf, w);
-  *field_status = field::SaveFieldState(mapper_->field(), &mapper_->adam(), out);
-  if (field_status->ok()) w.Bytes(kEnd, sizeof(kEnd));
-  return field_status->ok() && w.ok();
+  for (size_t k = 0; k < images->size(); ++k) {
+    WriteKeyframe(mapper_->keyframes()[k], *(*images)[k], w);
+  }
+  *status = field::SaveFieldState(mapper_->field(), &mapper_->adam(), out);
+  if (status->ok()) w.Bytes(kEnd, sizeof(kEnd));
+  return status->ok() && w.ok();
 }
 
 absl::Status Scene::Save(const std::string& path) const {
@@ -266,23 +345,24 @@ absl::StatusOr<std::string> Scene::Serialize() const {
 }
 
 absl::StatusOr<std::unique_ptr<Scene>> Scene::Load(
-    const std::string& path, std::shared_ptr<const graspness::GraspnessModel> model) {
+    const std::string& path, std::shared_ptr<const graspness::GraspnessModel> model,
+    uint64_t max_plane_bytes) {
   NGF_RETURN_IF_ERROR(io::CheckRegularFile(path, "scene state"));
   std::ifstream in(path, std::ios::binary);
   if (!in) return NotFound("cannot open scene state ", path);
   std::error_code ec;
   const uint64_t size = std::filesystem::file_size(path, ec);
   if (ec) return NotFound("cannot read the size of scene state ", path, ": ", ec.message());
-  auto scene = ReadScene(in, size, std::move(model));
+  auto scene = ReadScene(in, size, std::move(model), max_plane_bytes);
   if (!scene.ok()) return Annotate(scene.status(), absl::StrCat("loading ", path));
   return scene;
 }
 
 absl::StatusOr<std::unique_ptr<Scene>> Scene::Parse(
     std::string_view bytes, const std::string& name,
-    std::shared_ptr<const graspness::GraspnessModel> model) {
+    std::shared_ptr<const graspness::GraspnessModel> model, uint64_t max_plane_bytes) {
   std::istringstream in(std::string(bytes), std::ios::binary);
-  auto scene = ReadScene(in, bytes.size(), std::move(model));
+  auto scene = ReadScene(in, bytes.size(), std::move(model), max_plane_bytes);
   if (!scene.ok()) return Annotate(scene.status(), absl::StrCat("loading ", name));
   return scene;
 }

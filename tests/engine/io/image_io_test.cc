@@ -153,6 +153,25 @@ TEST(ImageIoTest, LabelRoundTrip) {
   EXPECT_EQ(*back, labels);
 }
 
+TEST(ImageIoTest, U16RoundTripIsRawAndChecksTheKind) {
+  Image<uint16_t> image(7, 5, 1);
+  for (int i = 0; i < 35; ++i) image.at(i % 7, i / 7) = static_cast<uint16_t>(i * 1871 + 3);
+  image.at(6, 4) = 65535;
+  auto png = EncodeU16Png(image);
+  ASSERT_TRUE(png.ok()) << png.status();
+  auto back = DecodeU16Png(*png, "u16.png");
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(*back, image);
+  auto colour = EncodeColorPng(ColorImage(4, 4, 3));
+  ASSERT_TRUE(colour.ok());
+  auto wrong = DecodeU16Png(*colour, "c.png");
+  EXPECT_EQ(wrong.status().message(),
+            "c.png: expected a 16-bit single-channel PNG, found 8-bit 3-channel");
+  EXPECT_THAT(DecodeU16Png("junk", "j.png").status().message(), HasSubstr("not a PNG"));
+  EXPECT_THAT(EncodeU16Png(Image<uint16_t>(2, 2, 3)).status().message(),
+              HasSubstr("must have 1 channel(s), has 3"));
+}
+
 TEST(ImageIoTest, ErrorsNameThePathAndTheProblem) {
   const std::string dir = testing::MakeTempDir();
   auto missing = ReadDepthPng(dir + "/nope.png");

@@ -184,6 +184,12 @@ TEST(SceneTest, SaveLoadIsBitExactAndTrainingContinuesIdentically) {
   ASSERT_TRUE(loaded.ok()) << loaded.status();
   EXPECT_EQ((*loaded)->num_views(), 2);
   EXPECT_TRUE(SameField((*scene)->mapper().field(), (*loaded)->mapper().field()));
+  for (int k = 0; k < 2; ++k) {  // the keyframes (PNG in the file) come back exactly
+    const mapping::Keyframe& a = (*scene)->mapper().keyframes()[k];
+    const mapping::Keyframe& b = (*loaded)->mapper().keyframes()[k];
+    EXPECT_TRUE(a.depth_q == b.depth_q && a.rgb == b.rgb && a.graspness_q == b.graspness_q) << k;
+    EXPECT_EQ(a.T_W_C.matrix(), b.T_W_C.matrix());
+  }
   // Save again: the same bytes.
   ASSERT_TRUE((*loaded)->Save(dir + "/b.ngfscene").ok());
   EXPECT_EQ(ReadAll(path), ReadAll(dir + "/b.ngfscene"));
@@ -200,6 +206,40 @@ TEST(SceneTest, SaveLoadIsBitExactAndTrainingContinuesIdentically) {
   EXPECT_EQ(s0->mapping.phase_b.last_loss, s1->mapping.phase_b.last_loss);
   EXPECT_EQ(s0->mapping.window_size, s1->mapping.window_size);
   EXPECT_TRUE(SameField((*scene)->mapper().field(), (*loaded)->mapper().field()));
+}
+
+// Serialize keeps the keyframes' PNGs between snapshots, and a keyframe whose images changed is
+// encoded again (the cache is checked against the images, not trusted by index).
+TEST(SceneTest, SnapshotsReencodeOnlyKeyframesThatChanged) {
+  auto model = std::make_shared<LabelModel>();
+  auto scene = Scene::Create(SmallConfig(), model);
+  ASSERT_TRUE(scene.ok());
+  SphereScene sphere;
+  ASSERT_TRUE((*scene)->Observe(sphere.Render(View(0), 8)).ok());
+  ASSERT_TRUE((*scene)->Observe(sphere.Render(View(1), 8)).ok());
+  auto a = (*scene)->Serialize();
+  ASSERT_TRUE(a.ok()) << a.status();
+  EXPECT_EQ(*(*scene)->Serialize(), *a);
+  std::vector<mapping::Keyframe> keyframes = (*scene)->mapper().keyframes();
+  keyframes[0].depth_q.at(3, 2) ^= 1;
+  (*scene)->mutable_mapper().RestoreKeyframes(keyframes);
+  auto b = (*scene)->Serialize();
+  ASSERT_TRUE(b.ok()) << b.status();
+  EXPECT_NE(*b, *a);
+  auto parsed = Scene::Parse(*b, "b.ngfscene", model);
+  ASSERT_TRUE(parsed.ok()) << parsed.status();
+  EXPECT_EQ((*parsed)->mapper().keyframes()[0].depth_q, keyframes[0].depth_q);
+
+  // A corrupt keyframe PNG is DataLoss naming the keyframe and the image.
+  std::string bad = *b;
+  const size_t png = bad.find("IHDR");
+  ASSERT_NE(png, std::string::npos);
+  bad[png + 30] ^= 0x5A;  // inside the first image's compressed data
+  auto corrupt = Scene::Parse(bad, "bad.ngfscene", model);
+  ASSERT_FALSE(corrupt.ok());
+  EXPECT_EQ(corrupt.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_NE(corrupt.status().message().find("keyframe 0 depth"), std::string::npos)
+      << corrupt.status();
 }
 
 // Every non-default mapper setting comes back from the file.
@@ -276,18 +316,19 @@ TEST(SceneTest, LoadRejectsBadFiles) {
   EXPECT_TRUE(Scene::Load(path, nullptr).ok());
   // From bytes in memory, the same.
   EXPECT_TRUE(Scene::Parse(bytes, "upload", nullptr).ok());
-  // A stored config whose field the file cannot hold (fine_res_m 0.005 -> 0.0004: a field of
-  // ~10^8 floats) is refused before the field is allocated.
+  // A stored config whose planes exceed the loader's limit (fine_res_m 0.005 -> 0.0004: a field
+  // of ~10^8 floats) is refused before the field is allocated.
   {
     std::string big = bytes;
     const float fine = 0.005f, tiny = 0.0004f;
     const size_t at = big.find(std::string(reinterpret_cast<const char*>(&fine), 4));
     ASSERT_NE(at, std::string::npos);
     std::memcpy(big.data() + at, &tiny, 4);
-    auto m = Scene::Parse(big, "big.ngfscene", nullptr);
+    auto m = Scene::Parse(big, "big.ngfscene", nullptr, /*max_plane_bytes=*/uint64_t{64} << 20);
     ASSERT_FALSE(m.ok());
-    EXPECT_EQ(m.status().code(), absl::StatusCode::kDataLoss);
-    EXPECT_NE(m.status().message().find("field state needs"), std::string::npos) << m.status();
+    EXPECT_EQ(m.status().code(), absl::StatusCode::kResourceExhausted);
+    EXPECT_NE(m.status().message().find("over the limit of 67108864"), std::string::npos)
+        << m.status();
     EXPECT_NE(m.status().message().find("big.ngfscene"), std::string::npos) << m.status();
   }
 }

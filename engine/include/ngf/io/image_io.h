@@ -32,6 +32,11 @@ absl::StatusOr<DepthImage> DecodeDepthPng(std::string_view png, const std::strin
 // The PNG bytes WriteDepthPng writes (compression level 1).
 absl::StatusOr<std::string> EncodeDepthPng(const DepthImage& depth_m);
 
+// 16-bit single-channel PNG of raw values, no unit conversion (ngf's own files: the scene
+// state's keyframe depth and graspness). Decode accepts only a 16-bit single-channel PNG.
+absl::StatusOr<std::string> EncodeU16Png(const Image<uint16_t>& image);
+absl::StatusOr<Image<uint16_t>> DecodeU16Png(std::string_view png, const std::string& name);
+
 absl::Status WriteColorPng(const std::string& path, const ColorImage& rgb);
 absl::StatusOr<ColorImage> ReadColorPng(const std::string& path);
 absl::StatusOr<ColorImage> DecodeColorPng(std::string_view png, const std::string& name);

@@ -260,14 +260,20 @@ class Scene {
   // must match model->name() when both exist). Errors name the file and what
   // was wrong; nothing is returned on error.
   // Every length and size in the file is checked against the bytes present
-  // before anything is allocated for it.
+  // before anything is allocated for it. The field's planes are not (the
+  // texels still at their seeded values are not stored, so a small file may
+  // describe a large field): a stored config whose planes take more than
+  // `max_plane_bytes` is ResourceExhausted before anything is allocated.
+  static constexpr uint64_t kDefaultMaxPlaneBytes = uint64_t{1} << 30;
   static absl::StatusOr<std::unique_ptr<Scene>> Load(
-      const std::string& path, std::shared_ptr<const graspness::GraspnessModel> model);
+      const std::string& path, std::shared_ptr<const graspness::GraspnessModel> model,
+      uint64_t max_plane_bytes = kDefaultMaxPlaneBytes);
   // The same from bytes in memory (a client upload, a fuzzer); `name` stands
   // for the file in errors.
   static absl::StatusOr<std::unique_ptr<Scene>> Parse(
       std::string_view bytes, const std::string& name,
-      std::shared_ptr<const graspness::GraspnessModel> model);
+      std::shared_ptr<const graspness::GraspnessModel> model,
+      uint64_t max_plane_bytes = kDefaultMaxPlaneBytes);
 
   const SceneConfig& config() const { return config_; }
   const mapping::Mapper& mapper() const { return *mapper_; }
@@ -292,15 +298,22 @@ class Scene {
                                           const PlanOptions& options, ScoredCandidate* s) const;
   // PlanNext's stop hint (StopRule) on the scored result.
   absl::Status ApplyStopRule(const PlanOptions& options, PlanResult* result) const;
-  // Save's format onto `out`; false on a failed write (*field_status says why when the field
-  // state failed).
-  bool WriteState(std::ostream& out, absl::Status* field_status) const;
+  // Save's format onto `out`; false on a failed write (*status says why when encoding or the
+  // field state failed).
+  bool WriteState(std::ostream& out, absl::Status* status) const;
+  // The keyframes' images as the state file stores them (PNG), from encoded_ where current.
+  absl::StatusOr<std::vector<std::shared_ptr<const std::string>>> EncodedKeyframes() const;
   // Mesh refresh from the current field, then the Embree build and the swap.
   absl::Status ExtractAndSwapMesh(mapping::FieldMeshStats* mesh_stats, double* embree_ms);
 
   SceneConfig config_;
   std::shared_ptr<const graspness::GraspnessModel> model_;
   std::unique_ptr<mapping::Mapper> mapper_;
+  // The keyframes' encoded images by index with the hash of what they encode: a snapshot
+  // encodes only the keyframes added (or replaced) since the last one. Guarded by encoded_mu_
+  // (Serialize runs under readers' locks, possibly two at once).
+  mutable std::mutex encoded_mu_;
+  mutable std::vector<std::pair<uint64_t, std::shared_ptr<const std::string>>> encoded_;
   mutable std::mutex mesh_mu_;
   std::shared_ptr<const TriangleMesh> mesh_;
   geometry::RaySceneHolder ray_scene_;

@@ -16,8 +16,11 @@ struct ServerConfig {
   // Limits (RESOURCE_EXHAUSTED beyond them).
   int max_scenes = 64;
   int64_t max_scene_bytes = int64_t{2} << 30;  // per scene (field, optimiser, keyframes)
-  int64_t max_image_pixels = 2048 * 2048;      // per frame
-  int max_receive_bytes = 64 << 20;            // per message (a 1280×720 RGB-D is 4.6 MB)
+  // A third of max_scene_bytes: the field's planes, which the optimiser's two moments may
+  // match; a scene created or loaded with larger planes is refused before they are allocated.
+  uint64_t max_plane_bytes() const { return static_cast<uint64_t>(max_scene_bytes) / 3; }
+  int64_t max_image_pixels = 2048 * 2048;  // per frame
+  int max_receive_bytes = 64 << 20;        // per message (a 1280×720 RGB-D is 4.6 MB)
   // Where each scene is snapshotted after every Observe and restored from at start ("" = off).
   std::string state_dir;
   // Bearer token every call must carry ("" = no auth); read from a file, never a flag value.
