@@ -142,6 +142,12 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        RunServerBench,
        {"scenes", "clients", "rounds", "repeats", "candidates", "soak", "state-dir"},
        {}},
+      {"state",
+       "the scene state a --state-dir snapshot writes: size vs raw, Serialize / Parse / Save "
+       "time after N views at 1280x720",
+       RunStateBench,
+       {"views", "repeats"},
+       {}},
       {"episodes",
        "active grasp episodes per split and policy (Table 1, Fig. 4, Table 3); resumable, "
        "--shard K/N, --merge",

@@ -112,6 +112,7 @@ absl::Status RunDetectQualityBench(const BenchOptions& options, std::ostream& ou
 absl::Status RunEpisodesBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out);
 absl::Status RunServerBench(const BenchOptions& options, std::ostream& out);
+absl::Status RunStateBench(const BenchOptions& options, std::ostream& out);
 
 }  // namespace ngf::bench
 
