@@ -9,7 +9,9 @@
 //  --state-dir DIR: the server snapshots every scene there after each Observe (off the RPC path)
 //     and the run reports the snapshots' count, time and size.
 //  3. --soak S (≤ 600 s): the load loop for S seconds, scenes recycled every 6 views so memory
-//     stays bounded; reports errors and the process's resident memory growth.
+//     stays bounded; reports errors, the process's resident memory at the start, at every
+//     recycle and at the end, and the slope of the memory over the recycles after the first
+//     quarter (MB per recycle: a leak shows as a steady positive slope).
 #include <atomic>
 #include <fstream>
 #include <thread>
@@ -159,6 +161,7 @@ absl::Status RpcOverhead(Fixture& f, int repeats, int candidates, std::ostream& 
 
 struct LoadResult {
   std::vector<double> observe_ms, plan_ms;
+  std::vector<double> rss_at_recycle_mb;  // the process's resident memory at each scene recycle
   std::atomic<int> errors{0};
   std::string first_error;
   std::mutex mu;
@@ -177,6 +180,8 @@ void ClientLoop(Fixture& f, int client_index, const std::string& scene, int roun
     if (views >= 6) {  // recycle: bounded memory in the soak
       st = CreateScene(**c, scene, f.K);
       views = 0;
+      std::lock_guard<std::mutex> lock(r->mu);
+      r->rss_at_recycle_mb.push_back(ResidentMb());
     }
     Timer a;
     if (st.ok()) st = (*c)->ObserveFrame(scene, frame).status();
@@ -193,6 +198,22 @@ void ClientLoop(Fixture& f, int client_index, const std::string& scene, int roun
     r->observe_ms.push_back(obs);
     r->plan_ms.push_back(plan);
   }
+}
+
+// Least-squares slope of the resident memory over the recycles after the first quarter (the
+// allocator's warm-up): MB per recycle, ≈ 0 without a leak. 0 with fewer than 4 samples.
+double RssSlopePerRecycle(const std::vector<double>& rss) {
+  const size_t from = rss.size() / 4, n = rss.size() - from;
+  if (n < 4) return 0;
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (size_t i = from; i < rss.size(); ++i) {
+    const double x = static_cast<double>(i);
+    sx += x;
+    sy += rss[i];
+    sxx += x * x;
+    sxy += x * rss[i];
+  }
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
 }
 
 absl::Status Load(Fixture& f, int scenes, int clients, int rounds, double soak_s, int candidates,
@@ -234,7 +255,13 @@ absl::Status Load(Fixture& f, int scenes, int clients, int rounds, double soak_s
                {"calls_per_s", Fixed(calls / seconds, 2)},
                {"errors", std::to_string(r.errors.load())},
                {"rss_start_mb", Fixed(rss0, 0)},
-               {"rss_end_mb", Fixed(rss1, 0)}});
+               {"rss_end_mb", Fixed(rss1, 0)},
+               {"recycles", std::to_string(r.rss_at_recycle_mb.size())},
+               {"rss_first_recycle_mb",
+                Fixed(r.rss_at_recycle_mb.empty() ? 0 : r.rss_at_recycle_mb.front(), 0)},
+               {"rss_last_recycle_mb",
+                Fixed(r.rss_at_recycle_mb.empty() ? 0 : r.rss_at_recycle_mb.back(), 0)},
+               {"rss_slope_mb_per_recycle", Fixed(RssSlopePerRecycle(r.rss_at_recycle_mb), 2)}});
   return r.errors == 0
              ? absl::OkStatus()
              : absl::InternalError(absl::StrCat(r.errors.load(), " calls failed: ", r.first_error));
