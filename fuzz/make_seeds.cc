@@ -203,10 +203,11 @@ void PngAndGraspNetSeeds(Seeds& s) {
   s.Add("graspnet", fuzz::Frame(parts));
   parts.resize(5);  // no images: the scene opens, the view does not exist
   s.Add("graspnet", fuzz::Frame(parts));
-  // PNGs: the first byte picks depth (0), colour (1) or label (2).
+  // PNGs: the first byte picks depth (0), colour (1), label (2) or raw 16-bit (3).
   s.Add("png", std::string(1, '\0') + ReadBytes(cam + "/depth/0000.png"));
   s.Add("png", std::string(1, '\1') + ReadBytes(cam + "/rgb/0000.png"));
   s.Add("png", std::string(1, '\2') + ReadBytes(cam + "/label/0000.png"));
+  s.Add("png", std::string(1, '\3') + ReadBytes(cam + "/depth/0000.png"));
 }
 
 void SceneStateSeeds(Seeds& s) {
