@@ -176,6 +176,12 @@ SceneMemory Scene::memory() const {
   for (const mapping::Keyframe& kf : mapper_->keyframes()) {
     m.keyframes += static_cast<int64_t>(kf.bytes());
   }
+  {
+    std::lock_guard<std::mutex> lock(encoded_mu_);
+    for (const auto& [hash, png] : encoded_) {
+      if (png != nullptr) m.encoded_png += static_cast<int64_t>(png->size());
+    }
+  }
   if (const auto mesh = this->mesh(); mesh != nullptr) {
     m.mesh = static_cast<int64_t>(mesh->vertices.size() *
                                       (2 * sizeof(Vec3f) + sizeof(Rgb8) + sizeof(float)) +

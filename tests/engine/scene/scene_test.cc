@@ -217,9 +217,13 @@ TEST(SceneTest, SnapshotsReencodeOnlyKeyframesThatChanged) {
   SphereScene sphere;
   ASSERT_TRUE((*scene)->Observe(sphere.Render(View(0), 8)).ok());
   ASSERT_TRUE((*scene)->Observe(sphere.Render(View(1), 8)).ok());
+  EXPECT_EQ((*scene)->memory().encoded_png, 0);
   auto a = (*scene)->Serialize();
   ASSERT_TRUE(a.ok()) << a.status();
   EXPECT_EQ(*(*scene)->Serialize(), *a);
+  const int64_t png_bytes = (*scene)->memory().encoded_png;  // counted in the scene's memory
+  EXPECT_GT(png_bytes, 0);
+  EXPECT_LT(png_bytes, static_cast<int64_t>(a->size()));
   std::vector<mapping::Keyframe> keyframes = (*scene)->mapper().keyframes();
   keyframes[0].depth_q.at(3, 2) ^= 1;
   (*scene)->mutable_mapper().RestoreKeyframes(keyframes);

@@ -75,10 +75,15 @@ struct SceneObserveStats {
 };
 
 // Bytes held by a scene, by part.
+// The scene's own memory. The seeded planes (field/seeded_planes.h) are shared by every scene
+// of one configuration and not counted here.
 struct SceneMemory {
   int64_t planes = 0, decoders = 0, adam = 0, keyframes = 0, mesh = 0;
-  int64_t folded = 0;  // the mapper's folded geometry (Mapper::folded_geometry)
-  int64_t total() const { return planes + decoders + adam + keyframes + mesh + folded; }
+  int64_t folded = 0;       // the mapper's folded geometry (Mapper::folded_geometry)
+  int64_t encoded_png = 0;  // the keyframes' PNGs kept between snapshots (Serialize)
+  int64_t total() const {
+    return planes + decoders + adam + keyframes + mesh + folded + encoded_png;
+  }
 };
 
 enum class MeshColoring { kAppearance, kGraspness };
