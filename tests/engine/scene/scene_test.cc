@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "ngf/core/status.h"
 #include "ngf/io/ply.h"
 #include "testing/sphere_scene.h"
 #include "testing/test_paths.h"
@@ -49,6 +50,17 @@ SE3 View(int k) {
 }
 
 std::string ReadAll(const std::string& path) { return ::ngf::testing::ReadFileBytes(path); }
+
+// A SmallConfig scene that has observed views 0 and 1 of the sphere.
+absl::StatusOr<std::unique_ptr<Scene>> TwoViewScene(
+    std::shared_ptr<const graspness::GraspnessModel> model) {
+  NGF_ASSIGN_OR_RETURN(auto scene, Scene::Create(SmallConfig(), std::move(model)));
+  SphereScene sphere;
+  for (int v = 0; v < 2; ++v) {
+    NGF_RETURN_IF_ERROR(scene->Observe(sphere.Render(View(v), 8)).status());
+  }
+  return scene;
+}
 
 bool SameField(const field::NeuralGraspnessField& a, const field::NeuralGraspnessField& b) {
   for (int br = 0; br < field::kNumBranches; ++br) {
@@ -172,11 +184,8 @@ TEST(SceneTest, BadFramesAreRejectedAndLeaveTheSceneUnchanged) {
 
 TEST(SceneTest, SaveLoadIsBitExactAndTrainingContinuesIdentically) {
   auto model = std::make_shared<LabelModel>();
-  auto scene = Scene::Create(SmallConfig(), model);
-  ASSERT_TRUE(scene.ok());
-  SphereScene sphere;
-  ASSERT_TRUE((*scene)->Observe(sphere.Render(View(0), 8)).ok());
-  ASSERT_TRUE((*scene)->Observe(sphere.Render(View(1), 8)).ok());
+  auto scene = TwoViewScene(model);
+  ASSERT_TRUE(scene.ok()) << scene.status();
   const std::string dir = ::ngf::testing::MakeTempDir();
   const std::string path = dir + "/a.ngfscene";
   ASSERT_TRUE((*scene)->Save(path).ok());
@@ -198,7 +207,7 @@ TEST(SceneTest, SaveLoadIsBitExactAndTrainingContinuesIdentically) {
   EXPECT_TRUE(m0.vertices == m1.vertices);
   EXPECT_TRUE(m0.faces == m1.faces);
   // One more view on both: identical losses and parameters.
-  const RgbdFrame next = sphere.Render(View(2), 8);
+  const RgbdFrame next = SphereScene().Render(View(2), 8);
   auto s0 = (*scene)->Observe(next);
   auto s1 = (*loaded)->Observe(next);
   ASSERT_TRUE(s0.ok() && s1.ok());
@@ -212,11 +221,8 @@ TEST(SceneTest, SaveLoadIsBitExactAndTrainingContinuesIdentically) {
 // encoded again (the cache is checked against the images, not trusted by index).
 TEST(SceneTest, SnapshotsReencodeOnlyKeyframesThatChanged) {
   auto model = std::make_shared<LabelModel>();
-  auto scene = Scene::Create(SmallConfig(), model);
-  ASSERT_TRUE(scene.ok());
-  SphereScene sphere;
-  ASSERT_TRUE((*scene)->Observe(sphere.Render(View(0), 8)).ok());
-  ASSERT_TRUE((*scene)->Observe(sphere.Render(View(1), 8)).ok());
+  auto scene = TwoViewScene(model);
+  ASSERT_TRUE(scene.ok()) << scene.status();
   EXPECT_EQ((*scene)->memory().encoded_png, 0);
   auto a = (*scene)->Serialize();
   ASSERT_TRUE(a.ok()) << a.status();
