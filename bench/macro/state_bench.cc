@@ -3,12 +3,12 @@
 // the D435 (poses 0, 3, 6, …, as `ngf bench server`) observed by a default scene with the
 // shipped ONNX graspness model. Reports the state's size beside the raw size of what it holds
 // (keyframes, plane values, Adam moments, decoders) and how many plane texels still hold their
-// seeded initial values with zero moments (what the sparse field encoding leaves out); the time
-// of Scene::Serialize (what a server snapshot does under the scene's reader lock) after each
-// Observe (it encodes the new keyframe; the older ones' PNGs are cached) and with nothing new
-// (median of --repeats, default 5); the median time of Scene::Parse (PNG decoding and the mesh
-// refresh included); one Scene::Save with fsync; and checks that the parsed scene serialises to
-// the same bytes.
+// seeded initial values with zero moments (what the sparse field encoding leaves out); after
+// each Observe, the snapshot a server takes: Scene::Capture (under the scene's reader lock) and
+// SceneSnapshot::Encode (after it: the new keyframe's PNGs; the older ones' are cached), the
+// last view's reported; Scene::Serialize with nothing new (median of --repeats, default 5); the
+// median time of Scene::Parse (PNG decoding and the mesh refresh included); one Scene::Save with
+// fsync; and checks that the parsed scene serialises to the same bytes.
 #include <unistd.h>
 
 #include <cstring>
@@ -80,16 +80,21 @@ absl::Status RunStateBench(const BenchOptions& options, std::ostream& out) {
   const sim::RgbdSensor camera(sim::SensorConfig{});  // the D435 at 1280x720
   // A snapshot after every Observe, as the server's --state-dir takes them: each encodes the
   // new keyframe (the older ones' encodings are cached) and the field.
-  std::vector<double> after_observe_ms;
+  double capture_ms = 0, encode_ms = 0;
   std::string bytes;
   for (int v = 0; v < views; ++v) {
     NGF_ASSIGN_OR_RETURN(RgbdFrame frame, camera.Render(*world, space.pose(v * 3), v));
     NGF_RETURN_IF_ERROR(scene->Observe(frame).status());
     Timer t;
-    NGF_ASSIGN_OR_RETURN(bytes, scene->Serialize());
-    after_observe_ms.push_back(t.ElapsedMs());
-    out << absl::StrFormat("state: view %d observed, snapshot %.1f MB in %.1f ms\n", v + 1,
-                           bytes.size() / 1e6, after_observe_ms.back());
+    NGF_ASSIGN_OR_RETURN(const scene::SceneSnapshot snap, scene->Capture());
+    capture_ms = t.ElapsedMs();
+    Timer e;
+    NGF_ASSIGN_OR_RETURN(bytes, snap.Encode());
+    encode_ms = e.ElapsedMs();
+    out << absl::StrFormat(
+        "state: view %d observed, snapshot %.1f MB: capture %.1f ms (under a server's lock), "
+        "encode %.1f ms (%d new keyframe)\n",
+        v + 1, bytes.size() / 1e6, capture_ms, encode_ms, snap.keyframes_to_encode());
   }
 
   NGF_ASSIGN_OR_RETURN(const RawSizes raw, MeasureRaw(*scene));
@@ -130,7 +135,8 @@ absl::Status RunStateBench(const BenchOptions& options, std::ostream& out) {
                {"raw_mb", Mb(dense)},
                {"ratio", Fixed(bytes.size() / dense, 3)},
                {"pristine_texels", Fixed(static_cast<double>(raw.pristine_texels) / raw.texels)},
-               {"after_observe_ms", Fixed(after_observe_ms.back(), 1)},
+               {"capture_ms", Fixed(capture_ms, 1)},
+               {"encode_ms", Fixed(encode_ms, 1)},
                {"serialize_ms", Fixed(Median(serialize_ms), 1)},
                {"parse_ms", Fixed(Median(parse_ms), 1)},
                {"save_ms", Fixed(save_ms, 1)},

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "absl/strings/str_cat.h"
 #include "ngf/api/proto_convert.h"
@@ -126,19 +127,20 @@ void StateStore::Request(std::shared_ptr<SceneEntry> entry) {
 absl::StatusOr<uint64_t> StateStore::SaveNow(SceneEntry& entry) {
   std::lock_guard<std::mutex> save(entry.save_mu);
   Timer timer;
-  std::string bytes;
+  std::optional<scene::SceneSnapshot> snapshot;
   int64_t views = 0;
-  double serialize_ms = 0;
+  double serialize_ms = 0;  // under the lock: the capture
   {
     std::shared_lock<std::shared_timed_mutex> lock(entry.mu);  // waits for a running Observe
     if (entry.deleted) return uint64_t{0};
     Timer locked;
-    auto s = entry.scene->Serialize();
-    if (!s.ok()) return s.status();
-    bytes = *std::move(s);
+    NGF_ASSIGN_OR_RETURN(snapshot, entry.scene->Capture());
     views = entry.scene->num_views();
     serialize_ms = locked.ElapsedMs();
   }
+  // The new keyframes' PNGs and the assembly, with the scene free again.
+  NGF_ASSIGN_OR_RETURN(const std::string bytes, snapshot->Encode());
+  snapshot.reset();
   absl::Status st = io::WriteFileAtomic(StatePath(entry.id), bytes);
   // DeleteScene marks the entry, then removes the files: checked after the write, a scene
   // deleted meanwhile never leaves a file behind.

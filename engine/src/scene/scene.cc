@@ -177,8 +177,8 @@ SceneMemory Scene::memory() const {
     m.keyframes += static_cast<int64_t>(kf.bytes());
   }
   {
-    std::lock_guard<std::mutex> lock(encoded_mu_);
-    for (const auto& [hash, png] : encoded_) {
+    std::lock_guard<std::mutex> lock(png_cache_->mu);
+    for (const auto& [hash, png] : png_cache_->entries) {
       if (png != nullptr) m.encoded_png += static_cast<int64_t>(png->size());
     }
   }

@@ -1,6 +1,8 @@
 // Scene::Save and Scene::Load: the file format of scene/scene_state.h.
 #include "ngf/scene/scene_state.h"
 
+#include <sys/mman.h>
+
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -112,7 +114,8 @@ uint8_t KeyframeFlags(const mapping::Keyframe& kf) {
   return (kf.rgb.empty() ? 0 : kHasRgb) | (kf.has_graspness() ? kHasGraspness : 0);
 }
 
-void WriteKeyframe(const mapping::Keyframe& kf, const std::string& images, io::BinaryWriter& w) {
+// Everything of a keyframe before its PNGs.
+void WriteKeyframeHeader(const mapping::Keyframe& kf, io::BinaryWriter& w) {
   const CameraIntrinsics& K = kf.intrinsics;
   w.Pod<int32_t>(K.width);
   w.Pod<int32_t>(K.height);
@@ -122,7 +125,6 @@ void WriteKeyframe(const mapping::Keyframe& kf, const std::string& images, io::B
   }
   for (int r = 0; r < 3; ++r) w.Pod(kf.T_W_C.t()(r));
   w.Pod(KeyframeFlags(kf));
-  w.Bytes(images.data(), images.size());
 }
 
 // One PNG of a version-4 keyframe: a w×h image of the expected kind.
@@ -252,64 +254,6 @@ absl::StatusOr<std::unique_ptr<Scene>> ReadScene(
   return scene;
 }
 
-}  // namespace
-
-absl::StatusOr<std::vector<std::shared_ptr<const std::string>>> Scene::EncodedKeyframes() const {
-  const std::vector<mapping::Keyframe>& keyframes = mapper_->keyframes();
-  std::lock_guard<std::mutex> lock(encoded_mu_);
-  encoded_.resize(keyframes.size());
-  std::vector<std::shared_ptr<const std::string>> images(keyframes.size());
-  for (size_t k = 0; k < keyframes.size(); ++k) {
-    const uint64_t hash = ImagesHash(keyframes[k]);
-    if (encoded_[k].second == nullptr || encoded_[k].first != hash) {
-      NGF_ASSIGN_OR_RETURN(std::string bytes, EncodeKeyframeImages(keyframes[k]));
-      encoded_[k] = {hash, std::make_shared<const std::string>(std::move(bytes))};
-    }
-    images[k] = encoded_[k].second;
-  }
-  return images;
-}
-
-bool Scene::WriteState(std::ostream& out, absl::Status* status) const {
-  auto images = EncodedKeyframes();
-  if (!images.ok()) {
-    *status = images.status();
-    return false;
-  }
-  io::BinaryWriter w(out);
-  w.Bytes(kMagic, sizeof(kMagic));
-  w.Pod(kSceneStateVersion);
-  VisitConfig(config_, [&w](const char*, const auto& v) { w.Pod(v); });
-  w.String(model_ != nullptr ? model_->name() : std::string());
-  const Rng::State rs = mapper_->rng().state();
-  for (uint64_t s : rs.s) w.Pod(s);
-  w.Pod(rs.cached_normal);
-  w.Pod<uint8_t>(rs.has_cached_normal ? 1 : 0);
-  w.Pod<uint32_t>(static_cast<uint32_t>(mapper_->keyframes().size()));
-  for (size_t k = 0; k < images->size(); ++k) {
-    WriteKeyframe(mapper_->keyframes()[k], *(*images)[k], w);
-  }
-  *status = field::SaveFieldState(mapper_->field(), &mapper_->adam(), out);
-  if (status->ok()) w.Bytes(kEnd, sizeof(kEnd));
-  return status->ok() && w.ok();
-}
-
-absl::Status Scene::Save(const std::string& path) const {
-  // Straight into a temporary file next to `path`, renamed over it when complete: a crash or a
-  // full disk never leaves a torn file or a stale temporary.
-  NGF_ASSIGN_OR_RETURN(std::unique_ptr<io::AtomicFile> file, io::AtomicFile::Create(path));
-  absl::Status st;
-  if (!WriteState(file->stream(), &st)) {
-    // A failed write (full disk, size limit) is reported with the OS reason; the temporary is
-    // removed and the old file kept.
-    NGF_RETURN_IF_ERROR(file->WriteStatus());
-    return st.ok() ? DataLoss(path, ": writing the scene state failed") : st;
-  }
-  return file->Commit();
-}
-
-namespace {
-
 // An output stream buffer appending to a std::string reserved up front (an ostringstream
 // would regrow and copy a 100 MB state several times).
 class StringSink : public std::streambuf {
@@ -330,18 +274,123 @@ class StringSink : public std::streambuf {
   std::string* out_;
 };
 
+// Asks for transparent huge pages over the 2 MiB-aligned interior of [p, p + n) (advisory):
+// filling a fresh 50 MB buffer otherwise costs ~12 000 page faults, most of Serialize's time.
+void AdviseHugePages(char* p, size_t n) {
+#ifdef MADV_HUGEPAGE
+  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+  const uintptr_t begin = (reinterpret_cast<uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t end = (reinterpret_cast<uintptr_t>(p) + n) & ~(kHuge - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)p;
+  (void)n;
+#endif
+}
+
+// An input stream buffer reading bytes in place (Parse would otherwise copy a 50 MB state
+// into an istringstream first).
+class ViewSource : public std::streambuf {
+ public:
+  explicit ViewSource(std::string_view bytes) {
+    char* p = const_cast<char*>(bytes.data());  // never written: get area only
+    setg(p, p, p + bytes.size());
+  }
+};
+
 }  // namespace
 
-absl::StatusOr<std::string> Scene::Serialize() const {
-  std::string bytes;
-  bytes.reserve(static_cast<size_t>(memory().total()) + (1 << 20));
-  StringSink sink(&bytes);
-  std::ostream out(&sink);
-  absl::Status st;
-  if (!WriteState(out, &st)) {
-    return st.ok() ? DataLoss("serialising the scene state failed") : st;
+absl::StatusOr<SceneSnapshot> Scene::Capture() const {
+  SceneSnapshot snap;
+  snap.cache_ = png_cache_;
+  {
+    StringSink sink(&snap.head_);
+    std::ostream out(&sink);
+    io::BinaryWriter w(out);
+    w.Bytes(kMagic, sizeof(kMagic));
+    w.Pod(kSceneStateVersion);
+    VisitConfig(config_, [&w](const char*, const auto& v) { w.Pod(v); });
+    w.String(model_ != nullptr ? model_->name() : std::string());
+    const Rng::State rs = mapper_->rng().state();
+    for (uint64_t s : rs.s) w.Pod(s);
+    w.Pod(rs.cached_normal);
+    w.Pod<uint8_t>(rs.has_cached_normal ? 1 : 0);
+    w.Pod<uint32_t>(static_cast<uint32_t>(mapper_->keyframes().size()));
   }
+  const std::vector<mapping::Keyframe>& keyframes = mapper_->keyframes();
+  snap.keyframes_.resize(keyframes.size());
+  {
+    std::lock_guard<std::mutex> lock(png_cache_->mu);
+    png_cache_->entries.resize(keyframes.size());
+    for (size_t k = 0; k < keyframes.size(); ++k) {
+      SceneSnapshot::CapturedKeyframe& c = snap.keyframes_[k];
+      c.index = k;
+      c.hash = ImagesHash(keyframes[k]);
+      StringSink sink(&c.header);
+      std::ostream out(&sink);
+      io::BinaryWriter w(out);
+      WriteKeyframeHeader(keyframes[k], w);
+      const auto& [hash, png] = png_cache_->entries[k];
+      if (png != nullptr && hash == c.hash) {
+        c.png = png;
+      } else {
+        c.raw = std::make_shared<const mapping::Keyframe>(keyframes[k]);
+      }
+    }
+  }
+  snap.tail_.reserve(static_cast<size_t>(memory().planes) * 3 + (1 << 20));
+  AdviseHugePages(snap.tail_.data(), snap.tail_.capacity());
+  StringSink sink(&snap.tail_);
+  std::ostream out(&sink);
+  NGF_RETURN_IF_ERROR(field::SaveFieldState(mapper_->field(), &mapper_->adam(), out));
+  out.write(kEnd, sizeof(kEnd));
+  if (!out) return DataLoss("capturing the scene state failed");
+  return snap;
+}
+
+int SceneSnapshot::keyframes_to_encode() const {
+  int n = 0;
+  for (const CapturedKeyframe& c : keyframes_) n += c.png == nullptr;
+  return n;
+}
+
+absl::StatusOr<std::string> SceneSnapshot::Encode() const {
+  std::vector<std::shared_ptr<const std::string>> pngs(keyframes_.size());
+  size_t total = head_.size() + tail_.size();
+  for (size_t k = 0; k < keyframes_.size(); ++k) {
+    const CapturedKeyframe& c = keyframes_[k];
+    pngs[k] = c.png;
+    if (pngs[k] == nullptr) {
+      NGF_ASSIGN_OR_RETURN(std::string bytes, EncodeKeyframeImages(*c.raw));
+      pngs[k] = std::make_shared<const std::string>(std::move(bytes));
+      // For the next snapshot; the hash tells it whether the keyframe is still this one.
+      std::lock_guard<std::mutex> lock(cache_->mu);
+      if (c.index < cache_->entries.size()) cache_->entries[c.index] = {c.hash, pngs[k]};
+    }
+    total += c.header.size() + pngs[k]->size();
+  }
+  std::string bytes;
+  bytes.reserve(total);
+  AdviseHugePages(bytes.data(), bytes.capacity());
+  bytes += head_;
+  for (size_t k = 0; k < keyframes_.size(); ++k) {
+    bytes += keyframes_[k].header;
+    bytes += *pngs[k];
+  }
+  bytes += tail_;
   return bytes;
+}
+
+absl::Status Scene::Save(const std::string& path) const {
+  NGF_ASSIGN_OR_RETURN(const std::string bytes, Serialize());
+  // Into a temporary file next to `path`, renamed over it when complete: a crash or a full
+  // disk never leaves a torn file or a stale temporary (the OS reason is reported).
+  return io::WriteFileAtomic(path, bytes);
+}
+
+absl::StatusOr<std::string> Scene::Serialize() const {
+  NGF_ASSIGN_OR_RETURN(const SceneSnapshot snap, Capture());
+  return snap.Encode();
 }
 
 absl::StatusOr<std::unique_ptr<Scene>> Scene::Load(
@@ -361,7 +410,8 @@ absl::StatusOr<std::unique_ptr<Scene>> Scene::Load(
 absl::StatusOr<std::unique_ptr<Scene>> Scene::Parse(
     std::string_view bytes, const std::string& name,
     std::shared_ptr<const graspness::GraspnessModel> model, uint64_t max_plane_bytes) {
-  std::istringstream in(std::string(bytes), std::ios::binary);
+  ViewSource source(bytes);
+  std::istream in(&source);
   auto scene = ReadScene(in, bytes.size(), std::move(model), max_plane_bytes);
   if (!scene.ok()) return Annotate(scene.status(), absl::StrCat("loading ", name));
   return scene;

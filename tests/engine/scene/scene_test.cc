@@ -252,6 +252,32 @@ TEST(SceneTest, SnapshotsReencodeOnlyKeyframesThatChanged) {
       << corrupt.status();
 }
 
+// A snapshot captured under the scene's lock encodes later to the state of the moment of the
+// capture, whatever the scene does meanwhile (another Observe, its destruction), and the PNGs it
+// encodes are the scene's cache for the next capture.
+TEST(SceneTest, ACaptureEncodesTheStateOfItsMoment) {
+  auto model = std::make_shared<LabelModel>();
+  auto scene = TwoViewScene(model);
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  auto first = (*scene)->Capture();
+  ASSERT_TRUE(first.ok()) << first.status();
+  EXPECT_EQ(first->keyframes_to_encode(), 2);
+  auto bytes = first->Encode();
+  ASSERT_TRUE(bytes.ok()) << bytes.status();
+  auto again = (*scene)->Capture();
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->keyframes_to_encode(), 0);  // both PNGs cached by the first Encode
+  ASSERT_TRUE((*scene)->Observe(SphereScene().Render(View(2), 8)).ok());
+  auto third = (*scene)->Capture();
+  ASSERT_TRUE(third.ok());
+  EXPECT_EQ(third->keyframes_to_encode(), 1);
+  scene->reset();  // the snapshots outlive the scene
+  EXPECT_EQ(*again->Encode(), *bytes);
+  auto parsed = Scene::Parse(*third->Encode(), "third.ngfscene", model);
+  ASSERT_TRUE(parsed.ok()) << parsed.status();
+  EXPECT_EQ((*parsed)->num_views(), 3);
+}
+
 // Every non-default mapper setting comes back from the file.
 TEST(SceneTest, SaveLoadKeepsNonDefaultMapperSettings) {
   SceneConfig c = SmallConfig();

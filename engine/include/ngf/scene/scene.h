@@ -33,6 +33,8 @@
 #include <mutex>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "ngf/core/rgbd_frame.h"
@@ -84,6 +86,42 @@ struct SceneMemory {
   int64_t total() const {
     return planes + decoders + adam + keyframes + mesh + folded + encoded_png;
   }
+};
+
+namespace internal {
+// A scene's PNGs of its keyframes by index, each with the hash of the images it encodes, kept
+// between snapshots (shared by the scene and the snapshots taken of it).
+struct KeyframePngCache {
+  std::mutex mu;
+  std::vector<std::pair<uint64_t, std::shared_ptr<const std::string>>> entries;
+};
+}  // namespace internal
+
+// A scene's state as Scene::Save writes it, captured (Scene::Capture) so that the slow part —
+// PNG-encoding the keyframes added since the last snapshot — runs without the scene: capture
+// under the scene's reader lock, release it, then Encode. Holds a copy of each keyframe not yet
+// encoded. Independent of the scene once captured (it may outlive it). Not thread-safe.
+class SceneSnapshot {
+ public:
+  // The state file's bytes (scene_state.h; what Scene::Parse reads). Encodes the keyframes
+  // captured raw and leaves their PNGs in the scene's cache for its next snapshot.
+  absl::StatusOr<std::string> Encode() const;
+  // How many keyframes Encode has to encode (0: every PNG came from the cache).
+  int keyframes_to_encode() const;
+
+ private:
+  friend class Scene;
+  struct CapturedKeyframe {
+    size_t index = 0;
+    uint64_t hash = 0;
+    std::string header;                      // size, intrinsics, pose, flags
+    std::shared_ptr<const std::string> png;  // from the cache, or null: encode `raw`
+    std::shared_ptr<const mapping::Keyframe> raw;
+  };
+  std::string head_;  // magic … keyframe count
+  std::vector<CapturedKeyframe> keyframes_;
+  std::string tail_;  // the field state and the end marker
+  std::shared_ptr<internal::KeyframePngCache> cache_;
 };
 
 enum class MeshColoring { kAppearance, kGraspness };
@@ -258,9 +296,13 @@ class Scene {
   // Writes the whole state to a versioned binary file (scene_state.h); the
   // mesh is not stored, Load re-extracts it (deterministic).
   absl::Status Save(const std::string& path) const;
-  // The bytes Save would write (what Parse reads back): a snapshot in memory, e.g. taken
-  // under a reader lock and written to disk after it is released.
+  // The bytes Save would write (what Parse reads back): Capture().Encode().
   absl::StatusOr<std::string> Serialize() const;
+  // The state captured for Save, e.g. under a reader lock, to be encoded after it is released
+  // (SceneSnapshot). Copies the field's stored part and the keyframes whose PNGs are not cached:
+  // ≈ 15 ms for four 1280×720 views on the machine of record, ≈ 90 ms more per keyframe for
+  // Encode. Safe beside other const calls.
+  absl::StatusOr<SceneSnapshot> Capture() const;
   // Reads a file written by Save. The model is not stored (only its name, which
   // must match model->name() when both exist). Errors name the file and what
   // was wrong; nothing is returned on error.
@@ -303,22 +345,16 @@ class Scene {
                                           const PlanOptions& options, ScoredCandidate* s) const;
   // PlanNext's stop hint (StopRule) on the scored result.
   absl::Status ApplyStopRule(const PlanOptions& options, PlanResult* result) const;
-  // Save's format onto `out`; false on a failed write (*status says why when encoding or the
-  // field state failed).
-  bool WriteState(std::ostream& out, absl::Status* status) const;
-  // The keyframes' images as the state file stores them (PNG), from encoded_ where current.
-  absl::StatusOr<std::vector<std::shared_ptr<const std::string>>> EncodedKeyframes() const;
   // Mesh refresh from the current field, then the Embree build and the swap.
   absl::Status ExtractAndSwapMesh(mapping::FieldMeshStats* mesh_stats, double* embree_ms);
 
   SceneConfig config_;
   std::shared_ptr<const graspness::GraspnessModel> model_;
   std::unique_ptr<mapping::Mapper> mapper_;
-  // The keyframes' encoded images by index with the hash of what they encode: a snapshot
-  // encodes only the keyframes added (or replaced) since the last one. Guarded by encoded_mu_
-  // (Serialize runs under readers' locks, possibly two at once).
-  mutable std::mutex encoded_mu_;
-  mutable std::vector<std::pair<uint64_t, std::shared_ptr<const std::string>>> encoded_;
+  // The keyframes' PNGs between snapshots: a snapshot encodes only the keyframes added (or
+  // replaced) since the last one. Its own mutex (Capture runs beside other readers).
+  std::shared_ptr<internal::KeyframePngCache> png_cache_ =
+      std::make_shared<internal::KeyframePngCache>();
   mutable std::mutex mesh_mu_;
   std::shared_ptr<const TriangleMesh> mesh_;
   geometry::RaySceneHolder ray_scene_;
