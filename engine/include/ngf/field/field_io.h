@@ -10,8 +10,8 @@
 // marker "NGFFEND!". The runs hold every texel whose values differ (bit for bit) from the
 // planes that the stored init_std and seed give (seeded_planes.h) or whose moments are not
 // all zero; the others are those seeded values with zero moments, so the state is exact and
-// a field trained near the surface stores a fraction of its planes (about 55 % after four
-// views of a tabletop). Version 1 (every texel, no run table) is read too.
+// a field trained near the surface stores a fraction of its planes (59 % after four 1280×720
+// views of GraspNet scene 100). Version 1 (every texel, no run table) is read too.
 #ifndef NGF_FIELD_FIELD_IO_H_
 #define NGF_FIELD_FIELD_IO_H_
 
