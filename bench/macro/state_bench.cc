@@ -20,6 +20,7 @@
 #include "ngf/bench/bench.h"
 #include "ngf/core/status.h"
 #include "ngf/core/timer.h"
+#include "ngf/field/seeded_planes.h"
 #include "ngf/field/sparse_adam.h"
 #include "ngf/graspness/onnx_model.h"
 #include "ngf/scene/scene.h"
@@ -36,17 +37,17 @@ struct RawSizes {
   int64_t texels = 0, pristine_texels = 0;  // pristine: seeded value, zero moments
 };
 
-// What the state holds, uncompressed, and the texels a fresh scene of the same config matches.
-absl::StatusOr<RawSizes> MeasureRaw(const scene::Scene& scene) {
+// What the state holds, uncompressed, and the texels still at their seeded values.
+RawSizes MeasureRaw(const scene::Scene& scene) {
   RawSizes s;
   for (const mapping::Keyframe& kf : scene.mapper().keyframes()) s.keyframes += kf.bytes();
-  NGF_ASSIGN_OR_RETURN(auto fresh, scene::Scene::Create(scene.config(), nullptr));
   const field::NeuralGraspnessField& f = scene.mapper().field();
   const field::AdamState& adam = scene.mapper().adam().state();
   const int c = f.config().channels;
   for (int b = 0; b < field::kNumBranches; ++b) {
     const auto p = f.planes(b).data();
-    const auto p0 = fresh->mapper().field().planes(b).data();
+    const std::shared_ptr<const field::FeaturePlanes> seeded = field::SeededPlanes(f.config(), b);
+    const auto p0 = seeded->data();
     const auto m = adam.plane_m(b), v = adam.plane_v(b);
     s.planes += 4.0 * p.size();
     s.moments += 8.0 * p.size() + 8.0 * f.decoder(b).num_params();
@@ -97,7 +98,7 @@ absl::Status RunStateBench(const BenchOptions& options, std::ostream& out) {
         v + 1, bytes.size() / 1e6, capture_ms, encode_ms, snap.keyframes_to_encode());
   }
 
-  NGF_ASSIGN_OR_RETURN(const RawSizes raw, MeasureRaw(*scene));
+  const RawSizes raw = MeasureRaw(*scene);
   std::vector<double> serialize_ms, parse_ms;
   for (int r = 0; r < repeats; ++r) {
     Timer t;

@@ -319,26 +319,31 @@ absl::StatusOr<SceneSnapshot> Scene::Capture() const {
   }
   const std::vector<mapping::Keyframe>& keyframes = mapper_->keyframes();
   snap.keyframes_.resize(keyframes.size());
-  {
+  for (size_t k = 0; k < keyframes.size(); ++k) {
+    SceneSnapshot::CapturedKeyframe& c = snap.keyframes_[k];
+    c.index = k;
+    c.hash = ImagesHash(keyframes[k]);
+    StringSink sink(&c.header);
+    std::ostream out(&sink);
+    io::BinaryWriter w(out);
+    WriteKeyframeHeader(keyframes[k], w);
+  }
+  {  // the cache's lock only for the look-up (memory() and Encode take it too)
     std::lock_guard<std::mutex> lock(png_cache_->mu);
     png_cache_->entries.resize(keyframes.size());
-    for (size_t k = 0; k < keyframes.size(); ++k) {
-      SceneSnapshot::CapturedKeyframe& c = snap.keyframes_[k];
-      c.index = k;
-      c.hash = ImagesHash(keyframes[k]);
-      StringSink sink(&c.header);
-      std::ostream out(&sink);
-      io::BinaryWriter w(out);
-      WriteKeyframeHeader(keyframes[k], w);
-      const auto& [hash, png] = png_cache_->entries[k];
-      if (png != nullptr && hash == c.hash) {
-        c.png = png;
-      } else {
-        c.raw = std::make_shared<const mapping::Keyframe>(keyframes[k]);
-      }
+    for (SceneSnapshot::CapturedKeyframe& c : snap.keyframes_) {
+      const auto& [hash, png] = png_cache_->entries[c.index];
+      if (png != nullptr && hash == c.hash) c.png = png;
     }
   }
-  snap.tail_.reserve(static_cast<size_t>(memory().planes) * 3 + (1 << 20));
+  for (SceneSnapshot::CapturedKeyframe& c : snap.keyframes_) {
+    if (c.png == nullptr) c.raw = std::make_shared<const mapping::Keyframe>(keyframes[c.index]);
+  }
+  size_t plane_bytes = 0;
+  for (int b = 0; b < field::kNumBranches; ++b) {
+    plane_bytes += mapper_->field().planes(b).num_values() * sizeof(float);
+  }
+  snap.tail_.reserve(3 * plane_bytes + (1 << 20));  // at most the planes and their two moments
   AdviseHugePages(snap.tail_.data(), snap.tail_.capacity());
   StringSink sink(&snap.tail_);
   std::ostream out(&sink);
