@@ -78,8 +78,11 @@ ngf_module(render
 ngf_module(mapping
   SOURCES dense_render.cc field_mesh.cc keyframes.cc mapper.cc near_surface_render.cc train_batch.cc train_tile.cc
   PUBLIC_LIBS TBB::tbb)
-ngf_module(graspness SOURCES depth_geometry.cc geometric_model.cc model_input.cc onnx_model.cc
-  PRIVATE_LIBS ngf::opencv)
+ngf_module(graspness
+  SOURCES depth_geometry.cc geometric_model.cc model_input.cc onnx_model.cc unet_runtime.cc
+          kernels/dispatch.cc
+  KERNELS kernels/conv_kernels.cc
+  PRIVATE_LIBS ngf::opencv TBB::tbb)
 # The shipped network (models/graspness_fcn.onnx) of this source tree; NGF_MODEL_DIR overrides.
 target_compile_definitions(ngf_graspness PRIVATE NGF_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
 ngf_module(grasp

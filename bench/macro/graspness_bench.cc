@@ -3,8 +3,10 @@
 // --model FILE.onnx and --objectness T evaluate another network or objectness threshold.
 // Speed: Predict (input preparation + network + masking) on sensor frames of simulated scene 100
 // at 160×90 (planning) and 320×180 (mapping), and 640×360 (mapping's default sensor, which the
-// ONNX model decimates to its 320-wide working resolution), for the ONNX and the geometric
-// model; 8 views each, every view --repeats times (default 5), median per resolution.
+// ONNX model decimates to its 320-wide working resolution), for the ONNX model on its default
+// runtime (ngf's kernels for the shipped network) and on OpenCV DNN (`onnx_opencv`), and the
+// geometric model, in turns; 8 views each, every view --repeats times (default 5), median per
+// resolution.
 //
 // Quality (with --data DIR[,DIR...], folders written by `ngf dataset`): per test split (scene
 // ids 100–129 seen, 130–159 similar, 160–189 novel; train scenes are skipped), over every pixel
@@ -31,6 +33,7 @@
 #include "ngf/core/timer.h"
 #include "ngf/eval/auroc.h"
 #include "ngf/graspness/geometric_model.h"
+#include "ngf/graspness/model_input.h"
 #include "ngf/graspness/onnx_model.h"
 #include "ngf/io/npy.h"
 #include "ngf/sim/perception_space.h"
@@ -49,8 +52,9 @@ struct NamedModel {
 };
 
 // The ONNX model (--model FILE, default the shipped one; --objectness T its objectness
-// threshold) and the geometric model.
-absl::StatusOr<std::vector<NamedModel>> Models(const BenchOptions& o) {
+// threshold) on its default runtime and the geometric model; with `opencv_too` also the ONNX
+// model on OpenCV DNN (its runtime's reference), for the timing.
+absl::StatusOr<std::vector<NamedModel>> Models(const BenchOptions& o, bool opencv_too) {
   std::vector<NamedModel> models;
   graspness::OnnxGraspnessConfig config;
   NGF_ASSIGN_OR_RETURN(config.objectness_threshold,
@@ -63,8 +67,65 @@ absl::StatusOr<std::vector<NamedModel>> Models(const BenchOptions& o) {
   NGF_ASSIGN_OR_RETURN(std::shared_ptr<const graspness::GraspnessModel> geometric,
                        graspness::GeometricGraspnessModel::Create());
   models.push_back({"onnx", onnx});
+  if (opencv_too) {
+    config.runtime = graspness::GraspnessRuntime::kOpenCv;
+    NGF_ASSIGN_OR_RETURN(std::shared_ptr<const graspness::GraspnessModel> reference,
+                         graspness::OnnxGraspnessModel::Load(path, config));
+    models.push_back({"onnx_opencv", reference});
+  }
   models.push_back({"geometric", geometric});
   return models;
+}
+
+// The ONNX networks alone (OnnxGraspnessModel::Run on prepared planes, cropped to multiples of
+// 4), without the input preparation and masking Predict adds; frames wider than 320 are skipped
+// (Predict decimates them).
+absl::Status TimeNetworks(const std::vector<NamedModel>& models,
+                          const std::vector<RgbdFrame>& frames, int repeats, std::ostream& out) {
+  const int w = frames[0].depth_m.width() / 4 * 4, h = frames[0].depth_m.height() / 4 * 4;
+  if (frames[0].depth_m.width() > 320) return absl::OkStatus();
+  std::vector<std::vector<float>> inputs;
+  for (const RgbdFrame& f : frames) {
+    NGF_ASSIGN_OR_RETURN(const std::vector<float> planes, graspness::PrepareGraspnessInput(f));
+    const int fw = f.depth_m.width(), fh = f.depth_m.height();
+    std::vector<float> cropped(static_cast<size_t>(graspness::kGraspnessInputChannels) * w * h);
+    for (int c = 0; c < graspness::kGraspnessInputChannels; ++c) {
+      for (int v = 0; v < h; ++v) {
+        std::copy_n(planes.data() + (static_cast<size_t>(c) * fh + v) * fw, w,
+                    cropped.data() + (static_cast<size_t>(c) * h + v) * w);
+      }
+    }
+    inputs.push_back(std::move(cropped));
+  }
+  std::vector<const graspness::OnnxGraspnessModel*> nets;
+  for (const NamedModel& m : models) {
+    if (auto* n = dynamic_cast<const graspness::OnnxGraspnessModel*>(m.model.get())) {
+      nets.push_back(n);
+    }
+  }
+  std::vector<std::vector<double>> ms(nets.size());
+  for (int r = 0; r < repeats; ++r) {
+    for (size_t i = 0; i < nets.size(); ++i) {
+      for (const std::vector<float>& in : inputs) {
+        Timer t;
+        NGF_RETURN_IF_ERROR(nets[i]->Run(in, w, h).status());
+        ms[i].push_back(t.ElapsedMs());
+      }
+    }
+  }
+  for (size_t i = 0; i < nets.size(); ++i) {
+    PrintResult(out, "graspness-network",
+                {{"runtime", nets[i]->runtime()},
+                 {"resolution", absl::StrFormat("%dx%d", w, h)},
+                 {"median_ms", Fixed(Median(ms[i]), 2)},
+                 {"runs", std::to_string(ms[i].size())}});
+  }
+  if (nets.size() == 2) {
+    PrintResult(out, "graspness-network-ratio",
+                {{"resolution", absl::StrFormat("%dx%d", w, h)},
+                 {"opencv_over_ngf", Fixed(Median(ms[1]) / Median(ms[0]), 2)}});
+  }
+  return absl::OkStatus();
 }
 
 absl::Status TimeModels(const BenchOptions& o, const std::vector<NamedModel>& models,
@@ -83,23 +144,32 @@ absl::Status TimeModels(const BenchOptions& o, const std::vector<NamedModel>& mo
       NGF_ASSIGN_OR_RETURN(RgbdFrame f, camera.Render(*world, space.pose(v * 32), v));
       frames.push_back(std::move(f));
     }
+    // Models in turns within each repeat, so a slower stretch of the machine hits them alike.
+    std::vector<std::vector<double>> ms(models.size());
     for (const NamedModel& m : models) {
       NGF_RETURN_IF_ERROR(m.model->Predict(frames[0]).status());  // warm-up (network planning)
-      std::vector<double> ms;
-      for (int r = 0; r < repeats; ++r) {
+    }
+    for (int r = 0; r < repeats; ++r) {
+      for (size_t i = 0; i < models.size(); ++i) {
         for (const RgbdFrame& f : frames) {
           Timer t;
-          NGF_RETURN_IF_ERROR(m.model->Predict(f).status());
-          ms.push_back(t.ElapsedMs());
+          NGF_RETURN_IF_ERROR(models[i].model->Predict(f).status());
+          ms[i].push_back(t.ElapsedMs());
         }
       }
+    }
+    for (size_t i = 0; i < models.size(); ++i) {
+      const NamedModel& m = models[i];
+      const auto* onnx = dynamic_cast<const graspness::OnnxGraspnessModel*>(m.model.get());
       PrintResult(out, "graspness",
                   {{"model", m.name},
+                   {"runtime", onnx != nullptr ? onnx->runtime() : "-"},
                    {"resolution",
                     absl::StrFormat("%dx%d", sensor.intrinsics.width, sensor.intrinsics.height)},
-                   {"median_ms", Fixed(Median(ms), 2)},
-                   {"views", std::to_string(ms.size())}});
+                   {"median_ms", Fixed(Median(ms[i]), 2)},
+                   {"views", std::to_string(ms[i].size())}});
     }
+    NGF_RETURN_IF_ERROR(TimeNetworks(models, frames, repeats, out));
   }
   return absl::OkStatus();
 }
@@ -223,9 +293,12 @@ absl::Status MeasureQuality(const BenchOptions& o, const std::vector<NamedModel>
 }  // namespace
 
 absl::Status RunGraspnessBench(const BenchOptions& options, std::ostream& out) {
-  NGF_ASSIGN_OR_RETURN(const std::vector<NamedModel> models, Models(options));
-  NGF_RETURN_IF_ERROR(TimeModels(options, models, out));
-  if (options.extra.count("data")) NGF_RETURN_IF_ERROR(MeasureQuality(options, models, out));
+  NGF_ASSIGN_OR_RETURN(const std::vector<NamedModel> timed, Models(options, true));
+  NGF_RETURN_IF_ERROR(TimeModels(options, timed, out));
+  if (options.extra.count("data")) {
+    NGF_ASSIGN_OR_RETURN(const std::vector<NamedModel> models, Models(options, false));
+    NGF_RETURN_IF_ERROR(MeasureQuality(options, models, out));
+  }
   return absl::OkStatus();
 }
 

@@ -121,6 +121,15 @@ TEST(DetectCommandTest, BadFlagsAndFilesAreNamed) {
   r = RunDetect({"--views", "0", "--graspness-model", dir + "/missing.onnx", "--out", dir});
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find(dir + "/missing.onnx"), std::string::npos) << r.err;
+  r = RunDetect({"--views", "0", "--graspness-runtime", "tensorrt", "--out", dir});
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("--graspness-runtime must be auto or opencv, got 'tensorrt'"),
+            std::string::npos)
+      << r.err;
+  r = RunDetect(
+      {"--views", "0", "--graspness", "geometric", "--graspness-runtime", "opencv", "--out", dir});
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("--graspness-runtime is for --graspness onnx"), std::string::npos) << r.err;
   r = RunDetect({"--load", dir + "/missing.ngfscene", "--out", dir});
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("missing.ngfscene"), std::string::npos) << r.err;

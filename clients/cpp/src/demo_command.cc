@@ -128,6 +128,7 @@ int RunDemoCommand(int argc, char** argv) {
                                                    {"policy", StringFlag()},
                                                    {"graspness", StringFlag()},
                                                    {"graspness-model", StringFlag()},
+                                                   {"graspness-runtime", StringFlag()},
                                                    {"sensor-seed", IntFlag(0, 1 << 30)},
                                                    {"save", BoolFlag()}});
   absl::Status st = parsed.status();

@@ -35,6 +35,7 @@ FlagSpecs MapFlags() {
                       {"walk-seed", IntFlag(0, kMaxFlagInteger)},
                       {"graspness", StringFlag()},
                       {"graspness-model", StringFlag()},
+                      {"graspness-runtime", StringFlag()},
                       {"cache", StringFlag()},
                       {"iterations-first", IntFlag(0, kMaxIterations)},
                       {"iterations", IntFlag(0, kMaxIterations)},
@@ -133,14 +134,23 @@ absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::Si
 absl::StatusOr<std::shared_ptr<const graspness::GraspnessModel>> GraspnessModelFromArgs(
     const Args& args) {
   const std::string kind = args.GetString("graspness", "onnx");
-  if (kind != "onnx" && args.Has("graspness-model")) {
-    return InvalidArgument("--graspness-model is the ONNX file of --graspness onnx, not of '", kind,
-                           "'");
+  for (const char* flag : {"graspness-model", "graspness-runtime"}) {
+    if (kind != "onnx" && args.Has(flag)) {
+      return InvalidArgument("--", flag, " is for --graspness onnx, not for '", kind, "'");
+    }
   }
   std::shared_ptr<const graspness::GraspnessModel> model;
   if (kind == "onnx") {
-    NGF_ASSIGN_OR_RETURN(model, graspness::OnnxGraspnessModel::Load(args.GetString(
-                                    "graspness-model", graspness::DefaultGraspnessModelPath())));
+    graspness::OnnxGraspnessConfig config;
+    const std::string runtime = args.GetString("graspness-runtime", "auto");
+    if (runtime != "auto" && runtime != "opencv") {
+      return InvalidArgument("--graspness-runtime must be auto or opencv, got '", runtime, "'");
+    }
+    if (runtime == "opencv") config.runtime = graspness::GraspnessRuntime::kOpenCv;
+    NGF_ASSIGN_OR_RETURN(
+        model,
+        graspness::OnnxGraspnessModel::Load(
+            args.GetString("graspness-model", graspness::DefaultGraspnessModelPath()), config));
   } else if (kind == "geometric") {
     NGF_ASSIGN_OR_RETURN(model, graspness::GeometricGraspnessModel::Create());
   } else if (kind != "none") {

@@ -24,7 +24,7 @@ constexpr const char* kUsage =
     "                [--downsample F] [--model-upsample U] [--render near-surface|full|dense]\n"
     "                [--seed N]\n"
     "                [--graspness onnx|geometric]\n"
-    "                [--graspness-model FILE] [--json]\n"
+    "                [--graspness-model FILE] [--graspness-runtime auto|opencv] [--json]\n"
     "  Scores candidate next views of a saved scene (ngf map --save, ngf detect) with the\n"
     "  policy and prints each candidate's gain and the choice. The camera is at simulated\n"
     "  perception-space view N; candidates are the unvisited views 9-11 cm from it (N and\n"
@@ -50,6 +50,7 @@ FlagSpecs PlanFlags() {
           {"seed", IntFlag(0, 1LL << 40)},
           {"graspness", StringFlag()},
           {"graspness-model", StringFlag()},
+          {"graspness-runtime", StringFlag()},
           {"json", BoolFlag()}};
 }
 

@@ -1,5 +1,8 @@
 #include "graspness/depth_geometry.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -20,11 +23,18 @@ absl::StatusOr<DepthCloud> BackprojectDepth(const RgbdFrame& frame) {
         return InvalidArgument("graspness input: depth at pixel (", u, ", ", v, ") is ", z,
                                ": must be finite and >= 0");
       }
-      if (z == 0) continue;
-      c.points_C[c.Index(u, v)] = frame.intrinsics.Backproject(u, v, z).cast<float>();
-      c.valid[c.Index(u, v)] = 1;
     }
   }
+  tbb::parallel_for(tbb::blocked_range<int>(0, c.height), [&](const tbb::blocked_range<int>& r) {
+    for (int v = r.begin(); v < r.end(); ++v) {
+      for (int u = 0; u < c.width; ++u) {
+        const float z = frame.depth_m.at(u, v);
+        if (z == 0) continue;
+        c.points_C[c.Index(u, v)] = frame.intrinsics.Backproject(u, v, z).cast<float>();
+        c.valid[c.Index(u, v)] = 1;
+      }
+    }
+  });
   return c;
 }
 
@@ -56,23 +66,26 @@ std::vector<Vec3f> DepthNormals(const DepthCloud& c, const NormalOptions& option
                                 const CameraIntrinsics& K, std::vector<int>* radius_px) {
   std::vector<Vec3f> normals(c.points_C.size(), Vec3f::Zero());
   radius_px->assign(c.points_C.size(), 0);
-  for (int v = 0; v < c.height; ++v) {
-    for (int u = 0; u < c.width; ++u) {
-      const int i = c.Index(u, v);
-      if (!c.valid[i]) continue;
-      const int r = SupportPx(options, K, c.points_C[i].z());
-      (*radius_px)[i] = r;
-      int nb[4];
-      if (!SupportNeighbours(c, u, v, r, options.max_step_m, nb)) continue;
-      Vec3f n =
-          (c.points_C[nb[1]] - c.points_C[nb[0]]).cross(c.points_C[nb[3]] - c.points_C[nb[2]]);
-      const float len = n.norm();
-      if (!(len > 0)) continue;
-      n /= len;
-      if (n.dot(c.points_C[i]) > 0) n = -n;
-      normals[i] = n;
+  // Rows in parallel: every pixel reads the cloud and writes only its own outputs.
+  tbb::parallel_for(tbb::blocked_range<int>(0, c.height), [&](const tbb::blocked_range<int>& rows) {
+    for (int v = rows.begin(); v < rows.end(); ++v) {
+      for (int u = 0; u < c.width; ++u) {
+        const int i = c.Index(u, v);
+        if (!c.valid[i]) continue;
+        const int r = SupportPx(options, K, c.points_C[i].z());
+        (*radius_px)[i] = r;
+        int nb[4];
+        if (!SupportNeighbours(c, u, v, r, options.max_step_m, nb)) continue;
+        Vec3f n =
+            (c.points_C[nb[1]] - c.points_C[nb[0]]).cross(c.points_C[nb[3]] - c.points_C[nb[2]]);
+        const float len = n.norm();
+        if (!(len > 0)) continue;
+        n /= len;
+        if (n.dot(c.points_C[i]) > 0) n = -n;
+        normals[i] = n;
+      }
     }
-  }
+  });
   return normals;
 }
 

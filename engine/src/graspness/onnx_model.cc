@@ -11,7 +11,9 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "graspness/unet_runtime.h"
 #include "ngf/core/status.h"
+#include "ngf/core/warning.h"
 #include "ngf/graspness/model_input.h"
 #include "ngf/io/file.h"
 
@@ -26,7 +28,42 @@ constexpr int kOutputChannels = 2;
 constexpr int kProbeSize = 16;
 constexpr uint64_t kMaxModelBytes = 256ull << 20;
 
+constexpr int kRuntimeProbeWidth = 48, kRuntimeProbeHeight = 32;
+constexpr float kRuntimeTolerance = 1e-4f;
+
 int RoundUp4(int x) { return (x + 3) / 4 * 4; }
+
+// Input planes like a view's: a sloping table at 0.4–0.6 m with a raised block whose normals
+// tilt, and a hole with no depth; for comparing ngf's runtime with OpenCV DNN at load time.
+std::vector<float> RuntimeProbe(int w, int h) {
+  const size_t n = static_cast<size_t>(w) * h;
+  std::vector<float> p(kGraspnessInputChannels * n, 0.0f);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const size_t i = static_cast<size_t>(y) * w + x;
+      if (x >= w / 2 && x < w / 2 + 5 && y >= 3 && y < 9) continue;  // no depth
+      const bool block = x > w / 4 && x < w / 2 && y > h / 4 && y < 3 * h / 4;
+      const float height = block ? 0.06f + 0.002f * x : 0.0f;
+      p[i] = 0.4f + 0.2f * y / h - height;
+      p[n + i] = height;
+      const float nx = block ? 0.3f * std::sin(0.3f * x) : 0.0f, ny = block ? 0.2f : -0.1f;
+      const float nz = -std::sqrt(1.0f - nx * nx - ny * ny);
+      p[2 * n + i] = nx;
+      p[3 * n + i] = ny;
+      p[4 * n + i] = nz;
+    }
+  }
+  return p;
+}
+
+float MaxAbsDiff(const std::vector<float>& a, const std::vector<float>& b) {
+  float d = a.size() == b.size() ? 0.0f : INFINITY;
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    const float e = std::fabs(a[i] - b[i]);
+    d = e > d || e != e ? e : d;
+  }
+  return d;
+}
 
 // Runs `net` on a 1 × C × H × W blob of `planes`; the output planes, or the OpenCV error.
 absl::StatusOr<GraspnessNetworkOutput> Forward(cv::dnn::Net& net, const std::string& path,
@@ -145,6 +182,10 @@ absl::Status OnnxGraspnessConfig::Validate() const {
     return InvalidArgument("OnnxGraspnessConfig.working_width=", working_width, ": must be in [0, ",
                            CameraIntrinsics::kMaxImageSide, "] (0: native)");
   }
+  if (runtime != GraspnessRuntime::kAuto && runtime != GraspnessRuntime::kOpenCv) {
+    return InvalidArgument("OnnxGraspnessConfig.runtime=", static_cast<int>(runtime),
+                           ": not a GraspnessRuntime");
+  }
   if (max_networks < 0 || max_networks > 1024) {
     return InvalidArgument("OnnxGraspnessConfig.max_networks=", max_networks,
                            ": must be in [0, 1024] (0: one per hardware thread)");
@@ -167,6 +208,12 @@ absl::StatusOr<std::unique_ptr<OnnxGraspnessModel>> OnnxGraspnessModel::Load(
                         "graspness model: " + std::string(bytes.status().message()));
   }
   if (bytes->empty()) return InvalidArgument("graspness model ", path, ": the file is empty");
+  std::unique_ptr<internal::UnetRuntime> native;
+  if (config.runtime == GraspnessRuntime::kAuto) {
+    absl::StatusOr<std::unique_ptr<internal::UnetRuntime>> rt =
+        internal::UnetRuntime::FromOnnx(*bytes);
+    if (rt.ok()) native = *std::move(rt);  // otherwise not the shipped architecture
+  }
   const int limit = config.max_networks > 0
                         ? config.max_networks
                         : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
@@ -177,6 +224,23 @@ absl::StatusOr<std::unique_ptr<OnnxGraspnessModel>> OnnxGraspnessModel::Load(
       static_cast<size_t>(kGraspnessInputChannels) * kProbeSize * kProbeSize, 0.0f);
   absl::StatusOr<GraspnessNetworkOutput> out = model->Run(probe, kProbeSize, kProbeSize);
   if (!out.ok()) return out.status();
+  if (native != nullptr) {
+    // ngf's runtime must give what OpenCV DNN gives (the tail after the head, which the
+    // architecture check does not read, included).
+    const std::vector<float> planes = RuntimeProbe(kRuntimeProbeWidth, kRuntimeProbeHeight);
+    NGF_ASSIGN_OR_RETURN(const GraspnessNetworkOutput cv_out,
+                         model->Run(planes, kRuntimeProbeWidth, kRuntimeProbeHeight));
+    const GraspnessNetworkOutput ngf_out =
+        native->Run(planes, kRuntimeProbeWidth, kRuntimeProbeHeight);
+    const float d = std::max(MaxAbsDiff(cv_out.graspness, ngf_out.graspness),
+                             MaxAbsDiff(cv_out.objectness, ngf_out.objectness));
+    if (d <= kRuntimeTolerance) {
+      model->native_ = std::move(native);
+    } else {
+      Warn(absl::StrCat("graspness model ", path, ": ngf's runtime differs from OpenCV DNN by ", d,
+                        " on the probe input; running it on OpenCV DNN"));
+    }
+  }
   return model;
 }
 
@@ -190,6 +254,7 @@ absl::StatusOr<GraspnessNetworkOutput> OnnxGraspnessModel::Run(const std::vector
     return InvalidArgument("graspness model ", path_, ": ", planes.size(), " input values for ",
                            kGraspnessInputChannels, "x", height, "x", width);
   }
+  if (native_ != nullptr) return native_->Run(planes, width, height);
   NGF_ASSIGN_OR_RETURN(Pool::Entry * entry, pool_->Acquire(path_, width, height));
   // Back to the pool on every path out, exceptions included.
   struct Returner {
@@ -247,6 +312,8 @@ absl::StatusOr<FloatImage> OnnxGraspnessModel::Predict(const RgbdFrame& frame) c
 }
 
 int OnnxGraspnessModel::networks_built() const { return pool_->built(); }
+
+std::string OnnxGraspnessModel::runtime() const { return native_ != nullptr ? "ngf" : "opencv"; }
 
 std::string DefaultGraspnessModelPath() {
   if (const char* env = std::getenv("NGF_MODEL_DIR"); env != nullptr && *env != '\0') {

@@ -16,6 +16,10 @@
 // (zero is "no depth" in every channel) and crops the output back. The reported graspness is
 // channel 0 where the objectness is ≥ objectness_threshold and the pixel has depth, 0 elsewhere.
 //
+// Runtime: for the shipped architecture ngf's own convolution kernels (graspness/unet_runtime.h,
+// one copy per kernel ISA) run the network, 3–5× faster than OpenCV DNN at its small channel
+// counts; any other network runs on OpenCV DNN (config.runtime).
+//
 // Thread safety: Predict() may be called from several threads at once (concurrent scenes). A
 // cv::dnn::Net is not re-entrant, so the model keeps a pool of networks built from the same
 // bytes, up to max_networks; a caller waits for a free one beyond that. Each network keeps the
@@ -34,10 +38,24 @@
 
 namespace ngf::graspness {
 
+namespace internal {
+class UnetRuntime;
+}  // namespace internal
+
+// What runs the network.
+enum class GraspnessRuntime {
+  // ngf's own kernels when the file holds the shipped network's architecture (the U-Net of
+  // tools/train_graspness.py) and they agree with OpenCV DNN within 1e-4 on a probe input at
+  // load time; OpenCV DNN otherwise.
+  kAuto,
+  kOpenCv,  // always OpenCV DNN
+};
+
 struct OnnxGraspnessConfig {
   double objectness_threshold = 0.5;  // in [0, 1]
-  int max_networks = 0;               // pool size limit; 0 = the number of hardware threads
-  int working_width = 320;            // the training resolution's width; 0 = always native
+  GraspnessRuntime runtime = GraspnessRuntime::kAuto;
+  int max_networks = 0;     // pool size limit; 0 = the number of hardware threads
+  int working_width = 320;  // the training resolution's width; 0 = always native
 
   // InvalidArgument naming the field for an out-of-range value.
   absl::Status Validate() const;
@@ -71,6 +89,8 @@ class OnnxGraspnessModel : public GraspnessModel {
                                              int height) const;
 
   std::string name() const override { return "onnx"; }
+  // "ngf" (ngf's kernels, see GraspnessRuntime::kAuto) or "opencv".
+  std::string runtime() const;
   const std::string& path() const { return path_; }
   // Networks built so far (≤ the pool limit); for tests.
   int networks_built() const;
@@ -84,6 +104,7 @@ class OnnxGraspnessModel : public GraspnessModel {
   std::string path_;
   OnnxGraspnessConfig config_;
   std::unique_ptr<Pool> pool_;
+  std::unique_ptr<internal::UnetRuntime> native_;  // null: OpenCV DNN runs every input
 };
 
 // The shipped model's path: $NGF_MODEL_DIR/graspness_fcn.onnx when NGF_MODEL_DIR is set, else
