@@ -24,9 +24,10 @@ if grep -qw avx2 /proc/cpuinfo && grep -qw fma /proc/cpuinfo; then
   echo "run_tests: second tree, -march=x86-64-v3 everywhere (kernel suites)"
   cmake -S . -B build-x86-64-v3 -G Ninja -DCMAKE_BUILD_TYPE=Release \
     -DCMAKE_CXX_FLAGS="-march=x86-64-v3" -DNGF_KERNEL_ISAS="generic;avx2" \
-    -DNGF_TEST_FOLDERS="engine/core;engine/field;engine/render;engine/mapping" >/dev/null
+    -DNGF_TEST_FOLDERS="engine/core;engine/field;engine/render;engine/mapping;engine/graspness" \
+    >/dev/null
   cmake --build build-x86-64-v3 -j "$(nproc)" --target engine_core_test engine_field_test \
-    engine_render_test engine_mapping_test
+    engine_render_test engine_mapping_test engine_graspness_test
   (cd build-x86-64-v3 && ctest --output-on-failure -j "$(nproc)" --timeout 900)
 else
   echo "run_tests: this CPU has no AVX2 + FMA: the -march=x86-64-v3 tree is skipped"

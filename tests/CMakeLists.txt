@@ -68,9 +68,13 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND NOT NGF_NATIVE
   foreach(cpu_isa "Nehalem;generic" "Haswell;avx2")
     list(GET cpu_isa 0 cpu)
     list(GET cpu_isa 1 isa)
+    set(graspness_test "")
+    if(TARGET engine_graspness_test)
+      set(graspness_test $<TARGET_FILE:engine_graspness_test>)
+    endif()
     add_test(NAME EmulatedCpu.${cpu}RunsThe_${isa}_Kernels
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/emulated_cpu_test.sh ${cpu} ${isa}
-                     $<TARGET_FILE:ngf> $<TARGET_FILE:engine_field_test>)
+                     $<TARGET_FILE:ngf> $<TARGET_FILE:engine_field_test> ${graspness_test})
     set_tests_properties(EmulatedCpu.${cpu}RunsThe_${isa}_Kernels PROPERTIES SKIP_RETURN_CODE 77)
   endforeach()
 endif()

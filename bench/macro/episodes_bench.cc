@@ -5,8 +5,9 @@
 // 10) on the 9–11 cm ring, Detect and AP after every observation, 640×360 noisy frames, the
 // shipped ONNX graspness model, the detector at --threshold (default the paper's 0.1); the
 // planner's --gain binarized_mean|eq6, --gain-threshold T, --plan-downsample F (of the
-// D435's 1280×720; default 8), --model-upsample U (default 2) and --plan-render
-// near-surface|full|dense select the variant of ours.
+// D435's 1280×720; default 8), --model-upsample U (default 2), --plan-render
+// near-surface|full|dense and the near-surface render's --band B and --front F samples per ray
+// select the variant of ours (band and front also apply to activenerf and weight_entropy).
 // Scenes: --scenes (ids or ranges) or --per-split N (default 10) first scenes of each split in
 // --splits (default seen,similar,novel: 100…, 130…, 160…); --quick: scene 100, 2 steps,
 // graspness_inconsistency and random.
@@ -117,6 +118,9 @@ absl::StatusOr<active::EpisodeConfig> RunConfig(const BenchOptions& o) {
                        NumberFlag<int>(o, "model-upsample", c.plan.model_upsample, 1, 8));
   NGF_ASSIGN_OR_RETURN(c.plan.downsample,
                        NumberFlag<int>(o, "plan-downsample", c.plan.downsample, 1, 32));
+  NGF_ASSIGN_OR_RETURN(c.plan.band_samples, NumberFlag<int>(o, "band", c.plan.band_samples, 2, 62));
+  NGF_ASSIGN_OR_RETURN(c.plan.front_samples,
+                       NumberFlag<int>(o, "front", c.plan.front_samples, 0, 62));
   NGF_ASSIGN_OR_RETURN(c.contacts, ContactsFlag(o));
   NGF_RETURN_IF_ERROR(c.Validate());
   return c;
@@ -126,12 +130,13 @@ absl::StatusOr<active::EpisodeConfig> RunConfig(const BenchOptions& o) {
 std::string RunKey(const active::EpisodeConfig& c) {
   return absl::StrFormat(
       "episodes v1: steps=%d start=%d all_views=%d seed=%d threshold=%g contacts=%s sensor=%dx%d "
-      "model=onnx gain=%s gain_threshold=%g plan_downsample=%d plan_render=%s model_upsample=%d",
+      "model=onnx gain=%s gain_threshold=%g plan_downsample=%d plan_render=%s model_upsample=%d "
+      "band=%d front=%d",
       c.steps, c.start_view, c.all_views_count, static_cast<int>(c.seed),
       c.detection.seeds.threshold, eval::ContactModelName(c.contacts), c.sensor.intrinsics.width,
       c.sensor.intrinsics.height, planning::GainFormName(c.plan.gain_form),
       c.plan.graspness_threshold, c.plan.downsample, scene::PlanRenderName(c.plan.render),
-      c.plan.model_upsample);
+      c.plan.model_upsample, c.plan.band_samples, c.plan.front_samples);
 }
 
 absl::Status Report(const std::string& dir, std::ostream& out) {

@@ -34,8 +34,11 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
   NGF_ASSIGN_OR_RETURN(const int repeats,
                        NumberFlag<int>(options, "repeats", options.quick ? 3 : 7, 1, 1000));
   NGF_ASSIGN_OR_RETURN(const int count, NumberFlag<int>(options, "candidates", 16, 1, 4096));
-  NGF_ASSIGN_OR_RETURN(const int band, NumberFlag<int>(options, "band", 8, 2, 62));
-  NGF_ASSIGN_OR_RETURN(const int front, NumberFlag<int>(options, "front", 8, 0, 62));
+  const scene::PlanOptions defaults;
+  NGF_ASSIGN_OR_RETURN(const int band,
+                       NumberFlag<int>(options, "band", defaults.band_samples, 2, 62));
+  NGF_ASSIGN_OR_RETURN(const int front,
+                       NumberFlag<int>(options, "front", defaults.front_samples, 0, 62));
   NGF_ASSIGN_OR_RETURN(auto library, sim::ObjectLibrary::Load(options.objects_dir));
   NGF_ASSIGN_OR_RETURN(const sim::SimScene sim_scene, sim::GenerateScene(*library, 100, 0));
   NGF_ASSIGN_OR_RETURN(auto world, sim::SimWorld::Create(library, sim_scene));
@@ -113,6 +116,8 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
   std::vector<planning::CandidateView> spread;
   for (int v = 0; v < space.size(); v += 4) spread.push_back({space.pose(v), v});
   scene::PlanOptions fast_options, dense_options;
+  fast_options.band_samples = band;
+  fast_options.front_samples = front;
   dense_options.render = scene::PlanRender::kDense;
   NGF_ASSIGN_OR_RETURN(const scene::PlanResult spread_fast,
                        scene->PlanNext(K, spread, fast_options));

@@ -154,7 +154,7 @@ const std::vector<BenchInfo>& AllBenchmarks() {
        RunEpisodesBench,
        {"scenes", "splits", "per-split", "policies", "steps", "all-views", "seed", "threshold",
         "contacts", "out", "shard", "jobs", "gain", "gain-threshold", "plan-downsample",
-        "plan-render", "model-upsample"},
+        "plan-render", "model-upsample", "band", "front"},
        {"merge"}},
   };
   return kAll;
