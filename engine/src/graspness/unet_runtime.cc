@@ -102,30 +102,39 @@ void ZeroRowTail(Tensor* t, int ch, int y) {
   std::fill(r + t->w, t->plane(ch) + static_cast<size_t>(y + 2) * t->stride, 0.0f);
 }
 
+// Output rows [0, h) of `L` into `out` (h × w): `taps(y, ptrs)` points ptrs[k] at the input under
+// output pixel (0, y) for each tap k; the kernel sums, the row tails are zeroed.
+template <typename Taps>
+void ConvRows(const Layer& L, int h, int w, Tensor* out, const Taps& taps) {
+  out->Reshape(L.cout, h, w);
+  const ConvKernels& kern = ActiveConvKernels();
+  const int k_count = static_cast<int>(L.weights.size() / L.co_stride);
+  tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& r) {
+    std::vector<const float*> ptrs(k_count);
+    std::vector<float*> outs(L.cout);
+    for (int y = r.begin(); y < r.end(); ++y) {
+      taps(y, ptrs.data());
+      for (int co = 0; co < L.cout; ++co) outs[co] = out->row(co, y);
+      kern.conv_row(ConvRow{ptrs.data(), k_count, L.weights.data(), L.co_stride, L.bias.data(),
+                            L.cout, w, L.relu, outs.data()});
+      for (int co = 0; co < L.cout; ++co) ZeroRowTail(out, co, y);
+    }
+  });
+}
+
 // A 3×3 convolution, padding 1, stride 1, over the channels of `ins` in order (a concat).
 void Conv3(const Layer& L, std::initializer_list<const Tensor*> ins, Tensor* out) {
   const Tensor& first = **ins.begin();
-  const int h = first.h, w = first.w;
-  out->Reshape(L.cout, h, w);
-  const ConvKernels& kern = ActiveConvKernels();
-  tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& r) {
-    std::vector<const float*> taps(static_cast<size_t>(L.cin) * 9);
-    std::vector<float*> outs(L.cout);
-    for (int y = r.begin(); y < r.end(); ++y) {
-      size_t k = 0;
-      for (const Tensor* t : ins) {
-        for (int ci = 0; ci < t->c; ++ci) {
-          const float* p = t->plane(ci);
-          for (int ky = 0; ky < 3; ++ky) {
-            for (int kx = 0; kx < 3; ++kx)
-              taps[k++] = p + static_cast<size_t>(y + ky) * t->stride + kx;
+  ConvRows(L, first.h, first.w, out, [&](int y, const float** ptrs) {
+    for (const Tensor* t : ins) {
+      for (int ci = 0; ci < t->c; ++ci) {
+        const float* p = t->plane(ci);
+        for (int ky = 0; ky < 3; ++ky) {
+          for (int kx = 0; kx < 3; ++kx) {
+            *ptrs++ = p + static_cast<size_t>(y + ky) * t->stride + kx;
           }
         }
       }
-      for (int co = 0; co < L.cout; ++co) outs[co] = out->row(co, y);
-      kern.conv_row(ConvRow{taps.data(), L.cin * 9, L.weights.data(), L.co_stride, L.bias.data(),
-                            L.cout, w, L.relu, outs.data()});
-      for (int co = 0; co < L.cout; ++co) ZeroRowTail(out, co, y);
     }
   });
 }
@@ -158,26 +167,14 @@ void Deinterleave(const Tensor& in, Tensor* even, Tensor* odd) {
 // A 3×3 convolution, padding 1, stride 2, of `in` (deinterleaved into even / odd first).
 void Conv3Stride2(const Layer& L, const Tensor& in, Tensor* even, Tensor* odd, Tensor* out) {
   Deinterleave(in, even, odd);
-  const int h = in.h / 2, w = in.w / 2;
-  out->Reshape(L.cout, h, w);
-  const ConvKernels& kern = ActiveConvKernels();
-  tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& r) {
-    std::vector<const float*> taps(static_cast<size_t>(L.cin) * 9);
-    std::vector<float*> outs(L.cout);
-    for (int y = r.begin(); y < r.end(); ++y) {
-      size_t k = 0;
-      for (int ci = 0; ci < in.c; ++ci) {
-        for (int ky = 0; ky < 3; ++ky) {
-          const size_t row = static_cast<size_t>(2 * y + ky) * even->stride;
-          taps[k++] = even->plane(ci) + row;      // padded column 2x
-          taps[k++] = odd->plane(ci) + row;       // 2x + 1
-          taps[k++] = even->plane(ci) + row + 1;  // 2x + 2
-        }
+  ConvRows(L, in.h / 2, in.w / 2, out, [&](int y, const float** ptrs) {
+    for (int ci = 0; ci < in.c; ++ci) {
+      for (int ky = 0; ky < 3; ++ky) {
+        const size_t row = static_cast<size_t>(2 * y + ky) * even->stride;
+        *ptrs++ = even->plane(ci) + row;      // padded column 2x
+        *ptrs++ = odd->plane(ci) + row;       // 2x + 1
+        *ptrs++ = even->plane(ci) + row + 1;  // 2x + 2
       }
-      for (int co = 0; co < L.cout; ++co) outs[co] = out->row(co, y);
-      kern.conv_row(ConvRow{taps.data(), L.cin * 9, L.weights.data(), L.co_stride, L.bias.data(),
-                            L.cout, w, L.relu, outs.data()});
-      for (int co = 0; co < L.cout; ++co) ZeroRowTail(out, co, y);
     }
   });
 }
