@@ -1,7 +1,7 @@
 // The graspness network's convolution rows for one ISA (compiled once per kernel ISA, see
-// conv_kernels.h): a register-blocked sum over taps, kConvCoBlock output channels × one or two
-// native vectors of pixels in accumulators, each input vector loaded once per tap and
-// multiplied by a broadcast weight per output channel.
+// conv_kernels.h): a register-blocked sum over taps, a few output channels × two native vectors
+// of pixels in accumulators, each input vector loaded once per tap and multiplied by a broadcast
+// weight per output channel.
 #include "graspness/kernels/conv_kernels.h"
 
 #include "core/kernel_simd.h"
@@ -11,20 +11,24 @@ namespace {
 
 using namespace ::ngf::simd::NGF_ISA_NS;  // NOLINT(build/namespaces)
 
-// Pixel vectors per chunk: two with AVX-512's 32 registers (16 accumulators), one otherwise
-// (8 accumulators of the 16 registers of AVX2 and SSE2).
-constexpr int kVectors = kLanes == 16 ? 2 : 1;
+// The register block: kCo output channels × kVectors native vectors of pixels. AVX-512 (32
+// registers): 8 × 2 = 16 accumulators, 2 input loads and 8 broadcasts per 16 FMAs. AVX2 and SSE2
+// (16 registers): 4 × 2 = 8 accumulators, 2 loads and 4 broadcasts per 8 FMAs (8 × 1 would need
+// 9 loads per 8 FMAs, and the loads bound it).
+constexpr int kVectors = 2;
+constexpr int kCo = kLanes == 16 ? 8 : 4;
 constexpr int kChunk = kVectors * kLanes;
 static_assert(kChunk <= kMaxConvChunk && kMaxConvChunk % kChunk == 0);
+static_assert(kConvCoBlock % kCo == 0);
 
 void ConvRowKernel(const ConvRow& a) {
-  for (int co0 = 0; co0 < a.cout; co0 += kConvCoBlock) {
+  for (int co0 = 0; co0 < a.cout; co0 += kCo) {
     const float* wb = a.weights + co0;
-    const int nco = a.cout - co0 < kConvCoBlock ? a.cout - co0 : kConvCoBlock;
+    const int nco = a.cout - co0 < kCo ? a.cout - co0 : kCo;
     for (int x0 = 0; x0 < a.width; x0 += kChunk) {
-      VF acc[kConvCoBlock][kVectors];
+      VF acc[kCo][kVectors];
 #pragma GCC unroll 8
-      for (int c = 0; c < kConvCoBlock; ++c) {
+      for (int c = 0; c < kCo; ++c) {
         const VF b = Splat(a.bias[co0 + c]);
 #pragma GCC unroll 2
         for (int v = 0; v < kVectors; ++v) acc[c][v] = b;
@@ -36,7 +40,7 @@ void ConvRowKernel(const ConvRow& a) {
         for (int v = 0; v < kVectors; ++v) x[v] = Load(src + v * kLanes);
         const float* w = wb + static_cast<long>(k) * a.co_stride;
 #pragma GCC unroll 8
-        for (int c = 0; c < kConvCoBlock; ++c) {
+        for (int c = 0; c < kCo; ++c) {
           const VF wc = Splat(w[c]);
 #pragma GCC unroll 2
           for (int v = 0; v < kVectors; ++v) acc[c][v] = Fma(wc, x[v], acc[c][v]);
