@@ -5,6 +5,7 @@
 #include <condition_variable>
 #include <cstdlib>
 #include <mutex>
+#include <new>
 #include <opencv2/core.hpp>
 #include <opencv2/dnn.hpp>
 #include <thread>
@@ -254,7 +255,14 @@ absl::StatusOr<GraspnessNetworkOutput> OnnxGraspnessModel::Run(const std::vector
     return InvalidArgument("graspness model ", path_, ": ", planes.size(), " input values for ",
                            kGraspnessInputChannels, "x", height, "x", width);
   }
-  if (native_ != nullptr) return native_->Run(planes, width, height);
+  if (native_ != nullptr) {
+    try {
+      return native_->Run(planes, width, height);
+    } catch (const std::bad_alloc&) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "graspness model ", path_, ": no memory for a ", width, "x", height, " input"));
+    }
+  }
   NGF_ASSIGN_OR_RETURN(Pool::Entry * entry, pool_->Acquire(path_, width, height));
   // Back to the pool on every path out, exceptions included.
   struct Returner {
