@@ -109,8 +109,23 @@ absl::StatusOr<MapInputs> MapInputsFromArgs(const Args& args, std::pair<int, int
   return in;
 }
 
+namespace {
+
+// InvalidArgument for the ONNX model's flags with another --graspness.
+absl::Status CheckOnnxOnlyFlags(const Args& args, const std::string& kind) {
+  for (const char* flag : {"graspness-model", "graspness-runtime"}) {
+    if (kind != "onnx" && args.Has(flag)) {
+      return InvalidArgument("--", flag, " is for --graspness onnx, not for '", kind, "'");
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::SimWorld& world) {
   const std::string kind = args.GetString("graspness", "onnx");
+  NGF_RETURN_IF_ERROR(CheckOnnxOnlyFlags(args, kind));
   GraspnessSetup g;
   if (kind == "none") return g;
   if (kind != "gt" && kind != "geometric" && kind != "onnx") {
@@ -134,11 +149,7 @@ absl::StatusOr<GraspnessSetup> GraspnessFromArgs(const Args& args, const sim::Si
 absl::StatusOr<std::shared_ptr<const graspness::GraspnessModel>> GraspnessModelFromArgs(
     const Args& args) {
   const std::string kind = args.GetString("graspness", "onnx");
-  for (const char* flag : {"graspness-model", "graspness-runtime"}) {
-    if (kind != "onnx" && args.Has(flag)) {
-      return InvalidArgument("--", flag, " is for --graspness onnx, not for '", kind, "'");
-    }
-  }
+  NGF_RETURN_IF_ERROR(CheckOnnxOnlyFlags(args, kind));
   std::shared_ptr<const graspness::GraspnessModel> model;
   if (kind == "onnx") {
     graspness::OnnxGraspnessConfig config;

@@ -233,8 +233,9 @@ absl::StatusOr<std::unique_ptr<OnnxGraspnessModel>> OnnxGraspnessModel::Load(
                          model->Run(planes, kRuntimeProbeWidth, kRuntimeProbeHeight));
     const GraspnessNetworkOutput ngf_out =
         native->Run(planes, kRuntimeProbeWidth, kRuntimeProbeHeight);
-    const float d = std::max(MaxAbsDiff(cv_out.graspness, ngf_out.graspness),
-                             MaxAbsDiff(cv_out.objectness, ngf_out.objectness));
+    const float dg = MaxAbsDiff(cv_out.graspness, ngf_out.graspness);
+    const float dobj = MaxAbsDiff(cv_out.objectness, ngf_out.objectness);
+    const float d = dg > dobj || dg != dg ? dg : dobj;  // NaN wins
     if (d <= kRuntimeTolerance) {
       model->native_ = std::move(native);
     } else {

@@ -1,9 +1,11 @@
 // ngf's own CPU runtime for the shipped graspness network's architecture (the U-Net of
 // tools/train_graspness.py, `GraspnessFcn`): the same layers as OpenCV DNN runs, on the
-// module's per-ISA convolution kernels (kernels/conv_kernels.h), 3–5× faster at this network's
-// small channel counts. OnnxGraspnessModel uses it when an ONNX file holds that architecture
-// and agrees with OpenCV DNN on a probe input; OpenCV DNN stays the runtime of every other
-// network and the reference the runtime is tested against.
+// module's per-ISA convolution kernels (kernels/conv_kernels.h): at this network's small channel
+// counts 3.5× faster than OpenCV DNN with the AVX-512 kernels and 2.4× with AVX2 (the generic
+// SSE2 kernels are about as fast as OpenCV DNN's own AVX-512 code; RESULTS.md 2026-12-22).
+// OnnxGraspnessModel uses it when an ONNX file holds that architecture and agrees with OpenCV
+// DNN on a probe input; OpenCV DNN stays the runtime of every other network and the reference
+// the runtime is tested against.
 //
 // Architecture (channel widths w0, w1, w2 read from the file; BatchNorm folded into the
 // convolutions, as torch.onnx exports it):
@@ -15,8 +17,9 @@
 //   head: conv1×1(w0→3); graspness σ(y0), objectness σ(y2 − y1)
 //
 // Thread safety: Run() may be called from several threads at once; each call takes a
-// workspace from the runtime's pool (reused for frames of one size, so no per-call
-// allocation) and parallelises every layer over rows with TBB.
+// workspace (every activation plane) from the runtime's pool, reused as it is for a frame of
+// the size it last ran, and parallelises every layer over rows with TBB. What is still
+// allocated per call: the output planes and each task's small row-pointer and row buffers.
 #ifndef NGF_SRC_GRASPNESS_UNET_RUNTIME_H_
 #define NGF_SRC_GRASPNESS_UNET_RUNTIME_H_
 

@@ -46,9 +46,8 @@ RgbdFrame BoxFrame(int width, int height) {
   return f;
 }
 
-TEST(OnnxGraspnessModelTest, ShippedModelEqualsThePyTorchFixture) {
-  auto model = OnnxGraspnessModel::Load(DefaultGraspnessModelPath());
-  ASSERT_TRUE(model.ok()) << model.status();
+// The model's output on the shipped PyTorch fixture input equals the fixture output.
+void ExpectFixture(const OnnxGraspnessModel& model) {
   std::vector<size_t> in_shape, out_shape;
   const std::vector<float> in =
       ReadFloats(ModelsDir() + "/graspness_fcn_fixture_input.npy", &in_shape);
@@ -58,7 +57,7 @@ TEST(OnnxGraspnessModelTest, ShippedModelEqualsThePyTorchFixture) {
   ASSERT_EQ(in_shape[1], static_cast<size_t>(kGraspnessInputChannels));
   ASSERT_EQ(out_shape, (std::vector<size_t>{1, 2, in_shape[2], in_shape[3]}));
   const int h = static_cast<int>(in_shape[2]), w = static_cast<int>(in_shape[3]);
-  auto out = (*model)->Run(in, w, h);
+  auto out = model.Run(in, w, h);
   ASSERT_TRUE(out.ok()) << out.status();
   const size_t n = static_cast<size_t>(w) * h;
   double max_err = 0;
@@ -70,6 +69,18 @@ TEST(OnnxGraspnessModelTest, ShippedModelEqualsThePyTorchFixture) {
   // The fixture is a real view: the test would not pass on a constant output.
   const auto [lo, hi] = std::minmax_element(expected.begin(), expected.begin() + n);
   EXPECT_GT(*hi - *lo, 0.05f);
+}
+
+TEST(OnnxGraspnessModelTest, ShippedModelEqualsThePyTorchFixture) {
+  for (GraspnessRuntime runtime : {GraspnessRuntime::kAuto, GraspnessRuntime::kOpenCv}) {
+    OnnxGraspnessConfig config;
+    config.runtime = runtime;
+    auto model = OnnxGraspnessModel::Load(DefaultGraspnessModelPath(), config);
+    ASSERT_TRUE(model.ok()) << model.status();
+    EXPECT_EQ((*model)->runtime(), runtime == GraspnessRuntime::kAuto ? "ngf" : "opencv");
+    SCOPED_TRACE((*model)->runtime());
+    ExpectFixture(**model);
+  }
 }
 
 TEST(OnnxGraspnessModelTest, PredictPadsCropsAndMasksLikeTheRawNetwork) {
@@ -146,9 +157,11 @@ TEST(OnnxGraspnessModelTest, WideFramesRunAtTheWorkingResolution) {
   EXPECT_TRUE(std::equal(same->data(), same->data() + 96 * 64, same_native->data()));
 }
 
+// OpenCV DNN's pool of networks (ngf's runtime has its own test in unet_runtime_test.cc).
 TEST(OnnxGraspnessModelTest, ConcurrentCallersGetTheSerialResult) {
   OnnxGraspnessConfig config;
   config.max_networks = 2;
+  config.runtime = GraspnessRuntime::kOpenCv;
   auto model = OnnxGraspnessModel::Load(DefaultGraspnessModelPath(), config);
   ASSERT_TRUE(model.ok()) << model.status();
   // Two shapes, so the pool also hands networks across shapes.

@@ -54,6 +54,10 @@ std::vector<float> ViewPlanes(int w, int h, uint64_t seed) {
 }
 
 double MaxDiff(const GraspnessNetworkOutput& a, const GraspnessNetworkOutput& b) {
+  if (a.graspness.size() != b.graspness.size() || a.objectness.size() != b.objectness.size() ||
+      a.graspness.size() != a.objectness.size()) {
+    return INFINITY;
+  }
   double d = 0;
   for (size_t i = 0; i < a.graspness.size(); ++i) {
     d = std::max<double>(d, std::abs(a.graspness[i] - b.graspness[i]));
@@ -96,18 +100,16 @@ TEST_P(UnetRuntimeTest, RepeatedAndConcurrentRunsGiveTheSameBits) {
   const std::vector<float> big = ViewPlanes(96, 64, 7), small = ViewPlanes(40, 24, 8);
   auto first = fast->Run(big, 96, 64);
   ASSERT_TRUE(first.ok());
-  ASSERT_TRUE(fast->Run(small, 40, 24).ok());
+  auto first_small = fast->Run(small, 40, 24);
+  ASSERT_TRUE(first_small.ok());
   std::vector<int> same(6, 0);
   std::vector<std::thread> threads;
   for (size_t t = 0; t < same.size(); ++t) {
     threads.emplace_back([&, t] {
       auto again = t % 2 == 0 ? fast->Run(big, 96, 64) : fast->Run(small, 40, 24);
-      if (t % 2 == 0) {
-        same[t] = again.ok() && again->graspness == first->graspness &&
-                  again->objectness == first->objectness;
-      } else {
-        same[t] = again.ok();
-      }
+      const GraspnessNetworkOutput& want = t % 2 == 0 ? *first : *first_small;
+      same[t] =
+          again.ok() && again->graspness == want.graspness && again->objectness == want.objectness;
     });
   }
   for (auto& th : threads) th.join();

@@ -17,8 +17,8 @@
 // channel 0 where the objectness is ≥ objectness_threshold and the pixel has depth, 0 elsewhere.
 //
 // Runtime: for the shipped architecture ngf's own convolution kernels (graspness/unet_runtime.h,
-// one copy per kernel ISA) run the network, 3–5× faster than OpenCV DNN at its small channel
-// counts; any other network runs on OpenCV DNN (config.runtime).
+// one copy per kernel ISA) run the network, 3.5× faster than OpenCV DNN with AVX-512 and 2.4×
+// with AVX2 at its small channel counts; any other network runs on OpenCV DNN (config.runtime).
 //
 // Thread safety: Predict() may be called from several threads at once (concurrent scenes). A
 // cv::dnn::Net is not re-entrant, so the model keeps a pool of networks built from the same

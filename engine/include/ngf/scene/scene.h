@@ -196,7 +196,8 @@ struct PlanOptions {
   PlanRender render = PlanRender::kNearSurface;
   // kNearSurface samples per ray: around the hit (≥ 2) and in front of it (≥ 0; at most 64 in
   // all). 16 + 12 rank candidates like the dense reference (Spearman ρ ≥ 0.9 in `ngf bench
-  // plan`, both on near-tied and on spread candidates); 8 + 8 is 30 % faster at ρ 0.57 / 0.89.
+  // plan`, both on near-tied and on spread candidates); 8 + 8 takes 23 % less planning time at
+  // ρ 0.57 / 0.89.
   int band_samples = 16;
   int front_samples = 12;
   planning::GainForm gain_form = planning::GainForm::kBinarizedMean;
