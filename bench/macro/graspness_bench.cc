@@ -52,9 +52,10 @@ struct NamedModel {
 };
 
 // The ONNX model (--model FILE, default the shipped one; --objectness T its objectness
-// threshold) on its default runtime and the geometric model; with `opencv_too` also the ONNX
-// model on OpenCV DNN (its runtime's reference), for the timing.
-absl::StatusOr<std::vector<NamedModel>> Models(const BenchOptions& o, bool opencv_too) {
+// threshold) on its default runtime, the same on OpenCV DNN (its runtime's reference, timed
+// only: kOpenCvReference) and the geometric model.
+constexpr const char* kOpenCvReference = "onnx_opencv";
+absl::StatusOr<std::vector<NamedModel>> Models(const BenchOptions& o) {
   std::vector<NamedModel> models;
   graspness::OnnxGraspnessConfig config;
   NGF_ASSIGN_OR_RETURN(config.objectness_threshold,
@@ -67,12 +68,10 @@ absl::StatusOr<std::vector<NamedModel>> Models(const BenchOptions& o, bool openc
   NGF_ASSIGN_OR_RETURN(std::shared_ptr<const graspness::GraspnessModel> geometric,
                        graspness::GeometricGraspnessModel::Create());
   models.push_back({"onnx", onnx});
-  if (opencv_too) {
-    config.runtime = graspness::GraspnessRuntime::kOpenCv;
-    NGF_ASSIGN_OR_RETURN(std::shared_ptr<const graspness::GraspnessModel> reference,
-                         graspness::OnnxGraspnessModel::Load(path, config));
-    models.push_back({"onnx_opencv", reference});
-  }
+  config.runtime = graspness::GraspnessRuntime::kOpenCv;
+  NGF_ASSIGN_OR_RETURN(std::shared_ptr<const graspness::GraspnessModel> reference,
+                       graspness::OnnxGraspnessModel::Load(path, config));
+  models.push_back({kOpenCvReference, reference});
   models.push_back({"geometric", geometric});
   return models;
 }
@@ -293,10 +292,11 @@ absl::Status MeasureQuality(const BenchOptions& o, const std::vector<NamedModel>
 }  // namespace
 
 absl::Status RunGraspnessBench(const BenchOptions& options, std::ostream& out) {
-  NGF_ASSIGN_OR_RETURN(const std::vector<NamedModel> timed, Models(options, true));
-  NGF_RETURN_IF_ERROR(TimeModels(options, timed, out));
+  NGF_ASSIGN_OR_RETURN(std::vector<NamedModel> models, Models(options));
+  NGF_RETURN_IF_ERROR(TimeModels(options, models, out));
   if (options.extra.count("data")) {
-    NGF_ASSIGN_OR_RETURN(const std::vector<NamedModel> models, Models(options, false));
+    // The reference gives the same predictions within 1e-4; quality is measured once.
+    std::erase_if(models, [](const NamedModel& m) { return m.name == kOpenCvReference; });
     NGF_RETURN_IF_ERROR(MeasureQuality(options, models, out));
   }
   return absl::OkStatus();

@@ -54,8 +54,6 @@ struct Tensor {
 }  // namespace
 
 struct UnetRuntime::Layer {
-  enum class Kind { kConv3, kConv3Stride2, kConv1, kDeconv2 };
-  Kind kind = Kind::kConv3;
   int cin = 0, cout = 0, co_stride = 0;
   bool relu = false;
   // Convolutions: tap k = (ci · kh + ky) · kw + kx major, then the output channel. Transposed
@@ -236,6 +234,9 @@ void Head(const Layer& L, const Tensor& in, GraspnessNetworkOutput* o) {
 
 // ---- Reading the network ----
 
+// The layer kinds of the architecture (their place in the trunk decides how Run applies them).
+enum class Kind { kConv3, kConv3Stride2, kConv1, kDeconv2 };
+
 std::string Shape(const cv::Mat& m) {
   std::string s;
   for (int d = 0; d < m.dims; ++d) absl::StrAppend(&s, d > 0 ? "x" : "", m.size[d]);
@@ -247,19 +248,19 @@ bool Is(const std::vector<size_t>& v, size_t a, size_t b) {
 }
 
 // The convolution layer `l` as a Layer of `kind` with cin inputs, or NotFound naming it.
-absl::StatusOr<std::unique_ptr<Layer>> ReadConv(const cv::Ptr<cv::dnn::Layer>& l, Layer::Kind kind,
+absl::StatusOr<std::unique_ptr<Layer>> ReadConv(const cv::Ptr<cv::dnn::Layer>& l, Kind kind,
                                                 int cin) {
   auto c = l.dynamicCast<cv::dnn::BaseConvolutionLayer>();
-  const bool deconv = kind == Layer::Kind::kDeconv2;
+  const bool deconv = kind == Kind::kDeconv2;
   const char* want_type = deconv ? "Deconvolution" : "Convolution";
   if (c.empty() || l->type != want_type || l->blobs.empty() || l->blobs[0].dims != 4 ||
       l->blobs[0].type() != CV_32F) {
     return absl::NotFoundError(absl::StrCat("layer ", l->name, " (", l->type, ") is not a ",
                                             want_type, " with float weights"));
   }
-  const size_t k = kind == Layer::Kind::kConv1 ? 1 : deconv ? 2 : 3;
-  const size_t s = kind == Layer::Kind::kConv3Stride2 || deconv ? 2 : 1;
-  const size_t pad = kind == Layer::Kind::kConv3 || kind == Layer::Kind::kConv3Stride2 ? 1 : 0;
+  const size_t k = kind == Kind::kConv1 ? 1 : deconv ? 2 : 3;
+  const size_t s = kind == Kind::kConv3Stride2 || deconv ? 2 : 1;
+  const size_t pad = kind == Kind::kConv3 || kind == Kind::kConv3Stride2 ? 1 : 0;
   const bool pads_ok = c->pads_begin.size() == 2 && c->pads_end.size() == 2 &&
                        c->pads_begin[0] == pad && c->pads_begin[1] == pad &&
                        c->pads_end[0] == pad && c->pads_end[1] == pad;
@@ -281,7 +282,6 @@ absl::StatusOr<std::unique_ptr<Layer>> ReadConv(const cv::Ptr<cv::dnn::Layer>& l
         absl::StrCat("layer ", l->name, ": weights ", Shape(wm), " for ", cin, " input channels"));
   }
   auto L = std::make_unique<Layer>();
-  L->kind = kind;
   L->cin = cin;
   L->cout = cout;
   L->co_stride = RoundUp(cout, kConvCoBlock);
@@ -338,7 +338,7 @@ absl::StatusOr<std::unique_ptr<UnetRuntime>> UnetRuntime::FromOnnx(const std::st
   for (const std::string& name : net.getLayerNames()) layers.push_back(net.getLayer(name));
   // The trunk's layers in OpenCV's order (the tail after the head, the output transform, is
   // checked by the caller's probe run against OpenCV DNN).
-  using K = Layer::Kind;
+  using K = Kind;
   struct Step {
     char what;  // 'c' convolution, 'r' ReLU, 'u' transposed convolution, 'j' concat
     K kind;
