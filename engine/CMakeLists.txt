@@ -76,7 +76,8 @@ ngf_module(render
   SOURCES losses.cc ray_uncertainty.cc rays.cc samplers.cc volume.cc kernels/dispatch.cc
   KERNELS kernels/volume_kernels.cc)
 ngf_module(mapping
-  SOURCES dense_render.cc field_mesh.cc keyframes.cc mapper.cc near_surface_render.cc train_batch.cc train_tile.cc
+  SOURCES dense_render.cc field_mesh.cc keyframes.cc mapper.cc near_surface_render.cc
+          surface_hit_render.cc train_batch.cc train_tile.cc
   PUBLIC_LIBS TBB::tbb)
 ngf_module(graspness
   SOURCES depth_geometry.cc geometric_model.cc model_input.cc onnx_model.cc unet_runtime.cc

@@ -6,8 +6,9 @@
 // shipped ONNX graspness model, the detector at --threshold (default the paper's 0.1); the
 // planner's --gain binarized_mean|eq6, --gain-threshold T, --plan-downsample F (of the
 // D435's 1280×720; default 8), --model-upsample U (default 2), --plan-render
-// near-surface|full|dense and the near-surface render's --band B and --front F samples per ray
-// select the variant of ours (band and front also apply to activenerf and weight_entropy).
+// near-surface|full|dense|surface and the near-surface render's --band B and --front F samples
+// per ray select the variant of ours (band and front also apply to activenerf and
+// weight_entropy).
 // Scenes: --scenes (ids or ranges) or --per-split N (default 10) first scenes of each split in
 // --splits (default seen,similar,novel: 100…, 130…, 160…); --quick: scene 100, 2 steps,
 // graspness_inconsistency and random.

@@ -62,15 +62,18 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
                        planning::CapCandidates(current, {.count = count}));
   const CameraIntrinsics K = CameraIntrinsics::RealSenseD435();
   // The renders in turns, `repeats` times each; medians. The fourth is the near-surface render
-  // with the network at the render's own 160×90 (model_upsample 1).
+  // with the network at the render's own 160×90 (model_upsample 1), the fifth the sample-free
+  // surface render (the mesh's depth and vertex graspness).
+  constexpr int kRuns = 5;
   struct Runs {
     std::vector<double> total, render, model;
     scene::PlanResult last;
-  } runs[4];
-  const scene::PlanRender renders[4] = {scene::PlanRender::kNearSurface, scene::PlanRender::kFull,
-                                        scene::PlanRender::kDense, scene::PlanRender::kNearSurface};
+  } runs[kRuns];
+  const scene::PlanRender renders[kRuns] = {
+      scene::PlanRender::kNearSurface, scene::PlanRender::kFull, scene::PlanRender::kDense,
+      scene::PlanRender::kNearSurface, scene::PlanRender::kSurface};
   for (int r = 0; r < repeats; ++r) {
-    for (int k = 0; k < 4; ++k) {
+    for (int k = 0; k < kRuns; ++k) {
       scene::PlanOptions o;
       o.render = renders[k];
       if (k == 3) o.model_upsample = 1;
@@ -82,20 +85,21 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
       runs[k].model.push_back(runs[k].last.model_ms);
     }
   }
-  std::vector<double> gains[3];
-  for (int k = 0; k < 3; ++k) {
+  const char* names[kRuns] = {"near-surface", "full", "dense (reference)",
+                              "near-surface, network at 160x90", "surface"};
+  std::vector<double> gains[kRuns];
+  for (int k = 0; k < kRuns; ++k) {
     for (const scene::ScoredCandidate& c : runs[k].last.candidates) gains[k].push_back(c.gain);
   }
-  for (int k = 0; k < 3; ++k) {
-    out << "plan: gains (" << (k == 0 ? "near-surface" : k == 1 ? "full" : "dense") << "):";
+  for (int k : {0, 1, 2, 4}) {
+    out << "plan: gains (" << names[k] << "):";
     for (double g : gains[k]) out << absl::StrFormat(" %.4f", g);
     out << "\n";
   }
   NGF_ASSIGN_OR_RETURN(const double rho, planning::SpearmanRho(gains[0], gains[1]));
   NGF_ASSIGN_OR_RETURN(const double rho_dense, planning::SpearmanRho(gains[0], gains[2]));
-  const char* names[4] = {"near-surface", "full", "dense (reference)",
-                          "near-surface, network at 160x90"};
-  for (int k = 0; k < 4; ++k) {
+  NGF_ASSIGN_OR_RETURN(const double rho_surface_dense, planning::SpearmanRho(gains[4], gains[2]));
+  for (int k = 0; k < kRuns; ++k) {
     out << absl::StrFormat(
         "plan: %s render, %d candidates at 160x90: %.1f ms median total (render %.1f, model "
         "%.1f), %.2f ms per candidate; chose %d\n",
@@ -111,6 +115,10 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
       "%.3f\n",
       Median(runs[2].render) / Median(runs[0].render),
       Median(runs[2].total) / Median(runs[0].total), rho_dense);
+  out << absl::StrFormat(
+      "plan: surface against dense: render speed-up %.2fx (total %.2fx), Spearman rho %.3f\n",
+      Median(runs[2].render) / Median(runs[4].render),
+      Median(runs[2].total) / Median(runs[4].total), rho_surface_dense);
   // The ranking over candidates with more contrast: 64 views spread over the whole perception
   // space (every fourth), seen and unseen sides, near-surface against dense, once.
   std::vector<planning::CandidateView> spread;
@@ -123,17 +131,29 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
                        scene->PlanNext(K, spread, fast_options));
   NGF_ASSIGN_OR_RETURN(const scene::PlanResult spread_dense,
                        scene->PlanNext(K, spread, dense_options));
-  std::vector<double> spread_gains[2];
+  scene::PlanOptions surface_options;
+  surface_options.render = scene::PlanRender::kSurface;
+  NGF_ASSIGN_OR_RETURN(const scene::PlanResult spread_surface,
+                       scene->PlanNext(K, spread, surface_options));
+  std::vector<double> spread_gains[3];
   for (const auto& c : spread_fast.candidates) spread_gains[0].push_back(c.gain);
   for (const auto& c : spread_dense.candidates) spread_gains[1].push_back(c.gain);
+  for (const auto& c : spread_surface.candidates) spread_gains[2].push_back(c.gain);
   NGF_ASSIGN_OR_RETURN(const double rho_spread,
                        planning::SpearmanRho(spread_gains[0], spread_gains[1]));
+  NGF_ASSIGN_OR_RETURN(const double rho_spread_surface,
+                       planning::SpearmanRho(spread_gains[2], spread_gains[1]));
   out << absl::StrFormat(
       "plan: %d views over the perception space: near-surface %.1f ms, dense %.1f ms (render "
       "speed-up %.2fx), Spearman rho %.3f, choices %d / %d\n",
       spread.size(), spread_fast.total_ms, spread_dense.total_ms,
       spread_dense.render_ms / spread_fast.render_ms, rho_spread, spread_fast.choice,
       spread_dense.choice);
+  out << absl::StrFormat(
+      "plan: %d views over the perception space: surface %.1f ms (render speed-up %.2fx "
+      "against dense), Spearman rho %.3f, choice %d\n",
+      spread.size(), spread_surface.total_ms, spread_dense.render_ms / spread_surface.render_ms,
+      rho_spread_surface, spread_surface.choice);
   for (scene::PlanPolicy policy : scene::kAllPlanPolicies) {
     scene::PlanOptions o;
     o.policy = policy;
@@ -162,6 +182,11 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
                {"spread_dense_spearman_rho", Fixed(rho_spread, 3)},
                {"native_net_total_ms", Fixed(Median(runs[3].total), 1)},
                {"native_net_model_ms", Fixed(Median(runs[3].model), 1)},
+               {"surface_total_ms", Fixed(Median(runs[4].total), 1)},
+               {"surface_render_ms", Fixed(Median(runs[4].render), 1)},
+               {"surface_dense_speedup", Fixed(Median(runs[2].total) / Median(runs[4].total), 2)},
+               {"surface_dense_spearman_rho", Fixed(rho_surface_dense, 3)},
+               {"spread_surface_dense_spearman_rho", Fixed(rho_spread_surface, 3)},
                {"views_mapped", std::to_string(walk.size())}});
   return absl::OkStatus();
 }

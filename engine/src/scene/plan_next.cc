@@ -51,15 +51,18 @@ const char* PlanRenderName(PlanRender render) {
       return "full";
     case PlanRender::kDense:
       return "dense";
+    case PlanRender::kSurface:
+      return "surface";
   }
   return "?";
 }
 
 absl::StatusOr<PlanRender> ParsePlanRender(const std::string& name) {
-  for (PlanRender r : {PlanRender::kNearSurface, PlanRender::kFull, PlanRender::kDense}) {
+  for (PlanRender r :
+       {PlanRender::kNearSurface, PlanRender::kFull, PlanRender::kDense, PlanRender::kSurface}) {
     if (name == PlanRenderName(r)) return r;
   }
-  return InvalidArgument("render must be near-surface, full or dense, got '", name, "'");
+  return InvalidArgument("render must be near-surface, full, dense or surface, got '", name, "'");
 }
 
 absl::Status StopRule::Validate() const {
@@ -183,10 +186,15 @@ absl::StatusOr<double> Scene::RenderedViewGain(const CameraIntrinsics& Kd, const
   ns.front_samples = options.front_samples;
   if (options.policy == PlanPolicy::kGraspnessInconsistency) {
     const bool has_mesh = mapper_->surface_guide() != nullptr;
-    const PlanRender render = options.render == PlanRender::kNearSurface && !has_mesh
-                                  ? PlanRender::kDense
-                                  : options.render;
+    PlanRender render = options.render;
+    if ((render == PlanRender::kNearSurface || render == PlanRender::kSurface) && !has_mesh) {
+      render = PlanRender::kDense;
+    }
     switch (render) {
+      case PlanRender::kSurface: {
+        NGF_ASSIGN_OR_RETURN(view, mapper_->RenderSurfaceHits(Kd, T_W_C));
+        break;
+      }
       case PlanRender::kNearSurface: {
         NGF_ASSIGN_OR_RETURN(view, mapper_->RenderNearSurface(Kd, T_W_C, ns));
         break;

@@ -2,8 +2,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
 
 #include "ngf/core/status.h"
 #include "ngf/planning/ranking.h"
@@ -239,6 +243,83 @@ TEST(PlanNextDenseTest, NearSurfaceRenderRanksLikeTheDenseReference) {
   EXPECT_GE(*rho, 0.9);
   EXPECT_EQ(a->choice, b->choice);
   EXPECT_LT(a->render_ms, b->render_ms);
+
+  // The surface-hit render (no volume rendering: the mesh hit refined on the field) ranks
+  // alike, less closely (0.84 here: it sees nothing of the field off the mesh), picks the same
+  // view and is faster still.
+  PlanOptions surface;
+  surface.render = PlanRender::kSurface;
+  auto c = (*scene)->PlanNext(K, candidates, surface);
+  ASSERT_TRUE(c.ok()) << c.status();
+  auto rho_surface = planning::SpearmanRho(Gains(*c), gb);
+  ASSERT_TRUE(rho_surface.ok());
+  EXPECT_GE(*rho_surface, 0.75);
+  EXPECT_EQ(c->choice, b->choice);
+  EXPECT_LT(c->render_ms, a->render_ms);
+}
+
+// Mapper::RenderSurfaceHits: depth at the field's zero crossing next to the mesh (within a few
+// mm of the true sphere and table), graspness the head's at that point.
+TEST_F(PlanNextTest, SurfaceHitRenderIsTheFieldSurfaceNextToTheMesh) {
+  ASSERT_TRUE(CameraIntrinsics::RealSenseD435().Downsampled(8).ok());
+  const CameraIntrinsics Kd = *K().Downsampled(8);
+  const SE3 T_W_C = ViewAt(0.0);
+  const mapping::Mapper& mapper = scene_->mapper();
+  auto view = mapper.RenderSurfaceHits(Kd, T_W_C);
+  ASSERT_TRUE(view.ok()) << view.status();
+  const RgbdFrame truth = SphereScene().Render(T_W_C, 8);
+  ASSERT_EQ(truth.depth_m.width(), Kd.width);
+  std::vector<float> errors;
+  std::vector<Vec3f> surface;
+  std::vector<float> grasp;
+  for (int v = 0; v < Kd.height; ++v) {
+    for (int u = 0; u < Kd.width; ++u) {
+      const float z = view->surface_depth_m.at(u, v), z_true = truth.depth_m.at(u, v);
+      if (!(z > 0)) continue;
+      EXPECT_EQ(view->depth_m.at(u, v), z);
+      EXPECT_EQ(view->weight_sum.at(u, v), 1.0f);
+      if (z_true > 0) errors.push_back(std::abs(z - z_true));
+      const Vec3d p_C((u - Kd.cx) / Kd.fx * z, (v - Kd.cy) / Kd.fy * z, z);
+      surface.push_back((T_W_C * p_C).cast<float>());
+      grasp.push_back(view->graspness.at(u, v));
+    }
+  }
+  ASSERT_GT(errors.size(), 0.5 * Kd.width * Kd.height);
+  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
+  EXPECT_LT(errors[errors.size() / 2], 0.003f);
+  // The head's graspness and a near-zero TSDF at the pixels' surface points.
+  std::vector<float> g_head(surface.size()), sdf(surface.size());
+  field::FieldWorkspace ws;
+  for (size_t lo = 0; lo < surface.size(); lo += field::kMaxTile) {
+    const size_t n = std::min<size_t>(field::kMaxTile, surface.size() - lo);
+    mapper.field().Forward(
+        absl::MakeConstSpan(surface).subspan(lo, n), field::kGeometry | field::kGraspness, ws,
+        {absl::MakeSpan(sdf).subspan(lo, n), {}, absl::MakeSpan(g_head).subspan(lo, n)});
+  }
+  int near_zero = 0;
+  for (size_t i = 0; i < surface.size(); ++i) {
+    EXPECT_NEAR(grasp[i], g_head[i], 2e-3f) << i;
+    near_zero += std::abs(sdf[i]) < 0.05f;
+  }
+  EXPECT_GT(near_zero, 0.9 * surface.size());
+}
+
+TEST_F(PlanNextTest, SurfaceHitRenderRefusesBadInput) {
+  const CameraIntrinsics Kd = *K().Downsampled(8);
+  const mapping::Mapper& mapper = scene_->mapper();
+  for (mapping::SurfaceHitOptions bad :
+       {mapping::SurfaceHitOptions{1, 0.003f}, mapping::SurfaceHitOptions{9, 0.003f},
+        mapping::SurfaceHitOptions{2, 0.0f},
+        mapping::SurfaceHitOptions{2, std::numeric_limits<float>::quiet_NaN()},
+        mapping::SurfaceHitOptions{2, 0.5f}}) {
+    auto view = mapper.RenderSurfaceHits(Kd, ViewAt(0.0), bad);
+    ASSERT_FALSE(view.ok());
+    EXPECT_THAT(std::string(view.status().message()), ::testing::HasSubstr("SurfaceHitOptions"));
+  }
+  auto fresh = Scene::Create(ToyConfig(), std::make_shared<HeightModel>());
+  ASSERT_TRUE(fresh.ok());
+  EXPECT_EQ((*fresh)->mapper().RenderSurfaceHits(Kd, ViewAt(0.0)).status().code(),
+            absl::StatusCode::kFailedPrecondition);
 }
 
 // Every policy: no choice without candidates, the only one for one, a valid maximum for many,
@@ -365,6 +446,7 @@ TEST_F(PlanNextTest, BadInputIsRefused) {
   EXPECT_FALSE(ParsePlanPolicy("greedy").ok());
   EXPECT_FALSE(ParsePlanRender("sparse").ok());
   EXPECT_EQ(*ParsePlanRender("dense"), PlanRender::kDense);
+  EXPECT_EQ(*ParsePlanRender("surface"), PlanRender::kSurface);
   // The policies that read the mesh refuse a scene without one.
   for (PlanPolicy p :
        {PlanPolicy::kAffordance, PlanPolicy::kActiveNerf, PlanPolicy::kWeightEntropy}) {

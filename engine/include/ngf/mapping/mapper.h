@@ -155,6 +155,14 @@ struct NearSurfaceOptions {
   std::function<void(absl::Span<const Vec3f> points_W, absl::Span<float> variance)> prior_variance;
 };
 
+// Sampling of Mapper::RenderSurfaceHits.
+struct SurfaceHitOptions {
+  static constexpr int kMaxSamples = 8;
+  int samples = 2;              // TSDF samples evenly on D ± half_width_m around the hit D, 2–8
+  float half_width_m = 0.003f;  // 0.5 mm – 5 cm (the 5 mm mesh is within ≈ 2 mm of the field)
+  absl::Status Validate() const;
+};
+
 class Mapper {
  public:
   ~Mapper();
@@ -202,6 +210,16 @@ class Mapper {
   // training sampling: 40 samples, colour too) is its dense reference.
   absl::StatusOr<RenderedView> RenderNearSurface(const CameraIntrinsics& K, const SE3& T_W_C,
                                                  const NearSurfaceOptions& options = {}) const;
+
+  // The planner's lightest render: each pixel ray is cast on the surface guide mesh, the TSDF
+  // is evaluated at `options.samples` points on D ± half_width around the hit D, and the
+  // field's + → − crossing nearest D (D itself when there is none) is the pixel's depth_m and
+  // surface_depth_m; graspness is the graspness head at that point, weight_sum 1 (an opaque
+  // surface). No volume rendering: nothing of the field in front of the mesh or where the
+  // (culled) mesh has no surface is seen. Pixels whose ray misses the mesh stay 0. Errors as
+  // RenderNearSurface's (and SurfaceHitOptions::Validate's).
+  absl::StatusOr<RenderedView> RenderSurfaceHits(const CameraIntrinsics& K, const SE3& T_W_C,
+                                                 const SurfaceHitOptions& options = {}) const;
 
   // The released ActiveNGF code's mesh-free candidate render (render_batch_ray_wo_gtdepth;
   // the dense reference of the planner): per ray `uniform` (64) unperturbed samples over the

@@ -176,8 +176,13 @@ enum class PlanRender {
   // Mapper::RenderDense: the released code's mesh-free render, 64 uniform samples then 64 + 8
   // (the dense reference of the fast path).
   kDense,
+  // Mapper::RenderSurfaceHits: no volume rendering, the mesh hit refined to the field's zero
+  // crossing (2 TSDF samples per ray) and the graspness head there; nothing of the field off
+  // the (culled) mesh is seen. 6× faster than kNearSurface, ranks less like the dense reference
+  // (ρ 0.84 / 0.78 against 0.91 / 0.91 in `ngf bench plan`). Without a mesh yet, kDense is used.
+  kSurface,
 };
-const char* PlanRenderName(PlanRender render);  // "near-surface", "full", "dense"
+const char* PlanRenderName(PlanRender render);  // "near-surface", "full", "dense", "surface"
 absl::StatusOr<PlanRender> ParsePlanRender(const std::string& name);
 
 // When PlanNext hints that the robot may stop looking and grasp (paper Fig. 1).
