@@ -17,20 +17,13 @@ namespace ngf::mapping {
 
 absl::StatusOr<RenderedView> Mapper::RenderDense(const CameraIntrinsics& K, const SE3& T_W_C,
                                                  int uniform, int resampled, int band) const {
-  NGF_RETURN_IF_ERROR(K.Validate());
-  if (auto pose = SE3::FromMatrix(T_W_C.matrix()); !pose.ok()) {
-    return Annotate(pose.status(), "render T_W_C");
-  }
+  NGF_RETURN_IF_ERROR(internal::ValidatePlannerCamera(K, T_W_C));
   if (uniform < 2 || resampled < 2 || band < 2 || uniform > internal::PlannerRay::kMaxSamples ||
       resampled + band > internal::PlannerRay::kMaxSamples - 64) {
     return InvalidArgument("dense render: ", uniform, " uniform, ", resampled, " resampled and ",
                            band, " band samples (each ≥ 2, uniform ≤ 256, resampled + band ≤ 192)");
   }
-  RenderedView out;
-  out.depth_m = DepthImage(K.width, K.height, 1, 0.0f);
-  out.graspness = FloatImage(K.width, K.height, 1, 0.0f);
-  out.weight_sum = FloatImage(K.width, K.height, 1, 0.0f);
-  out.surface_depth_m = DepthImage(K.width, K.height, 1, 0.0f);
+  RenderedView out = internal::PlannerView(K);
   const float tau = config_.truncation_m;
   const float spacing = config_.spacing_unit();
   const float thr = 0;  // every sample through the graspness head, as the released code decodes

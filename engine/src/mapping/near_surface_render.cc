@@ -40,10 +40,7 @@ TileBuffers& ThreadTileBuffers() {
 
 absl::StatusOr<RenderedView> Mapper::RenderNearSurface(const CameraIntrinsics& K, const SE3& T_W_C,
                                                        const NearSurfaceOptions& options) const {
-  NGF_RETURN_IF_ERROR(K.Validate());
-  if (auto pose = SE3::FromMatrix(T_W_C.matrix()); !pose.ok()) {
-    return Annotate(pose.status(), "render T_W_C");
-  }
+  NGF_RETURN_IF_ERROR(internal::ValidatePlannerCamera(K, T_W_C));
   const int band = options.band, front_samples = options.front_samples;
   if (band < 2 || front_samples < 0 || band + front_samples > kMaxBandSamples) {
     return InvalidArgument("near-surface render: ", band, " band and ", front_samples,
@@ -53,11 +50,7 @@ absl::StatusOr<RenderedView> Mapper::RenderNearSurface(const CameraIntrinsics& K
   if (surface_guide_ == nullptr) {
     return FailedPrecondition("the near-surface render needs the surface guide mesh");
   }
-  RenderedView out;
-  out.depth_m = DepthImage(K.width, K.height, 1, 0.0f);
-  out.graspness = FloatImage(K.width, K.height, 1, 0.0f);
-  out.weight_sum = FloatImage(K.width, K.height, 1, 0.0f);
-  out.surface_depth_m = DepthImage(K.width, K.height, 1, 0.0f);
+  RenderedView out = internal::PlannerView(K);
   if (options.weight_entropy) out.weight_entropy = FloatImage(K.width, K.height, 1, 0.0f);
   if (options.prior_variance) out.variance_reduction = FloatImage(K.width, K.height, 1, 0.0f);
   const float tau = config_.truncation_m;

@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "absl/status/status.h"
 #include "absl/types/span.h"
+#include "ngf/core/status.h"
 #include "ngf/field/field.h"
 #include "ngf/field/folded_branch.h"
 #include "ngf/mapping/mapper.h"
@@ -39,6 +41,26 @@ class PlannerHeads {
   const field::FoldedBranch* graspness_;
   field::FoldedBranch local_geometry_, local_graspness_;
 };
+
+// The camera of a planner render checked: valid intrinsics and a rigid T_W_C.
+inline absl::Status ValidatePlannerCamera(const CameraIntrinsics& K, const SE3& T_W_C) {
+  NGF_RETURN_IF_ERROR(K.Validate());
+  if (auto pose = SE3::FromMatrix(T_W_C.matrix()); !pose.ok()) {
+    return Annotate(pose.status(), "render T_W_C");
+  }
+  return absl::OkStatus();
+}
+
+// The images every planner render fills (depth_m, graspness, weight_sum, surface_depth_m), K's
+// size, zero.
+inline RenderedView PlannerView(const CameraIntrinsics& K) {
+  RenderedView out;
+  out.depth_m = DepthImage(K.width, K.height, 1, 0.0f);
+  out.graspness = FloatImage(K.width, K.height, 1, 0.0f);
+  out.weight_sum = FloatImage(K.width, K.height, 1, 0.0f);
+  out.surface_depth_m = DepthImage(K.width, K.height, 1, 0.0f);
+  return out;
+}
 
 // Scratch and results of one ray, on the stack of the caller.
 struct PlannerRay {

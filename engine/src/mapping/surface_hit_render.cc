@@ -33,19 +33,12 @@ absl::Status SurfaceHitOptions::Validate() const {
 
 absl::StatusOr<RenderedView> Mapper::RenderSurfaceHits(const CameraIntrinsics& K, const SE3& T_W_C,
                                                        const SurfaceHitOptions& options) const {
-  NGF_RETURN_IF_ERROR(K.Validate());
+  NGF_RETURN_IF_ERROR(internal::ValidatePlannerCamera(K, T_W_C));
   NGF_RETURN_IF_ERROR(options.Validate());
-  if (auto pose = SE3::FromMatrix(T_W_C.matrix()); !pose.ok()) {
-    return Annotate(pose.status(), "render T_W_C");
-  }
   if (surface_guide_ == nullptr) {
     return FailedPrecondition("the surface-hit render needs the surface guide mesh");
   }
-  RenderedView out;
-  out.depth_m = DepthImage(K.width, K.height, 1, 0.0f);
-  out.graspness = FloatImage(K.width, K.height, 1, 0.0f);
-  out.weight_sum = FloatImage(K.width, K.height, 1, 0.0f);
-  out.surface_depth_m = DepthImage(K.width, K.height, 1, 0.0f);
+  RenderedView out = internal::PlannerView(K);
   const internal::PlannerHeads heads(*this);
   geometry::RayHits hits;
   surface_guide_->CastCamera(K, T_W_C, &hits);
