@@ -16,6 +16,23 @@ namespace {
 
 constexpr int kMaxCandidates = 4096;
 
+absl::StatusOr<scene::PlanRender> RenderFrom(v1::PlanRender r) {
+  switch (r) {
+    case v1::PLAN_RENDER_UNSPECIFIED:
+    case v1::PLAN_RENDER_NEAR_SURFACE:
+      return scene::PlanRender::kNearSurface;
+    case v1::PLAN_RENDER_SURFACE:
+      return scene::PlanRender::kSurface;
+    case v1::PLAN_RENDER_DENSE:
+      return scene::PlanRender::kDense;
+    case v1::PLAN_RENDER_FULL:
+      return scene::PlanRender::kFull;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("plan_next.options.render: unknown render ", static_cast<int>(r)));
+  }
+}
+
 absl::StatusOr<scene::PlanPolicy> PolicyFrom(v1::Policy p) {
   switch (p) {
     case v1::POLICY_UNSPECIFIED:
@@ -109,6 +126,7 @@ absl::StatusOr<scene::PlanOptions> PlanOptionsFrom(const v1::PlanNextRequest& re
   if (p.downsample() != 0)
     o.downsample = static_cast<int>(std::min<uint32_t>(p.downsample(), 1000));
   o.seed = p.seed();
+  NGF_ASSIGN_OR_RETURN(o.render, RenderFrom(p.render()));
   o.stop.min_grasps = static_cast<int>(std::min<uint32_t>(p.stop_min_grasps(), 1 << 20));
   if (p.stop_min_grasp_score() != 0) o.stop.min_grasp_score = p.stop_min_grasp_score();
   o.stop.min_gain = p.stop_min_gain();

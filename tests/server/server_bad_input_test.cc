@@ -185,6 +185,10 @@ TEST_F(BadInputTest, PlanNextFields) {
   ExpectRefused(client_->PlanNext(q).status(), absl::StatusCode::kInvalidArgument,
                 "plan_next.options");
   q = p;
+  q.mutable_options()->set_render(static_cast<v1::PlanRender>(42));
+  ExpectRefused(client_->PlanNext(q).status(), absl::StatusCode::kInvalidArgument,
+                "plan_next.options.render");
+  q = p;
   q.mutable_options()->set_budget_ms(-1);
   ExpectRefused(client_->PlanNext(q).status(), absl::StatusCode::kInvalidArgument, "budget_ms");
   q = p;

@@ -281,6 +281,32 @@ TEST_F(ServerTest, BudgetEndsPlanNextEarlyWithTheBestSoFar) {
   EXPECT_EQ(part->choice(), 0);
 }
 
+// options.render reaches the planner: the surface-hit render scores every candidate with gains
+// of its own (not the default near-surface render's).
+TEST_F(ServerTest, PlanNextTakesTheRenderOption) {
+  v1::CreateSceneRequest req = SmallScene("renders");
+  ToProto(Frame(0).intrinsics, req.mutable_intrinsics());
+  ASSERT_TRUE(client_->CreateScene(req).ok());
+  ASSERT_TRUE(client_->ObserveFrame("renders", Frame(0)).ok());
+  v1::PlanNextRequest plan;
+  plan.set_scene_id("renders");
+  for (int k = 1; k < 5; ++k) ToProto(SphereView(k), plan.mutable_list()->add_t_w_c());
+  auto near_surface = client_->PlanNext(plan);
+  ASSERT_TRUE(near_surface.ok()) << near_surface.status();
+  plan.mutable_options()->set_render(v1::PLAN_RENDER_SURFACE);
+  auto surface = client_->PlanNext(plan);
+  ASSERT_TRUE(surface.ok()) << surface.status();
+  ASSERT_EQ(surface->candidates_size(), 4);
+  EXPECT_EQ(surface->scored(), 4u);
+  EXPECT_GE(surface->choice(), 0);
+  int differ = 0;
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_TRUE(surface->candidates(i).has_gain());
+    differ += surface->candidates(i).gain() != near_surface->candidates(i).gain();
+  }
+  EXPECT_GT(differ, 0);
+}
+
 TEST_F(ServerTest, ShutdownRefusesNewCallsAndTheClientRetriesUntilARestart) {
   const int port = server_->port();
   server_->Shutdown();
