@@ -74,12 +74,19 @@ TEST_F(PlanCommandTest, ScoresTheRingAndNamesTheChoice) {
   ASSERT_EQ(text.code, 0) << text.err;
   EXPECT_NE(text.out.find("4 candidates"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("next view: candidate"), std::string::npos) << text.out;
+  const RunResult surface =
+      Plan({"--from-view", "0", "--cap", "--count", "4", "--render", "surface"});
+  ASSERT_EQ(surface.code, 0) << surface.err;
+  EXPECT_NE(surface.out.find("next view: candidate"), std::string::npos) << surface.out;
 }
 
 TEST_F(PlanCommandTest, BadFlagsAreUsageErrorsNamingTheFlag) {
   RunResult r = Plan({"--from-view", "0", "--policy", "greedy"});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("'greedy'"), std::string::npos) << r.err;
+  r = Plan({"--from-view", "0", "--render", "sparse"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("render"), std::string::npos) << r.err;
   r = Plan({"--from-view", "300"});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("from-view"), std::string::npos) << r.err;

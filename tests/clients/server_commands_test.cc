@@ -70,6 +70,13 @@ TEST_F(ServerCommandsTest, EveryVerbOverTheServer) {
   r = Scene({"plan", "table", "--pose", Csv(T_W_C.matrix()), "--count", "4"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("choice"));
+  r = Scene(
+      {"plan", "table", "--pose", Csv(T_W_C.matrix()), "--count", "4", "--render", "surface"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("choice"));
+  r = Scene({"plan", "table", "--pose", Csv(T_W_C.matrix()), "--render", "sparse"});
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_THAT(r.err, HasSubstr("render"));
   r = Scene({"detect", "table", "--out", dir + "/grasps.npy"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(dir + "/grasps.npy"));

@@ -51,4 +51,19 @@ absl::StatusOr<v1::Policy> PolicyFromName(const std::string& name) {
   return absl::InvalidArgumentError(absl::StrCat("--policy: unknown policy '", name, "'"));
 }
 
+absl::StatusOr<v1::PlanRender> PlanRenderFromName(const std::string& name) {
+  NGF_ASSIGN_OR_RETURN(const scene::PlanRender render, scene::ParsePlanRender(name));
+  switch (render) {
+    case scene::PlanRender::kNearSurface:
+      return v1::PLAN_RENDER_NEAR_SURFACE;
+    case scene::PlanRender::kSurface:
+      return v1::PLAN_RENDER_SURFACE;
+    case scene::PlanRender::kDense:
+      return v1::PLAN_RENDER_DENSE;
+    case scene::PlanRender::kFull:
+      return v1::PLAN_RENDER_FULL;
+  }
+  return absl::InvalidArgumentError(absl::StrCat("--render: unknown render '", name, "'"));
+}
+
 }  // namespace ngf::cli

@@ -25,7 +25,7 @@ constexpr const char* kUsage =
     "  observe ID --depth D.png [--color C.png] --intrinsics w,h,fx,fy,cx,cy\n"
     "             --pose 16 values (T_W_C, row-major)   (depth PNG: uint16 millimetres)\n"
     "  plan ID --pose T_W_C [--count N] [--policy NAME]  candidates on the cap around the\n"
-    "                                                    table centre, best first\n"
+    "          [--render near-surface|surface|dense|full] table centre, best first\n"
     "  detect ID [--out grasps.npy]   grasps in the table frame (graspnetAPI rows)\n"
     "  export ID --out mesh.ply [--appearance]\n"
     "  save ID [--out FILE]      FILE: the state here; without: the server's --state-dir\n"
@@ -44,6 +44,7 @@ FlagSpecs SceneCommandFlags() {
                       {"pose", StringFlag()},
                       {"count", IntFlag(1, 4096)},
                       {"policy", StringFlag()},
+                      {"render", StringFlag()},
                       {"out", StringFlag()},
                       {"appearance", BoolFlag()},
                       {"file", StringFlag()},
@@ -158,6 +159,9 @@ absl::Status Plan(client::NgfClient& c, const Args& args, const std::string& id)
   NGF_ASSIGN_OR_RETURN(const v1::Policy policy,
                        PolicyFromName(args.GetString("policy", "graspness_inconsistency")));
   req.set_policy(policy);
+  NGF_ASSIGN_OR_RETURN(const v1::PlanRender render,
+                       PlanRenderFromName(args.GetString("render", "near-surface")));
+  req.mutable_options()->set_render(render);
   if (args.Has("intrinsics")) NGF_RETURN_IF_ERROR(IntrinsicsFlag(args, req.mutable_intrinsics()));
   NGF_ASSIGN_OR_RETURN(const v1::PlanNextReply r, c.PlanNext(req));
   for (int i = 0; i < r.candidates_size(); ++i) {

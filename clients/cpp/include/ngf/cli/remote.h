@@ -18,6 +18,8 @@ absl::StatusOr<std::unique_ptr<client::NgfClient>> ClientFromArgs(const Args& ar
 // "graspness_inconsistency", "random", "close_loop", "affordance", "activenerf",
 // "weight_entropy" (scene::PlanPolicyName) as the API's enum.
 absl::StatusOr<v1::Policy> PolicyFromName(const std::string& name);
+// The RPC's render for a scene::PlanRenderName ("near-surface", "surface", "dense", "full").
+absl::StatusOr<v1::PlanRender> PlanRenderFromName(const std::string& name);
 
 }  // namespace ngf::cli
 
