@@ -261,7 +261,6 @@ TEST(PlanNextDenseTest, NearSurfaceRenderRanksLikeTheDenseReference) {
 // Mapper::RenderSurfaceHits: depth at the field's zero crossing next to the mesh (within a few
 // mm of the true sphere and table), graspness the head's at that point.
 TEST_F(PlanNextTest, SurfaceHitRenderIsTheFieldSurfaceNextToTheMesh) {
-  ASSERT_TRUE(CameraIntrinsics::RealSenseD435().Downsampled(8).ok());
   const CameraIntrinsics Kd = *K().Downsampled(8);
   const SE3 T_W_C = ViewAt(0.0);
   const mapping::Mapper& mapper = scene_->mapper();

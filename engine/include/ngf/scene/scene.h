@@ -178,8 +178,9 @@ enum class PlanRender {
   kDense,
   // Mapper::RenderSurfaceHits: no volume rendering, the mesh hit refined to the field's zero
   // crossing (2 TSDF samples per ray) and the graspness head there; nothing of the field off
-  // the (culled) mesh is seen. 6× faster than kNearSurface, ranks less like the dense reference
-  // (ρ 0.84 / 0.78 against 0.91 / 0.91 in `ngf bench plan`). Without a mesh yet, kDense is used.
+  // the (culled) mesh is seen. A 4.7× faster render than kNearSurface; ranks less like the dense
+  // reference (ρ 0.84 / 0.78 against 0.91 / 0.91 in `ngf bench plan`). Without a mesh yet,
+  // kDense is used.
   kSurface,
 };
 const char* PlanRenderName(PlanRender render);  // "near-surface", "full", "dense", "surface"
