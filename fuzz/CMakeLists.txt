@@ -30,11 +30,15 @@ ngf_fuzzer(scene_state LIBS ngf_scene)
 ngf_fuzzer(label_cache LIBS ngf_grasp)
 ngf_fuzzer(episode_csv LIBS ngf_active)
 ngf_fuzzer(request LIBS ngf_proto_convert)
+ngf_fuzzer(onnx LIBS ngf_graspness)
 ngf_fuzzer(flags SOURCES ${CMAKE_SOURCE_DIR}/clients/cpp/src/args.cc LIBS ngf_core)
 target_include_directories(flags_fuzzer PRIVATE ${CMAKE_SOURCE_DIR}/clients/cpp/include)
 
 add_executable(ngf_fuzz_seeds make_seeds.cc)
 target_link_libraries(ngf_fuzz_seeds PRIVATE ngf_fuzz_util ngf_engine ngf_proto_convert)
+# The onnx target's seeds are the contract-test networks of tests/data/graspness.
+target_compile_definitions(ngf_fuzz_seeds PRIVATE
+                           NGF_GRASPNESS_TEST_NETS="${CMAKE_SOURCE_DIR}/tests/data/graspness")
 
 get_property(fuzzers GLOBAL PROPERTY NGF_FUZZERS)
 add_custom_target(ngf_fuzzers DEPENDS ngf_fuzz_seeds)

@@ -317,6 +317,14 @@ void RequestSeeds(Seeds& s) {
         std::string(1, '\4') + std::string(reinterpret_cast<const char*>(jpeg), sizeof(jpeg)));
 }
 
+// The small networks of the ONNX contract tests (a U-Net of the shipped architecture at other
+// widths, single convolutions, wrong channel counts and output sizes).
+void OnnxSeeds(Seeds& s) {
+  for (const auto& entry : fs::directory_iterator(NGF_GRASPNESS_TEST_NETS)) {
+    if (entry.path().extension() == ".onnx") s.Add("onnx", ReadBytes(entry.path().string()));
+  }
+}
+
 int main(int argc, char** argv) {
   if (argc != 2) {
     std::fprintf(stderr, "usage: ngf_fuzz_seeds <out folder>\n");
@@ -334,6 +342,7 @@ int main(int argc, char** argv) {
   LabelCacheSeeds(s);
   FlagSeeds(s);
   RequestSeeds(s);
+  OnnxSeeds(s);
   fs::remove_all(fuzz::ScratchDir());
   return 0;
 }

@@ -15,11 +15,15 @@ cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
 all_targets=(ply obj sdf npy json xml png graspnet scene_state label_cache episode_csv request flags)
+# Run only when named: onnx feeds OpenCV DNN's ONNX importer, which allocates what a corrupt file
+# declares (a mutated shape constant asks it for 8 GB within seconds; docs/HARDENING.md), so
+# it cannot gate CI on ngf's own code.
+extra_targets=(onnx)
 targets=("$@")
 if [[ ${#targets[@]} -eq 0 ]]; then targets=("${all_targets[@]}"); fi
 for t in "${targets[@]}"; do
-  if [[ ! " ${all_targets[*]} " =~ " ${t} " ]]; then
-    echo "fuzz.sh: unknown target '${t}' (targets: ${all_targets[*]})" >&2
+  if [[ ! " ${all_targets[*]} ${extra_targets[*]} " =~ " ${t} " ]]; then
+    echo "fuzz.sh: unknown target '${t}' (targets: ${all_targets[*]} ${extra_targets[*]})" >&2
     exit 2
   fi
 done

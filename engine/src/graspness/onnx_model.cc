@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "graspness/onnx_read.h"
 #include "graspness/unet_runtime.h"
 #include "ngf/core/status.h"
 #include "ngf/core/warning.h"
@@ -136,12 +137,9 @@ class OnnxGraspnessModel::Pool {
       cv_.wait(lock);
     }
     auto entry = std::make_unique<Entry>();
-    try {
-      entry->net = cv::dnn::readNetFromONNX(bytes_.data(), bytes_.size());
-    } catch (const cv::Exception& e) {
-      return InvalidArgument("graspness model ", path,
-                             ": not an ONNX network OpenCV DNN can read: ", e.msg);
-    }
+    absl::StatusOr<cv::dnn::Net> net = internal::ReadOnnxNet(bytes_);
+    if (!net.ok()) return Annotate(net.status(), absl::StrCat("graspness model ", path));
+    entry->net = *std::move(net);
     if (entry->net.empty()) {
       return InvalidArgument("graspness model ", path, ": OpenCV DNN read an empty network");
     }

@@ -12,6 +12,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "graspness/kernels/conv_kernels.h"
+#include "graspness/onnx_read.h"
 #include "ngf/core/status.h"
 #include "ngf/graspness/model_input.h"
 
@@ -328,12 +329,7 @@ UnetRuntime::UnetRuntime() : pool_(std::make_unique<WorkspacePool>()) {}
 UnetRuntime::~UnetRuntime() = default;
 
 absl::StatusOr<std::unique_ptr<UnetRuntime>> UnetRuntime::FromOnnx(const std::string& onnx_bytes) {
-  cv::dnn::Net net;
-  try {
-    net = cv::dnn::readNetFromONNX(onnx_bytes.data(), onnx_bytes.size());
-  } catch (const cv::Exception& e) {
-    return InvalidArgument("not an ONNX network OpenCV DNN can read: ", e.msg);
-  }
+  NGF_ASSIGN_OR_RETURN(cv::dnn::Net net, ReadOnnxNet(onnx_bytes));
   std::vector<cv::Ptr<cv::dnn::Layer>> layers;
   for (const std::string& name : net.getLayerNames()) layers.push_back(net.getLayer(name));
   // The trunk's layers in OpenCV's order (the tail after the head, the output transform, is
