@@ -2,16 +2,18 @@
 // policy. Workload: simulated test-seen scene 100 mapped from view 0 and a ring walk (seed 0;
 // 3 steps, --quick 1) at 640×360 with the shipped ONNX graspness model; then --candidates N
 // (default 16) spherical-cap candidates 10 cm from the last view, each rendered from the field
-// at 1/8 of the D435's 1280×720 (160×90) by the near-surface render (rays cast on the mesh, 8
-// samples in front of each hit and 8 around it), by the full render (Mapper::Render, the
-// training sampling) and by the dense reference (the released code's mesh-free 64 uniform, then
-// 64 + 8 samples), the ONNX model on the rendered depth, the inconsistency gain; the three in
-// turns --repeats times (default 7), medians by stage, the speed-ups and Spearman's rho between
-// the near-surface ranking and each other one; the near-surface render once more with the
-// network at the render's 160×90 (model_upsample 1, the paper's 1/8 throughout; the default
-// gives it 320×180). Then one PlanNext per policy on the same candidates (the baselines'
-// latency). Last, near-surface against dense on 64 views spread over the whole perception
-// space, whose gains differ more than those of 16 neighbouring cap poses.
+// at 1/8 of the D435's 1280×720 (160×90) by the near-surface render (rays cast on the mesh,
+// --front F (12) samples in front of each hit and --band B (16) around it), by the full render
+// (Mapper::Render, the training sampling), by the dense reference (the released code's mesh-free
+// 64 uniform, then 64 + 8 samples) and by the surface-hit render (the mesh hit refined on the
+// field), the ONNX model on the rendered depth, the inconsistency gain; the renders in turns
+// --repeats times (default 7), medians by stage, the speed-ups and Spearman's rho between the
+// near-surface ranking and the full and dense ones, and between the surface-hit and the dense
+// ones; the near-surface render once more with the network at the render's 160×90
+// (model_upsample 1, the paper's 1/8 throughout; the default gives it 320×180). Then one PlanNext
+// per policy on the same candidates (the baselines' latency). Last, near-surface against dense on
+// 64 views spread over the whole perception space, whose gains differ more than those of 16
+// neighbouring cap poses (the surface-hit render against dense there too).
 #include <ostream>
 #include <vector>
 
@@ -62,8 +64,8 @@ absl::Status RunPlanBench(const BenchOptions& options, std::ostream& out) {
                        planning::CapCandidates(current, {.count = count}));
   const CameraIntrinsics K = CameraIntrinsics::RealSenseD435();
   // The renders in turns, `repeats` times each; medians. The fourth is the near-surface render
-  // with the network at the render's own 160×90 (model_upsample 1), the fifth the sample-free
-  // surface render (the mesh's depth and vertex graspness).
+  // with the network at the render's own 160×90 (model_upsample 1), the fifth the surface-hit
+  // render (the mesh hit refined on the field, no volume rendering).
   constexpr int kRuns = 5;
   struct Runs {
     std::vector<double> total, render, model;
