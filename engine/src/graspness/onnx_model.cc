@@ -211,7 +211,12 @@ absl::StatusOr<std::unique_ptr<OnnxGraspnessModel>> OnnxGraspnessModel::Load(
   if (config.runtime == GraspnessRuntime::kAuto) {
     absl::StatusOr<std::unique_ptr<internal::UnetRuntime>> rt =
         internal::UnetRuntime::FromOnnx(*bytes);
-    if (rt.ok()) native = *std::move(rt);  // otherwise not the shipped architecture
+    if (rt.ok()) {
+      native = *std::move(rt);
+    } else if (!absl::IsNotFound(rt.status())) {
+      // OpenCV could not read it (or ran out of memory doing so): the pool would only try again.
+      return Annotate(rt.status(), absl::StrCat("graspness model ", path));
+    }  // NotFound: not the shipped architecture, OpenCV DNN runs it
   }
   const int limit = config.max_networks > 0
                         ? config.max_networks

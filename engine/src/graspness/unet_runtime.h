@@ -35,7 +35,8 @@ namespace ngf::graspness::internal {
 class UnetRuntime {
  public:
   // The runtime for the network in `onnx_bytes`, or NotFound (with the reason) when OpenCV
-  // reads it but it is not the architecture above; InvalidArgument when OpenCV cannot read it.
+  // reads it but it is not the architecture above; InvalidArgument when OpenCV cannot read it,
+  // ResourceExhausted when reading it runs out of memory (internal::ReadOnnxNet).
   static absl::StatusOr<std::unique_ptr<UnetRuntime>> FromOnnx(const std::string& onnx_bytes);
   ~UnetRuntime();
 
